@@ -1,0 +1,63 @@
+//! The torque enclosure the service uses: exact over the box of
+//! barycentric parameters.
+//!
+//! With the regressor, `τ_i = Σ_jk Y_ijk π_jk + friction_i` is linear in
+//! the parameters, so over the box `π_jk ∈ [mid ± rad]` its exact range is
+//! `Σ Y mid ± Σ |Y| rad`. The box on `π` is the sound image of the box on
+//! `(m, c, I_c)` ([`BaryBox`](crate::model::BaryBox)); friction is exact
+//! per joint. The sums are formed in `f64` and then widened by
+//! [`ROUNDING_PAD`] `· Σ|Y||π|`, a bound on the rounding error of forming
+//! `Y` and the sums (at most a few hundred units in the last place, i.e.
+//! below 1e-13 relative) with a wide margin.
+
+use super::friction::friction_torque_box;
+use super::motion::body_motion;
+use super::regressor::{regressor, Regressor};
+use super::workspace::DynamicsWorkspace;
+use crate::model::{RobotModel, NUM_BARY, NUM_BODIES};
+use crate::scalar::Interval;
+use ssm_shm_types::DOF;
+
+/// Relative widening of the enclosure for floating-point rounding.
+pub const ROUNDING_PAD: f64 = 1e-12;
+
+/// Enclosure from an already computed regressor.
+pub fn torque_bounds_from_regressor(
+    model: &RobotModel,
+    y: &Regressor,
+    qd: &[f64; DOF],
+) -> [Interval; DOF] {
+    let bb = &model.bary;
+    core::array::from_fn(|i| {
+        let (mut c, mut r, mut mag) = (0.0, 0.0, 0.0);
+        for j in i..NUM_BODIES {
+            let row = &y.y[i][j];
+            for k in 0..NUM_BARY {
+                c += row[k] * bb.mid[j][k];
+                r += row[k].abs() * bb.rad[j][k];
+                mag += row[k].abs() * bb.mag[j][k];
+            }
+        }
+        let pad = ROUNDING_PAD * mag + f64::MIN_POSITIVE;
+        let rigid = Interval {
+            lo: c - r - pad,
+            hi: c + r + pad,
+        };
+        rigid + friction_torque_box(&model.uncertainty.friction[i], qd[i])
+    })
+}
+
+/// Robust torque enclosure at `(q, q̇, q̈)` over the model's parameter box
+/// and payload bound: every torque any parameter set of the box can need
+/// lies inside.
+pub fn robust_torque_bounds(
+    model: &RobotModel,
+    ws: &mut DynamicsWorkspace,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    qdd: &[f64; DOF],
+) -> [Interval; DOF] {
+    body_motion(model, q, qd, qdd, &mut ws.motion);
+    regressor(&ws.motion, &mut ws.regressor);
+    torque_bounds_from_regressor(model, &ws.regressor, qd)
+}

@@ -1,0 +1,37 @@
+//! Inverse dynamics: nominal and interval recursive Newton–Euler (one
+//! generic code path), the barycentric regressor and the exact-over-box
+//! torque enclosure the service uses, and an independent Lagrangian
+//! formulation to check them against.
+//!
+//! ```
+//! use ssm_service::dynamics::{inverse_dynamics, robust_torque_bounds, DynamicsWorkspace};
+//! use ssm_service::model::RobotModel;
+//!
+//! let model = RobotModel::panda().unwrap();
+//! let mut ws = DynamicsWorkspace::new();
+//! let (q, qd, qdd) = ([0.1; 7], [0.2; 7], [0.3; 7]);
+//! let tau = inverse_dynamics(&model, &mut ws, &q, &qd, &qdd);
+//! let band = robust_torque_bounds(&model, &mut ws, &q, &qd, &qdd);
+//! for i in 0..7 {
+//!     assert!(band[i].contains(tau[i]));
+//! }
+//! ```
+
+mod bounds;
+mod friction;
+mod lagrange;
+mod motion;
+mod regressor;
+mod rnea;
+mod workspace;
+
+pub use bounds::{robust_torque_bounds, torque_bounds_from_regressor, ROUNDING_PAD};
+pub use friction::{friction_torque, friction_torque_box};
+pub use lagrange::{lagrange_inverse_dynamics, lagrange_terms, mass_matrix, LagrangeTerms};
+pub use motion::{body_motion, Motion};
+pub use regressor::{regressor, Regressor};
+pub use rnea::{interval_rnea, inverse_dynamics, inverse_dynamics_with, rnea_backward};
+pub use workspace::DynamicsWorkspace;
+
+#[cfg(test)]
+mod tests;

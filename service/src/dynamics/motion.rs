@@ -1,0 +1,99 @@
+//! The forward pass of Newton–Euler: motion of every body in its own frame.
+//!
+//! For body `i` with local transform `(R, p)` to its parent (Craig):
+//! `ωᵢ = Rᵀωᵢ₋₁ + q̇ᵢ ẑ`,
+//! `ω̇ᵢ = Rᵀω̇ᵢ₋₁ + (Rᵀωᵢ₋₁) × q̇ᵢ ẑ + q̈ᵢ ẑ`,
+//! `v̇ᵢ = Rᵀ(ω̇ᵢ₋₁ × p + ωᵢ₋₁ × (ωᵢ₋₁ × p) + v̇ᵢ₋₁)`, with `v̇₀ = −g`
+//! (gravity enters as an upward acceleration of the base). The flange body
+//! is fixed to link 7. Kinematic quantities are exact reals (`f64`).
+
+use crate::kinematics::local_transform;
+use crate::model::{RobotModel, NUM_BODIES};
+use crate::scalar::{M3, V3};
+use ssm_shm_types::DOF;
+
+/// Motion of every body (links 1..=7, then the flange body), own frames.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Motion {
+    /// Rotation of body `i` in its parent's frame.
+    pub rot: [M3<f64>; NUM_BODIES],
+    /// Origin of body `i` in its parent's frame.
+    pub pos: [V3<f64>; NUM_BODIES],
+    /// Angular velocity.
+    pub omega: [V3<f64>; NUM_BODIES],
+    /// Angular acceleration.
+    pub omega_dot: [V3<f64>; NUM_BODIES],
+    /// Linear acceleration of the origin, gravity included.
+    pub acc: [V3<f64>; NUM_BODIES],
+    /// Orientation of body `i` in the base frame.
+    pub world_rot: [M3<f64>; NUM_BODIES],
+    /// Origin of body `i` in the base frame.
+    pub world_pos: [V3<f64>; NUM_BODIES],
+}
+
+impl Default for Motion {
+    fn default() -> Self {
+        Self {
+            rot: [M3::identity(); NUM_BODIES],
+            pos: [V3::zero(); NUM_BODIES],
+            omega: [V3::zero(); NUM_BODIES],
+            omega_dot: [V3::zero(); NUM_BODIES],
+            acc: [V3::zero(); NUM_BODIES],
+            world_rot: [M3::identity(); NUM_BODIES],
+            world_pos: [V3::zero(); NUM_BODIES],
+        }
+    }
+}
+
+/// Forward pass for the state `(q, q̇, q̈)`, written into `out`.
+pub fn body_motion(
+    model: &RobotModel,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    qdd: &[f64; DOF],
+    out: &mut Motion,
+) {
+    let mut w_prev = V3::<f64>::zero();
+    let mut wd_prev = V3::<f64>::zero();
+    let g = model.gravity;
+    let mut a_prev = V3([-g[0], -g[1], -g[2]]);
+    let mut rw_prev = M3::<f64>::identity();
+    let mut pw_prev = V3::<f64>::zero();
+    for i in 0..NUM_BODIES {
+        let (qi, qdi, qddi) = if i < DOF {
+            (q[i], qd[i], qdd[i])
+        } else {
+            (0.0, 0.0, 0.0)
+        };
+        let (r, p) = local_transform(&model.dh[i], qi);
+        let w_in = r.tr_mul_v(&w_prev);
+        let w = V3([w_in.0[0], w_in.0[1], w_in.0[2] + qdi]);
+        let wd_in = r.tr_mul_v(&wd_prev);
+        // (Rᵀω) × (q̇ ẑ) = q̇ (w_in.y, −w_in.x, 0)
+        let wd = V3([
+            wd_in.0[0] + w_in.0[1] * qdi,
+            wd_in.0[1] - w_in.0[0] * qdi,
+            wd_in.0[2] + qddi,
+        ]);
+        let a_parent = wd_prev
+            .cross(&p)
+            .add(&w_prev.cross(&w_prev.cross(&p)))
+            .add(&a_prev);
+        let a = r.tr_mul_v(&a_parent);
+        let rw = rw_prev.mul_m(&r);
+        let pw = pw_prev.add(&rw_prev.mul_v(&p));
+
+        out.rot[i] = r;
+        out.pos[i] = p;
+        out.omega[i] = w;
+        out.omega_dot[i] = wd;
+        out.acc[i] = a;
+        out.world_rot[i] = rw;
+        out.world_pos[i] = pw;
+        w_prev = w;
+        wd_prev = wd;
+        a_prev = a;
+        rw_prev = rw;
+        pw_prev = pw;
+    }
+}

@@ -1,0 +1,77 @@
+//! The barycentric regressor `τ = Y(q, q̇, q̈) π` (friction apart).
+//!
+//! Body `j` with parameters `π_j = [m, h, I_o]` (see
+//! [`barycentric`](crate::model::barycentric)) exerts, in its own frame,
+//! `f = m v̇ + ω̇ × h + ω × (ω × h)` and `n = I_o ω̇ + ω × (I_o ω) + h × v̇`.
+//! Joint `i ≤ j` carries `τ_ij = u · n + w · f`, with `u` the axis `z_i`
+//! and `w = z_i × (o_j − o_i)`, both in body `j`'s frame. By the triple
+//! product rule the row of `Y` for `(i, j)` is
+//! `Y_m = w · v̇`, `Y_h = w × ω̇ + (w × ω) × ω + v̇ × u`,
+//! `Y_I = sym(u ⊗ ω̇) + sym((u × ω) ⊗ ω)`
+//! (where `sym(a ⊗ b)` lists `aᵀ I b` per component of the symmetric `I`).
+
+use super::motion::Motion;
+use crate::model::{NUM_BARY, NUM_BODIES};
+use crate::scalar::V3;
+use ssm_shm_types::DOF;
+
+/// `Y[i][j]`: the 10 coefficients of body `j`'s parameters in joint `i`'s
+/// torque (zero for `j < i`).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Regressor {
+    /// Coefficients.
+    pub y: [[[f64; NUM_BARY]; NUM_BODIES]; DOF],
+}
+
+impl Default for Regressor {
+    fn default() -> Self {
+        Self {
+            y: [[[0.0; NUM_BARY]; NUM_BODIES]; DOF],
+        }
+    }
+}
+
+#[inline]
+fn sym_outer(a: &V3<f64>, b: &V3<f64>) -> [f64; 6] {
+    let (a, b) = (&a.0, &b.0);
+    [
+        a[0] * b[0],
+        a[0] * b[1] + a[1] * b[0],
+        a[0] * b[2] + a[2] * b[0],
+        a[1] * b[1],
+        a[1] * b[2] + a[2] * b[1],
+        a[2] * b[2],
+    ]
+}
+
+/// Fill `out` with the regressor of the motion `m`.
+pub fn regressor(m: &Motion, out: &mut Regressor) {
+    for j in 0..NUM_BODIES {
+        let (w, wd, a) = (&m.omega[j], &m.omega_dot[j], &m.acc[j]);
+        let rj = &m.world_rot[j];
+        let oj = &m.world_pos[j];
+        for i in 0..DOF {
+            let row = &mut out.y[i][j];
+            if j < i {
+                *row = [0.0; NUM_BARY];
+                continue;
+            }
+            let zi = m.world_rot[i].col(2);
+            let u = rj.tr_mul_v(&zi);
+            let w_arm = rj.tr_mul_v(&zi.cross(&oj.sub(&m.world_pos[i])));
+            let y_h = w_arm
+                .cross(wd)
+                .add(&w_arm.cross(w).cross(w))
+                .add(&a.cross(&u));
+            let i1 = sym_outer(&u, wd);
+            let i2 = sym_outer(&u.cross(w), w);
+            row[0] = w_arm.dot(a);
+            row[1] = y_h.0[0];
+            row[2] = y_h.0[1];
+            row[3] = y_h.0[2];
+            for k in 0..6 {
+                row[4 + k] = i1[k] + i2[k];
+            }
+        }
+    }
+}

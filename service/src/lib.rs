@@ -1,0 +1,30 @@
+//! Robust speed-and-separation monitoring for collaborative robots: the
+//! safety algorithms of the `ssm` service, free of I/O and clocks.
+//!
+//! The method (Scalera et al. 2023, see `METHOD.md` in the project notes)
+//! bounds the torque any parameter set of an uncertainty box can need with
+//! interval arithmetic; this crate computes those bounds two ways (the
+//! published interval Newton–Euler, and a tighter exact-over-box regressor
+//! form) and checks both against an independent Lagrangian formulation.
+//!
+//! ```
+//! use ssm_service::{dynamics, model::RobotModel};
+//!
+//! let model = RobotModel::panda()?;          // config/panda.toml, validated
+//! let mut ws = dynamics::DynamicsWorkspace::new();
+//! let q = [0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.8];
+//! let still = [0.0; 7];
+//! let tau = dynamics::inverse_dynamics(&model, &mut ws, &q, &still, &still);
+//! let band = dynamics::robust_torque_bounds(&model, &mut ws, &q, &still, &still);
+//! assert!(band[1].contains(tau[1]));
+//! # Ok::<(), ssm_service::model::ModelError>(())
+//! ```
+#![deny(missing_docs)]
+
+pub mod dynamics;
+pub mod kinematics;
+pub mod model;
+pub mod scalar;
+
+pub use model::{ModelError, RobotModel};
+pub use scalar::Interval;

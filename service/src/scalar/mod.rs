@@ -1,0 +1,14 @@
+//! Scalar types the kinematics and dynamics are written over: `f64`
+//! (nominal), [`Interval`] (robust, outward rounded) and [`Dual`]
+//! (forward-mode derivatives, used to cross-check velocities and the
+//! Lagrangian form of the dynamics).
+
+mod dual;
+mod interval;
+mod traits;
+mod vec3;
+
+pub use dual::Dual;
+pub use interval::Interval;
+pub use traits::{Real, Scalar};
+pub use vec3::{sym_mul, Sym3, M3, V3};
