@@ -1,1 +1,44 @@
-fn main() {}
+//! `ssm`: the robust speed-and-separation monitoring service and its tools.
+//!
+//! Subcommands: `dynamics` (torque and robust enclosures for states read as
+//! JSON lines), `tightness` (enclosure width against a sampled inner
+//! estimate).
+
+mod cli;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "ssm",
+    version,
+    about = "Robust speed-and-separation monitoring for collaborative robots"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Nominal torque and robust torque enclosures for states given as JSON lines.
+    Dynamics(cli::dynamics::Args),
+    /// How much wider than a sampled inner estimate each enclosure is.
+    Tightness(cli::tightness::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Dynamics(a) => cli::dynamics::run(&a),
+        Command::Tightness(a) => cli::tightness::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("ssm: error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -11,8 +11,8 @@
 //! and reporting tool, not for the cycle.
 
 use super::friction::friction_torque;
-use crate::kinematics::{forward_kinematics, Frames};
-use crate::model::{Friction, LinkInertia, RobotModel, NUM_BODIES};
+use crate::kinematics::{Frames, forward_kinematics};
+use crate::model::{Friction, LinkInertia, NUM_BODIES, RobotModel};
 use crate::scalar::{Dual, Real, V3};
 use ssm_shm_types::DOF;
 
@@ -89,12 +89,12 @@ pub fn lagrange_terms(
     q: &[f64; DOF],
     qd: &[f64; DOF],
 ) -> LagrangeTerms {
-    let seeded = |dir: &[f64; DOF]| -> [Dual; DOF] {
-        core::array::from_fn(|i| Dual::new(q[i], dir[i]))
-    };
+    let seeded =
+        |dir: &[f64; DOF]| -> [Dual; DOF] { core::array::from_fn(|i| Dual::new(q[i], dir[i])) };
     // Ṁ along q̇.
     let (m_dot, _) = mass_and_potential(model, bodies, &seeded(qd));
-    let mass: [[f64; DOF]; DOF] = core::array::from_fn(|k| core::array::from_fn(|l| m_dot[k][l].re));
+    let mass: [[f64; DOF]; DOF] =
+        core::array::from_fn(|k| core::array::from_fn(|l| m_dot[k][l].re));
     let mut coriolis = [0.0; DOF];
     for k in 0..DOF {
         coriolis[k] = (0..DOF).map(|l| m_dot[k][l].eps * qd[l]).sum();

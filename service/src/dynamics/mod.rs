@@ -17,20 +17,26 @@
 //! }
 //! ```
 
-mod bounds;
+mod bary_box_bounds;
 mod friction;
 mod lagrange;
 mod motion;
 mod regressor;
 mod rnea;
+mod robust_bounds;
+mod sample_torque;
+mod tightness;
 mod workspace;
 
-pub use bounds::{robust_torque_bounds, torque_bounds_from_regressor, ROUNDING_PAD};
+pub use bary_box_bounds::{ROUNDING_PAD, bary_box_bounds, bary_box_bounds_from_regressor};
 pub use friction::{friction_torque, friction_torque_box};
-pub use lagrange::{lagrange_inverse_dynamics, lagrange_terms, mass_matrix, LagrangeTerms};
-pub use motion::{body_motion, Motion};
-pub use regressor::{regressor, Regressor};
+pub use lagrange::{LagrangeTerms, lagrange_inverse_dynamics, lagrange_terms, mass_matrix};
+pub use motion::{Motion, body_motion};
+pub use regressor::{Regressor, regressor};
 pub use rnea::{interval_rnea, inverse_dynamics, inverse_dynamics_with, rnea_backward};
+pub use robust_bounds::{robust_bounds_from_regressor, robust_torque_bounds};
+pub use sample_torque::sample_torque;
+pub use tightness::{RatioStats, TightnessReport, extremal_params, random_state, tightness_report};
 pub use workspace::DynamicsWorkspace;
 
 #[cfg(test)]

@@ -8,7 +8,7 @@
 //! is fixed to link 7. Kinematic quantities are exact reals (`f64`).
 
 use crate::kinematics::local_transform;
-use crate::model::{RobotModel, NUM_BODIES};
+use crate::model::{NUM_BODIES, RobotModel};
 use crate::scalar::{M3, V3};
 use ssm_shm_types::DOF;
 

@@ -13,10 +13,10 @@
 //! this enclosure wider than [`robust_torque_bounds`](super::robust_torque_bounds).
 
 use super::friction::{friction_torque, friction_torque_box};
-use super::motion::{body_motion, Motion};
+use super::motion::{Motion, body_motion};
 use super::workspace::DynamicsWorkspace;
-use crate::model::{Friction, LinkInertia, RobotModel, NUM_BODIES};
-use crate::scalar::{sym_mul, Interval, Scalar, V3};
+use crate::model::{Friction, LinkInertia, NUM_BODIES, RobotModel};
+use crate::scalar::{Interval, Scalar, V3, sym_mul};
 use ssm_shm_types::DOF;
 
 /// Rigid-body joint torques (no friction) for the motion `m` and body
@@ -60,7 +60,15 @@ pub fn inverse_dynamics(
     qd: &[f64; DOF],
     qdd: &[f64; DOF],
 ) -> [f64; DOF] {
-    inverse_dynamics_with(model, ws, q, qd, qdd, &model.nominal_bodies(), &model.friction)
+    inverse_dynamics_with(
+        model,
+        ws,
+        q,
+        qd,
+        qdd,
+        &model.nominal_bodies(),
+        &model.friction,
+    )
 }
 
 /// Inverse dynamics for an explicit parameter set (bodies: links, then the

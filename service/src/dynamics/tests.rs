@@ -2,26 +2,12 @@
 //! independent formulations.
 
 use super::*;
-use crate::model::{sample_params, LinkInertia, RobotModel, NUM_BODIES};
 use crate::model::barycentric::to_barycentric;
+use crate::model::{LinkInertia, NUM_BODIES, RobotModel, sample_params};
 use crate::scalar::{Interval, V3};
-use rand::{RngExt, SeedableRng};
+use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use ssm_shm_types::DOF;
-
-fn random_state(model: &RobotModel, rng: &mut ChaCha8Rng) -> ([f64; DOF], [f64; DOF], [f64; DOF]) {
-    let l = &model.limits;
-    let q = core::array::from_fn(|i| rng.random_range(l.q_min[i]..l.q_max[i]));
-    let qd = core::array::from_fn(|i| {
-        if rng.random_bool(0.1) {
-            0.0
-        } else {
-            rng.random_range(-l.qd_max[i]..l.qd_max[i])
-        }
-    });
-    let qdd = core::array::from_fn(|i| rng.random_range(-l.qdd_max[i]..l.qdd_max[i]));
-    (q, qd, qdd)
-}
 
 fn rel_err(a: &[f64; DOF], b: &[f64; DOF]) -> f64 {
     let scale = b.iter().map(|x| x.abs()).fold(1.0, f64::max);
@@ -35,7 +21,7 @@ fn newton_euler_agrees_with_lagrange_to_1e9_relative() {
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     let mut worst: f64 = 0.0;
     for _ in 0..200 {
-        let (q, qd, qdd) = random_state(&model, &mut rng);
+        let (q, qd, qdd) = tightness::random_state(&model, &mut rng);
         // A parameter set with a payload, so the flange body is exercised.
         let p = sample_params(&model, &mut rng, 0.3, 1.0);
         let sut = inverse_dynamics_with(&model, &mut ws, &q, &qd, &qdd, &p.bodies, &p.friction);
@@ -82,13 +68,25 @@ fn gravity_torques_at_zero_pose_match_a_hand_calculation() {
     let mut ws = DynamicsWorkspace::new();
     let zero = [0.0; DOF];
     let mut bodies = model.nominal_bodies();
-    let fr = [crate::model::Friction { viscous: 0.0, coulomb: 0.0 }; DOF];
+    let fr = [crate::model::Friction {
+        viscous: 0.0,
+        coulomb: 0.0,
+    }; DOF];
     bodies[DOF] = LinkInertia::zero();
     let sut = inverse_dynamics_with(&model, &mut ws, &zero, &zero, &zero, &bodies, &fr);
     let g = 9.81;
     let m = |j: usize| model.links[j - 1].mass;
     let cx = |j: usize| model.links[j - 1].com.0[0];
-    let x = [0.0, 0.0, cx(2), cx(3), 0.0825 + cx(4), cx(5), cx(6), 0.088 + cx(7)];
+    let x = [
+        0.0,
+        0.0,
+        cx(2),
+        cx(3),
+        0.0825 + cx(4),
+        cx(5),
+        cx(6),
+        0.088 + cx(7),
+    ];
     let tau2: f64 = -g * (2..=7).map(|j| m(j) * x[j]).sum::<f64>();
     let tau4: f64 = g * (4..=7).map(|j| m(j) * (x[j] - 0.0825)).sum::<f64>();
     assert!(sut[0].abs() < 1e-12, "joint 1 axis is vertical: {}", sut[0]);
@@ -103,9 +101,12 @@ fn regressor_times_parameters_equals_newton_euler() {
     let model = RobotModel::panda().unwrap();
     let mut ws = DynamicsWorkspace::new();
     let mut rng = ChaCha8Rng::seed_from_u64(2);
-    let no_friction = [crate::model::Friction { viscous: 0.0, coulomb: 0.0 }; DOF];
+    let no_friction = [crate::model::Friction {
+        viscous: 0.0,
+        coulomb: 0.0,
+    }; DOF];
     for _ in 0..200 {
-        let (q, qd, qdd) = random_state(&model, &mut rng);
+        let (q, qd, qdd) = tightness::random_state(&model, &mut rng);
         let p = sample_params(&model, &mut rng, 0.3, 1.0);
         let reference =
             inverse_dynamics_with(&model, &mut ws, &q, &qd, &qdd, &p.bodies, &no_friction);
@@ -113,7 +114,11 @@ fn regressor_times_parameters_equals_newton_euler() {
         let pis: [[f64; 10]; NUM_BODIES] = core::array::from_fn(|j| to_barycentric(&p.bodies[j]));
         let sut: [f64; DOF] = core::array::from_fn(|i| {
             (0..NUM_BODIES)
-                .map(|j| (0..10).map(|k| ws.regressor.y[i][j][k] * pis[j][k]).sum::<f64>())
+                .map(|j| {
+                    (0..10)
+                        .map(|k| ws.regressor.y[i][j][k] * pis[j][k])
+                        .sum::<f64>()
+                })
                 .sum()
         });
         assert!(rel_err(&sut, &reference) < 1e-12);
@@ -125,8 +130,10 @@ fn interval_rnea_with_degenerate_box_equals_nominal() {
     // With zero uncertainty and no payload the published IA-RNEA collapses
     // to (a few ulps around) the nominal torque.
     let text = include_str!("../../../config/panda.toml")
-        .replace("mass = 0.05\ncom = 0.025\ninertia = 0.05\nviscous = 0.10\ncoulomb = 0.10",
-                 "mass = 0.0\ncom = 0.0\ninertia = 0.0\nviscous = 0.0\ncoulomb = 0.0")
+        .replace(
+            "mass = 0.05\ncom = 0.025\ninertia = 0.05\nviscous = 0.10\ncoulomb = 0.10",
+            "mass = 0.0\ncom = 0.0\ninertia = 0.0\nviscous = 0.0\ncoulomb = 0.0",
+        )
         .replace("mass_max = 1.0", "mass_max = 0.0");
     let model = RobotModel::from_toml_str(&text).unwrap();
     let mut ws = DynamicsWorkspace::new();
@@ -136,10 +143,24 @@ fn interval_rnea_with_degenerate_box_equals_nominal() {
     let tau = inverse_dynamics(&model, &mut ws, &q, &qd, &qdd);
     let naive = interval_rnea(&model, &mut ws, &q, &qd, &qdd);
     let tight = robust_torque_bounds(&model, &mut ws, &q, &qd, &qdd);
+    let bary = bary_box_bounds(&model, &mut ws, &q, &qd, &qdd);
     for i in 0..DOF {
-        assert!(naive[i].contains(tau[i]) && tight[i].contains(tau[i]));
-        assert!(naive[i].width() < 1e-11 * (1.0 + tau[i].abs()), "{:?}", naive[i]);
-        assert!(tight[i].width() < 1e-9 * (1.0 + tau[i].abs()), "{:?}", tight[i]);
+        assert!(naive[i].contains(tau[i]) && tight[i].contains(tau[i]) && bary[i].contains(tau[i]));
+        assert!(
+            bary[i].width() < 1e-9 * (1.0 + tau[i].abs()),
+            "{:?}",
+            bary[i]
+        );
+        assert!(
+            naive[i].width() < 1e-11 * (1.0 + tau[i].abs()),
+            "{:?}",
+            naive[i]
+        );
+        assert!(
+            tight[i].width() < 1e-9 * (1.0 + tau[i].abs()),
+            "{:?}",
+            tight[i]
+        );
     }
 }
 
@@ -155,48 +176,71 @@ fn coulomb_band_at_rest_is_symmetric() {
 }
 
 /// Soundness: 10,000 random states, each with parameter sets sampled in
-/// the box (vertices with high probability), payload in [0, max]: every
-/// sampled torque lies in both enclosures.
+/// the box (vertices with high probability), payload in [0, max], plus
+/// the extremal parameter sets of one joint: every such torque lies in
+/// all three enclosures.
 #[test]
-fn every_sampled_torque_lies_inside_both_enclosures() {
+fn every_sampled_torque_lies_inside_every_enclosure() {
     let model = RobotModel::panda().unwrap();
     let mut ws = DynamicsWorkspace::new();
     let mut rng = ChaCha8Rng::seed_from_u64(3);
     let pmax = model.payload.mass_max;
     for n in 0..10_000 {
-        let (q, qd, qdd) = random_state(&model, &mut rng);
-        let naive = interval_rnea(&model, &mut ws, &q, &qd, &qdd);
-        let tight = robust_torque_bounds(&model, &mut ws, &q, &qd, &qdd);
-        for _ in 0..3 {
-            let vertex_prob = if n % 2 == 0 { 1.0 } else { 0.5 };
-            let p = sample_params(&model, &mut rng, vertex_prob, pmax);
-            let tau = inverse_dynamics_with(&model, &mut ws, &q, &qd, &qdd, &p.bodies, &p.friction);
-            for i in 0..DOF {
-                assert!(naive[i].contains(tau[i]), "IA-RNEA misses joint {i} at state {n}: {} not in {:?}", tau[i], naive[i]);
-                assert!(tight[i].contains(tau[i]), "regressor misses joint {i} at state {n}: {} not in {:?}", tau[i], tight[i]);
+        let (q, qd, qdd) = tightness::random_state(&model, &mut rng);
+        let encl = [
+            ("IA-RNEA", interval_rnea(&model, &mut ws, &q, &qd, &qdd)),
+            (
+                "barycentric box",
+                bary_box_bounds(&model, &mut ws, &q, &qd, &qdd),
+            ),
+            (
+                "robust",
+                robust_torque_bounds(&model, &mut ws, &q, &qd, &qdd),
+            ),
+        ];
+        let joint = n % DOF;
+        let mut params = vec![
+            extremal_params(&model, &ws, &qd, joint, 1.0),
+            extremal_params(&model, &ws, &qd, joint, -1.0),
+        ];
+        let vertex_prob = if n % 2 == 0 { 1.0 } else { 0.5 };
+        params.push(sample_params(&model, &mut rng, vertex_prob, pmax));
+        for p in &params {
+            let tau = sample_torque(&model, &mut ws, p, &q, &qd, &qdd);
+            for (name, e) in &encl {
+                for i in 0..DOF {
+                    assert!(
+                        e[i].contains(tau[i]),
+                        "{name} misses joint {i} at state {n}: {} not in {:?}",
+                        tau[i],
+                        e[i]
+                    );
+                }
             }
         }
     }
 }
 
-/// The exact-over-box bound is never wider than the naive interval RNEA
-/// by more than rounding, over many states (it is the tight one).
+/// Over many states the service's enclosure is the tightest of the three,
+/// joint by joint, and within 20 % of the inner estimate on average.
 #[test]
-fn regressor_enclosure_is_tighter_than_the_interval_rnea() {
+fn service_enclosure_is_the_tightest() {
     let model = RobotModel::panda().unwrap();
-    let mut ws = DynamicsWorkspace::new();
-    let mut rng = ChaCha8Rng::seed_from_u64(4);
-    let (mut sum_naive, mut sum_tight) = (0.0, 0.0);
-    for _ in 0..1000 {
-        let (q, qd, qdd) = random_state(&model, &mut rng);
-        let naive = interval_rnea(&model, &mut ws, &q, &qd, &qdd);
-        let tight = robust_torque_bounds(&model, &mut ws, &q, &qd, &qdd);
-        for i in 0..DOF {
-            sum_naive += naive[i].width();
-            sum_tight += tight[i].width();
-        }
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let sut = tightness::tightness_report(&model, &mut rng, 200, 32);
+    assert_eq!(sut.misses, 0);
+    for i in 0..DOF {
+        let (a, b, c) = (&sut.interval_rnea[i], &sut.bary_box[i], &sut.robust[i]);
+        assert!(
+            c.min >= 1.0 && b.min >= 1.0 && a.min >= 1.0,
+            "joint {i}: below the inner estimate"
+        );
+        assert!(
+            c.mean <= b.mean && c.mean <= a.mean,
+            "joint {i}: {c:?} {b:?} {a:?}"
+        );
+        assert!(c.mean < 1.2, "joint {i}: {c:?}");
     }
-    assert!(sum_tight < sum_naive, "tight {sum_tight} naive {sum_naive}");
 }
 
 #[test]

@@ -1,7 +1,7 @@
 //! Forward kinematics, modified Denavit–Hartenberg (Craig).
 
-use crate::model::{DhFrame, RobotModel, NUM_FRAMES};
-use crate::scalar::{Real, M3, V3};
+use crate::model::{DhFrame, NUM_FRAMES, RobotModel};
+use crate::scalar::{M3, Real, V3};
 use ssm_shm_types::DOF;
 
 /// World poses of the base (index 0), the joint frames (1..=DOF) and the

@@ -9,6 +9,6 @@ mod forward;
 mod ssl;
 mod velocity;
 
-pub use forward::{forward_kinematics, local_transform, Frames};
-pub use ssl::{ssl_end_points, ssl_extreme_points, ssl_states, SslState};
-pub use velocity::{frame_velocities, point_velocity, Twists};
+pub use forward::{Frames, forward_kinematics, local_transform};
+pub use ssl::{SslState, ssl_end_points, ssl_extreme_points, ssl_states};
+pub use velocity::{Twists, frame_velocities, point_velocity};

@@ -7,7 +7,7 @@
 //! `u̇ = (1 − u uᵀ)(ḃ − ȧ)/|b − a|`.
 
 use super::forward::Frames;
-use super::velocity::{point_velocity, Twists};
+use super::velocity::{Twists, point_velocity};
 use crate::model::RobotModel;
 use crate::scalar::{Real, V3};
 use ssm_shm_types::NUM_SSL;
@@ -46,7 +46,10 @@ impl Default for SslState {
 }
 
 /// Segment ends of every capsule.
-pub fn ssl_end_points<T: Real>(model: &RobotModel, frames: &Frames<T>) -> [(V3<T>, V3<T>); NUM_SSL] {
+pub fn ssl_end_points<T: Real>(
+    model: &RobotModel,
+    frames: &Frames<T>,
+) -> [(V3<T>, V3<T>); NUM_SSL] {
     core::array::from_fn(|k| {
         let s = &model.ssl[k];
         (
@@ -61,7 +64,10 @@ pub fn ssl_end_points<T: Real>(model: &RobotModel, frames: &Frames<T>) -> [(V3<T
 ///
 /// Degenerate capsules (ends closer than 1 µm) have both extreme points
 /// at their centre: their sphere is then handled by the radius alone.
-pub fn ssl_extreme_points<T: Real>(model: &RobotModel, frames: &Frames<T>) -> [(V3<T>, V3<T>); NUM_SSL] {
+pub fn ssl_extreme_points<T: Real>(
+    model: &RobotModel,
+    frames: &Frames<T>,
+) -> [(V3<T>, V3<T>); NUM_SSL] {
     let ends = ssl_end_points(model, frames);
     core::array::from_fn(|k| {
         let (a, b) = ends[k];
@@ -77,7 +83,12 @@ pub fn ssl_extreme_points<T: Real>(model: &RobotModel, frames: &Frames<T>) -> [(
 
 /// Full kinematic state of every capsule for the poses `frames` and the
 /// frame velocities `tw`.
-pub fn ssl_states(model: &RobotModel, frames: &Frames<f64>, tw: &Twists, out: &mut [SslState; NUM_SSL]) {
+pub fn ssl_states(
+    model: &RobotModel,
+    frames: &Frames<f64>,
+    tw: &Twists,
+    out: &mut [SslState; NUM_SSL],
+) {
     for (k, s) in model.ssl.iter().enumerate() {
         let a = frames.point(s.a.frame, &s.a.point);
         let b = frames.point(s.b.frame, &s.b.point);
@@ -134,9 +145,9 @@ mod tests {
         let ext = ssl_extreme_points(&model, &fd);
         for k in 0..NUM_SSL {
             for c in 0..3 {
-                assert!((ext[k].0 .0[c].re - sut[k].a_ext.0[c]).abs() < 1e-12);
-                assert!((ext[k].0 .0[c].eps - sut[k].a_ext_vel.0[c]).abs() < 1e-12);
-                assert!((ext[k].1 .0[c].eps - sut[k].b_ext_vel.0[c]).abs() < 1e-12);
+                assert!((ext[k].0.0[c].re - sut[k].a_ext.0[c]).abs() < 1e-12);
+                assert!((ext[k].0.0[c].eps - sut[k].a_ext_vel.0[c]).abs() < 1e-12);
+                assert!((ext[k].1.0[c].eps - sut[k].b_ext_vel.0[c]).abs() < 1e-12);
             }
             // The extreme points lie r beyond the ends.
             let da = sut[k].a_ext.sub(&sut[k].a).norm();

@@ -3,6 +3,7 @@
 //! dynamics.
 
 pub mod barycentric;
+mod box_tables;
 mod error;
 pub mod raw;
 mod robot_model;
@@ -10,9 +11,10 @@ mod sampling;
 mod validate;
 
 pub use barycentric::{BaryBox, NUM_BARY};
-pub use sampling::{sample_params, ParamSample};
+pub use box_tables::BoxTables;
 pub use error::{ModelError, Problem};
 pub use robot_model::{
-    DhFrame, FramePoint, Friction, JointLimits, LinkInertia, ParamBox, PayloadBound, RobotModel,
-    SslSpec, NUM_BODIES, NUM_FRAMES,
+    DhFrame, FramePoint, Friction, JointLimits, LinkInertia, NUM_BODIES, NUM_FRAMES, ParamBox,
+    PayloadBound, RobotModel, SslSpec,
 };
+pub use sampling::{ParamSample, sample_params};

@@ -1,6 +1,7 @@
 //! The validated, immutable robot model.
 
 use super::barycentric::BaryBox;
+use super::box_tables::BoxTables;
 use crate::scalar::{Interval, Scalar, Sym3, V3};
 use ssm_shm_types::{DOF, NUM_SSL};
 
@@ -181,6 +182,8 @@ pub struct RobotModel {
     /// The uncertainty box (links and payload) mapped onto barycentric
     /// parameters; derived from `uncertainty` and `payload`.
     pub bary: BaryBox,
+    /// The same box as midpoints and radii per body; derived.
+    pub tables: BoxTables,
 }
 
 impl RobotModel {
@@ -201,6 +204,7 @@ impl RobotModel {
         let mut m = self.clone();
         m.payload.mass_max = mass_max;
         m.bary = BaryBox::new(&m.box_bodies());
+        m.tables = BoxTables::new(&m.box_bodies());
         Ok(m)
     }
 

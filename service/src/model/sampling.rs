@@ -1,7 +1,7 @@
 //! Drawing parameter sets from the uncertainty box (for soundness tests,
 //! tightness reports and the robustness experiment).
 
-use super::robot_model::{Friction, LinkInertia, RobotModel, NUM_BODIES};
+use super::robot_model::{Friction, LinkInertia, NUM_BODIES, RobotModel};
 use crate::scalar::{Interval, V3};
 use rand::{Rng, RngExt};
 use ssm_shm_types::DOF;
@@ -14,15 +14,14 @@ pub struct ParamSample {
     pub bodies: [LinkInertia<f64>; NUM_BODIES],
     /// Friction per joint.
     pub friction: [Friction<f64>; DOF],
+    /// At rest (`q̇ = 0`) the Coulomb force may take any value in
+    /// `[−β_c, β_c]`: this is the fraction in `[−1, 1]` it takes.
+    pub stiction: [f64; DOF],
 }
 
 fn pick<R: Rng + ?Sized>(rng: &mut R, x: &Interval, vertex_prob: f64) -> f64 {
     if rng.random_bool(vertex_prob) {
-        if rng.random_bool(0.5) {
-            x.lo
-        } else {
-            x.hi
-        }
+        if rng.random_bool(0.5) { x.lo } else { x.hi }
     } else if x.lo < x.hi {
         rng.random_range(x.lo..=x.hi)
     } else {
@@ -43,7 +42,9 @@ pub fn sample_params<R: Rng + ?Sized>(
     for (j, b) in model.uncertainty.links.iter().enumerate() {
         bodies[j] = LinkInertia {
             mass: pick(rng, &b.mass, vertex_prob),
-            com: V3(core::array::from_fn(|k| pick(rng, &b.com.0[k], vertex_prob))),
+            com: V3(core::array::from_fn(|k| {
+                pick(rng, &b.com.0[k], vertex_prob)
+            })),
             inertia: core::array::from_fn(|k| pick(rng, &b.inertia[k], vertex_prob)),
         };
     }
@@ -51,7 +52,9 @@ pub fn sample_params<R: Rng + ?Sized>(
     pb.mass.hi = payload_max;
     bodies[DOF] = LinkInertia {
         mass: pick(rng, &pb.mass, vertex_prob),
-        com: V3(core::array::from_fn(|k| pick(rng, &pb.com.0[k], vertex_prob))),
+        com: V3(core::array::from_fn(|k| {
+            pick(rng, &pb.com.0[k], vertex_prob)
+        })),
         inertia: [0.0; 6],
     };
     let friction = core::array::from_fn(|i| {
@@ -61,5 +64,16 @@ pub fn sample_params<R: Rng + ?Sized>(
             coulomb: pick(rng, &f.coulomb, vertex_prob),
         }
     });
-    ParamSample { bodies, friction }
+    let stiction = core::array::from_fn(|_| {
+        if rng.random_bool(vertex_prob) {
+            if rng.random_bool(0.5) { 1.0 } else { -1.0 }
+        } else {
+            rng.random_range(-1.0..=1.0)
+        }
+    });
+    ParamSample {
+        bodies,
+        friction,
+        stiction,
+    }
 }

@@ -1,11 +1,12 @@
 //! Second loading stage: raw file → validated [`RobotModel`].
 
 use super::barycentric::BaryBox;
+use super::box_tables::BoxTables;
 use super::error::{ModelError, Problem};
 use super::raw::{RawDh, RawFramePoint, RawModel, RawRelative};
 use super::robot_model::{
-    DhFrame, FramePoint, Friction, JointLimits, LinkInertia, ParamBox, PayloadBound, RobotModel,
-    SslSpec, NUM_FRAMES,
+    DhFrame, FramePoint, Friction, JointLimits, LinkInertia, NUM_FRAMES, ParamBox, PayloadBound,
+    RobotModel, SslSpec,
 };
 use crate::scalar::{Interval, V3};
 use ssm_shm_types::{DOF, NUM_SSL};
@@ -115,8 +116,7 @@ fn rel_box(x: f64, rel: f64) -> Interval {
 impl RobotModel {
     /// Parse and validate a model from TOML text.
     pub fn from_toml_str(text: &str) -> Result<Self> {
-        let raw: RawModel =
-            toml::from_str(text).map_err(|e| ModelError::Format(e.to_string()))?;
+        let raw: RawModel = toml::from_str(text).map_err(|e| ModelError::Format(e.to_string()))?;
         Self::from_raw(&raw)
     }
 
@@ -183,7 +183,10 @@ impl RobotModel {
             }
             let i = o.link - 1;
             if seen[i] {
-                return Err(ModelError::invalid(format!("{field}.link"), Problem::Duplicate));
+                return Err(ModelError::invalid(
+                    format!("{field}.link"),
+                    Problem::Duplicate,
+                ));
             }
             seen[i] = true;
             let RawRelative {
@@ -245,8 +248,7 @@ impl RobotModel {
             limits.qdd_max[i] = positive(&format!("{f}.limits.qdd_max"), l.qdd_max)?;
             limits.jerk_max[i] = positive(&format!("{f}.limits.jerk_max"), l.jerk_max)?;
             limits.tau_max[i] = positive(&format!("{f}.limits.tau_max"), l.tau_max)?;
-            limits.tau_rate_max[i] =
-                positive(&format!("{f}.limits.tau_rate_max"), l.tau_rate_max)?;
+            limits.tau_rate_max[i] = positive(&format!("{f}.limits.tau_rate_max"), l.tau_rate_max)?;
 
             let fr = Friction {
                 viscous: non_negative(&format!("{f}.friction.viscous"), j.friction.viscous)?,
@@ -341,8 +343,155 @@ impl RobotModel {
             },
             ssl,
             bary: BaryBox::new(&[LinkInertia::zero(); crate::model::NUM_BODIES]),
+            tables: BoxTables::new(&[LinkInertia::zero(); crate::model::NUM_BODIES]),
         };
         model.bary = BaryBox::new(&model.box_bodies());
+        model.tables = BoxTables::new(&model.box_bodies());
         Ok(model)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PANDA: &str = include_str!("../../../config/panda.toml");
+
+    fn load_with(from: &str, to: &str) -> Result<RobotModel> {
+        assert!(
+            PANDA.contains(from),
+            "test edit `{from}` not found in panda.toml"
+        );
+        RobotModel::from_toml_str(&PANDA.replacen(from, to, 1))
+    }
+
+    fn field_of(e: &ModelError) -> String {
+        match e {
+            ModelError::Invalid { field, .. } => field.clone(),
+            other => panic!("expected a field error, got {other}"),
+        }
+    }
+
+    #[test]
+    fn shipped_panda_model_loads_with_the_published_numbers() {
+        let sut = RobotModel::panda().unwrap();
+        assert_eq!(sut.links[4].mass, 3.587895);
+        assert_eq!(
+            sut.limits.tau_max,
+            [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
+        );
+        assert_eq!(sut.dh[DOF].d, 0.107);
+        assert_eq!(sut.payload.mass_max, 1.0);
+        // ±5 % mass box.
+        let m = sut.uncertainty.links[0].mass;
+        assert!((m.lo - 4.970684 * 0.95).abs() < 1e-12 && (m.hi - 4.970684 * 1.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn negative_mass_names_the_field() {
+        let e = load_with("mass = 0.646926", "mass = -0.646926").unwrap_err();
+        assert_eq!(field_of(&e), "joints[1].link.mass");
+        assert!(e.to_string().contains("strictly positive"), "{e}");
+    }
+
+    #[test]
+    fn nan_is_rejected_with_its_field() {
+        let e = load_with("d = 0.316", "d = nan").unwrap_err();
+        assert_eq!(field_of(&e), "joints[2].dh.d");
+        assert!(e.to_string().contains("NaN"));
+    }
+
+    #[test]
+    fn bounds_out_of_order_are_rejected() {
+        let e = load_with(
+            "q_min = -3.0718, q_max = -0.0698",
+            "q_min = -0.0698, q_max = -3.0718",
+        )
+        .unwrap_err();
+        assert_eq!(field_of(&e), "joints[3].limits.q_min");
+        assert!(e.to_string().contains("out of order"));
+        let e = load_with(
+            "com_min = [-0.05, -0.05, 0.0]",
+            "com_min = [-0.05, 0.06, 0.0]",
+        )
+        .unwrap_err();
+        assert_eq!(field_of(&e), "payload.com_min[1]");
+    }
+
+    #[test]
+    fn inertia_not_positive_definite_is_rejected() {
+        let e = load_with("inertia = [0.71466,", "inertia = [-0.71466,").unwrap_err();
+        assert_eq!(field_of(&e), "joints[0].link.inertia");
+        assert!(e.to_string().contains("positive definite"));
+    }
+
+    #[test]
+    fn inertia_violating_the_triangle_inequality_is_rejected() {
+        // Positive definite, but Ixx > Iyy + Izz.
+        let e = load_with(
+            "inertia = [0.0024805, 0.0015241, -0.00010376, 0.010568, 9.3569e-05, 0.011795]",
+            "inertia = [0.05, 0.0, 0.0, 0.010568, 0.0, 0.011795]",
+        )
+        .unwrap_err();
+        assert_eq!(field_of(&e), "joints[5].link.inertia");
+        assert!(e.to_string().contains("triangle"), "{e}");
+    }
+
+    #[test]
+    fn wrong_number_of_joints_is_rejected() {
+        let start = PANDA.find("[[joints]]\nname = \"panda_joint7\"").unwrap();
+        let end = PANDA.find("[flange]").unwrap();
+        let text = format!("{}{}", &PANDA[..start], &PANDA[end..]);
+        let e = RobotModel::from_toml_str(&text).unwrap_err();
+        assert_eq!(field_of(&e), "joints");
+        assert!(e.to_string().contains("has 6 entries, expected 7"), "{e}");
+    }
+
+    #[test]
+    fn unknown_field_is_a_format_error_naming_it() {
+        let e = load_with("[payload]\n", "[payload]\ncolour = \"red\"\n").unwrap_err();
+        assert!(matches!(e, ModelError::Format(_)));
+        assert!(e.to_string().contains("colour"), "{e}");
+    }
+
+    #[test]
+    fn relative_uncertainty_of_one_or_more_is_rejected() {
+        let e = load_with("mass = 0.05\ncom", "mass = 1.0\ncom").unwrap_err();
+        assert_eq!(field_of(&e), "uncertainty.mass");
+    }
+
+    #[test]
+    fn per_link_override_replaces_the_default() {
+        let sut = load_with(
+            "viscous = 0.10\ncoulomb = 0.10\n",
+            "viscous = 0.10\ncoulomb = 0.10\n[[uncertainty.link]]\nlink = 5\nmass = 0.2\n",
+        )
+        .unwrap();
+        let m = sut.uncertainty.links[4].mass;
+        assert!((m.hi / 3.587895 - 1.2).abs() < 1e-12);
+        let m0 = sut.uncertainty.links[3].mass;
+        assert!((m0.hi / 3.587895 - 1.05).abs() < 1e-12);
+        let e = load_with(
+            "viscous = 0.10\ncoulomb = 0.10\n",
+            "viscous = 0.10\ncoulomb = 0.10\n[[uncertainty.link]]\nlink = 9\nmass = 0.2\n",
+        )
+        .unwrap_err();
+        assert_eq!(field_of(&e), "uncertainty.link[0].link");
+    }
+
+    #[test]
+    fn capsule_frame_out_of_range_is_rejected() {
+        let e = load_with("b = { frame = 8, point", "b = { frame = 9, point").unwrap_err();
+        assert_eq!(field_of(&e), "ssl[3].b.frame");
+    }
+
+    #[test]
+    fn payload_override_rejects_negative_and_nan() {
+        let m = RobotModel::panda().unwrap();
+        assert!(m.with_payload_max(-1.0).is_err());
+        assert!(m.with_payload_max(f64::NAN).is_err());
+        let sut = m.with_payload_max(1.5).unwrap();
+        assert!(sut.bary.intervals[DOF][0].contains(1.5));
+        assert!(!m.bary.intervals[DOF][0].contains(1.5));
     }
 }

@@ -108,7 +108,8 @@ mod tests {
             let (s, _) = d.sin_cos();
             s * d * d + d.sqrt().div(d + 1.0)
         };
-        let exact = x.cos() * x * x + 2.0 * x * x.sin()
+        let exact = x.cos() * x * x
+            + 2.0 * x * x.sin()
             + (1.0 / (2.0 * x.sqrt()) * (1.0 + x) - x.sqrt()) / ((1.0 + x) * (1.0 + x));
         assert!((sut.eps - exact).abs() < 1e-14, "{} vs {}", sut.eps, exact);
     }

@@ -122,9 +122,15 @@ impl Interval {
         let a = self.lo * self.lo;
         let b = self.hi * self.hi;
         if self.lo >= 0.0 {
-            Interval { lo: down(a), hi: up(b) }
+            Interval {
+                lo: down(a),
+                hi: up(b),
+            }
         } else if self.hi <= 0.0 {
-            Interval { lo: down(b), hi: up(a) }
+            Interval {
+                lo: down(b),
+                hi: up(a),
+            }
         } else {
             Interval {
                 lo: 0.0,
@@ -332,7 +338,10 @@ mod tests {
 
     #[test]
     fn nan_poisons_instead_of_narrowing() {
-        let sut = Interval { lo: f64::NAN, hi: 1.0 } * Interval::point(2.0);
+        let sut = Interval {
+            lo: f64::NAN,
+            hi: 1.0,
+        } * Interval::point(2.0);
         assert!(!sut.is_valid());
         assert!(!(Interval::point(1.0) * f64::NAN).is_valid());
     }

@@ -11,4 +11,4 @@ mod vec3;
 pub use dual::Dual;
 pub use interval::Interval;
 pub use traits::{Real, Scalar};
-pub use vec3::{sym_mul, Sym3, M3, V3};
+pub use vec3::{M3, Sym3, V3, sym_mul};

@@ -1,5 +1,4 @@
-//! The torque enclosure the service uses: exact over the box of
-//! barycentric parameters.
+//! Torque enclosure exact over the box of barycentric parameters.
 //!
 //! With the regressor, `τ_i = Σ_jk Y_ijk π_jk + friction_i` is linear in
 //! the parameters, so over the box `π_jk ∈ [mid ± rad]` its exact range is
@@ -12,17 +11,17 @@
 
 use super::friction::friction_torque_box;
 use super::motion::body_motion;
-use super::regressor::{regressor, Regressor};
+use super::regressor::{Regressor, regressor};
 use super::workspace::DynamicsWorkspace;
-use crate::model::{RobotModel, NUM_BARY, NUM_BODIES};
+use crate::model::{NUM_BARY, NUM_BODIES, RobotModel};
 use crate::scalar::Interval;
 use ssm_shm_types::DOF;
 
 /// Relative widening of the enclosure for floating-point rounding.
 pub const ROUNDING_PAD: f64 = 1e-12;
 
-/// Enclosure from an already computed regressor.
-pub fn torque_bounds_from_regressor(
+/// Enclosure over the barycentric box from an already computed regressor.
+pub fn bary_box_bounds_from_regressor(
     model: &RobotModel,
     y: &Regressor,
     qd: &[f64; DOF],
@@ -47,10 +46,11 @@ pub fn torque_bounds_from_regressor(
     })
 }
 
-/// Robust torque enclosure at `(q, q̇, q̈)` over the model's parameter box
-/// and payload bound: every torque any parameter set of the box can need
-/// lies inside.
-pub fn robust_torque_bounds(
+/// Torque enclosure at `(q, q̇, q̈)` over the barycentric box of the
+/// model's parameter box and payload bound. Sound, exact over that box;
+/// wider than [`robust_torque_bounds`](super::robust_torque_bounds) because
+/// the box on `π` forgets that `m`, `m c` and `I_o` share `m` and `c`.
+pub fn bary_box_bounds(
     model: &RobotModel,
     ws: &mut DynamicsWorkspace,
     q: &[f64; DOF],
@@ -59,5 +59,5 @@ pub fn robust_torque_bounds(
 ) -> [Interval; DOF] {
     body_motion(model, q, qd, qdd, &mut ws.motion);
     regressor(&ws.motion, &mut ws.regressor);
-    torque_bounds_from_regressor(model, &ws.regressor, qd)
+    bary_box_bounds_from_regressor(model, &ws.regressor, qd)
 }

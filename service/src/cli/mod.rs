@@ -1,0 +1,17 @@
+//! Subcommands of the `ssm` binary (I/O around the library).
+
+pub mod dynamics;
+pub mod tightness;
+
+use anyhow::Context;
+use ssm_service::RobotModel;
+use std::path::Path;
+
+/// Load the model file and apply a payload override.
+pub fn load_model(path: &Path, payload_max: Option<f64>) -> anyhow::Result<RobotModel> {
+    let model = RobotModel::load(path).with_context(|| format!("loading {}", path.display()))?;
+    match payload_max {
+        Some(kg) => model.with_payload_max(kg).context("--payload-max"),
+        None => Ok(model),
+    }
+}
