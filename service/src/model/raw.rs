@@ -17,6 +17,8 @@ pub struct RawModel {
     pub name: String,
     /// Gravity vector in the base frame, m/s².
     pub gravity: [f64; 3],
+    /// The point the links' `inertia` tensors are taken about.
+    pub inertia_reference: InertiaReference,
     /// One entry per joint, base to tip.
     pub joints: Vec<RawJoint>,
     /// The flange frame, fixed to the last link.
@@ -27,6 +29,17 @@ pub struct RawModel {
     pub payload: RawPayload,
     /// Robot capsules (sphere-swept lines).
     pub ssl: Vec<RawSsl>,
+}
+
+/// The point an inertia tensor is taken about (axes: the link frame's).
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum InertiaReference {
+    /// About the link's centre of mass.
+    Com,
+    /// About the link frame's origin; converted to the centre of mass on
+    /// loading by the parallel-axis theorem.
+    Origin,
 }
 
 /// Modified DH row.

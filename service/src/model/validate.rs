@@ -3,7 +3,7 @@
 use super::barycentric::BaryBox;
 use super::box_tables::BoxTables;
 use super::error::{ModelError, Problem};
-use super::raw::{RawDh, RawFramePoint, RawModel, RawRelative};
+use super::raw::{InertiaReference, RawDh, RawFramePoint, RawModel, RawRelative};
 use super::robot_model::{
     DhFrame, FramePoint, Friction, JointLimits, LinkInertia, NUM_FRAMES, ParamBox, PayloadBound,
     RobotModel, SslSpec,
@@ -107,6 +107,19 @@ fn frame_point(field: &str, p: &RawFramePoint) -> Result<FramePoint> {
         frame: p.frame,
         point: p.point,
     })
+}
+
+/// `I_c = I_o − m (|c|² 1 − c cᵀ)`.
+fn origin_to_com(m: f64, c: &[f64; 3], i: &[f64; 6]) -> [f64; 6] {
+    let [x, y, z] = *c;
+    [
+        i[0] - m * (y * y + z * z),
+        i[1] + m * x * y,
+        i[2] + m * x * z,
+        i[3] - m * (x * x + z * z),
+        i[4] + m * y * z,
+        i[5] - m * (x * x + y * y),
+    ]
 }
 
 fn rel_box(x: f64, rel: f64) -> Interval {
@@ -258,18 +271,22 @@ impl RobotModel {
 
             let mass = positive(&format!("{f}.link.mass"), j.link.mass)?;
             finite_all(&format!("{f}.link.com"), &j.link.com)?;
-            check_inertia(&format!("{f}.link.inertia"), &j.link.inertia)?;
+            let inertia = match raw.inertia_reference {
+                InertiaReference::Com => j.link.inertia,
+                InertiaReference::Origin => origin_to_com(mass, &j.link.com, &j.link.inertia),
+            };
+            check_inertia(&format!("{f}.link.inertia"), &inertia)?;
             links[i] = LinkInertia {
                 mass,
                 com: V3(j.link.com),
-                inertia: j.link.inertia,
+                inertia,
             };
 
             let [r_m, r_c, r_i, r_v, r_c2] = rel[i];
             box_links[i] = LinkInertia {
                 mass: rel_box(mass, r_m),
                 com: V3(core::array::from_fn(|k| rel_box(j.link.com[k], r_c))),
-                inertia: core::array::from_fn(|k| rel_box(j.link.inertia[k], r_i)),
+                inertia: core::array::from_fn(|k| rel_box(inertia[k], r_i)),
             };
             box_friction[i] = Friction {
                 viscous: rel_box(fr.viscous, r_v),
@@ -477,6 +494,42 @@ mod tests {
         )
         .unwrap_err();
         assert_eq!(field_of(&e), "uncertainty.link[0].link");
+    }
+
+    #[test]
+    fn inertia_about_the_origin_is_moved_to_the_centre_of_mass() {
+        // The Gaz et al. tensors moved to the link origins by the parallel-axis
+        // theorem and loaded with `inertia_reference = "origin"` give back
+        // the same model.
+        let gaz = include_str!("../../../config/panda-gaz2019.toml");
+        let reference = RobotModel::from_toml_str(gaz).unwrap();
+        let mut text = gaz.replace(
+            "inertia_reference = \"com\"",
+            "inertia_reference = \"origin\"",
+        );
+        for l in &reference.links {
+            let [x, y, z] = l.com.0;
+            let m = l.mass;
+            let i = l.inertia;
+            let io = [
+                i[0] + m * (y * y + z * z),
+                i[1] - m * x * y,
+                i[2] - m * x * z,
+                i[3] + m * (x * x + z * z),
+                i[4] - m * y * z,
+                i[5] + m * (x * x + y * y),
+            ];
+            let from = format!("inertia = [{}]", i.map(|v| format!("{v:?}")).join(", "));
+            let to = format!("inertia = [{}]", io.map(|v| format!("{v:?}")).join(", "));
+            assert!(text.contains(&from), "{from}");
+            text = text.replacen(&from, &to, 1);
+        }
+        let sut = RobotModel::from_toml_str(&text).unwrap();
+        for (a, b) in sut.links.iter().zip(reference.links.iter()) {
+            for k in 0..6 {
+                assert!((a.inertia[k] - b.inertia[k]).abs() < 1e-12);
+            }
+        }
     }
 
     #[test]
