@@ -2,17 +2,37 @@
 //! human tracker, tools).
 //!
 //! Everything both sides must agree on bit for bit lives here: the sizes of
-//! the fixed arrays, and (as the product grows) the `#[repr(C)]` message
-//! types and the pure functions both sides evaluate identically.
+//! the fixed arrays, the joint-space [`JointPath`] `q(γ)`, the
+//! [`TimingLaw`] `γ(t)`, and the quintic [`StopPlan`] of the method
+//! (METHOD.md §2), all `#[repr(C)]` plain data evaluated without
+//! allocation, so that the controller executes exactly the stop the
+//! service verified.
+//!
+//! Times are seconds of the monotonic clock shared by both processes.
 //!
 //! ```
-//! use ssm_shm_types::{DOF, NUM_SSL};
-//! let q = [0.0_f64; DOF];
-//! assert_eq!(q.len(), 7);
-//! assert_eq!(NUM_SSL, 4);
+//! use ssm_shm_types::{JointPath, StopPlan, TimingLaw, DOF};
+//! let w = [[0.0; DOF], [0.5; DOF]];
+//! let path = JointPath::rest_to_rest(&w).unwrap();
+//! let law = TimingLaw::linear(10.0, 12.0).unwrap();
+//! let now = law.eval(11.0);
+//! let plan = StopPlan::new(11.0, now.gamma, now.gamma_dot, now.gamma_ddot, 0.2);
+//! let end = plan.eval(11.3); // after t* + t_s: at rest
+//! assert_eq!(end.gamma_dot, 0.0);
+//! assert!((path.eval(end.gamma).q[0] - 0.25).abs() < 0.1);
 //! ```
 #![deny(missing_docs)]
 #![no_std]
+
+mod path;
+mod poly;
+mod stop;
+mod timing;
+
+pub use path::{JointPath, MAX_PATH_SEGMENTS, PathError, PathPoint};
+pub use poly::POLY_COEFFS;
+pub use stop::StopPlan;
+pub use timing::{MAX_TIMING_SEGMENTS, TimingLaw, TimingPoint};
 
 /// Number of actuated joints of the monitored arm (the Franka Emika Panda).
 ///

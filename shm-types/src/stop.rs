@@ -1,0 +1,194 @@
+//! The path-consistent stop of the method (METHOD.md §2): from `t*` the
+//! timing law is replaced by the quintic `γ_s` with
+//! `γ_s(t*) = γ*`, `γ̇_s(t*) = γ̇*`, `γ̈_s(t*) = γ̈*` and zero rate,
+//! acceleration and jerk at `t* + t_s`. In closed form, with
+//! `u = (t − t*)/T`, `T = t_s`, `v₀ = γ̇*`, `a₀ = γ̈*`, `b = a₀T + 3v₀`:
+//!
+//! ```text
+//! γ̇_s = (1 − u)³ (v₀ + b u)
+//! γ_s  = γ* + T [v₀ (u − 3u²/2 + u³ − u⁴/4) + b (u²/2 − u³ + 3u⁴/4 − u⁵/5)]
+//! γ̈_s = [b (1 − u)³ − 3 (1 − u)² (v₀ + b u)] / T
+//! γ⃛_s = [6 (1 − u)(v₀ + b u) − 6 b (1 − u)²] / T²
+//! ```
+//!
+//! so `γ_s(t* + T) − γ* = 2v₀T/5 + a₀T²/20`, and the path is never
+//! reversed iff `v₀ ≥ 0` and `4v₀ + a₀T ≥ 0`.
+
+use crate::timing::TimingPoint;
+
+/// A stop plan: the state of the timing law where the stop begins, and
+/// the stop time. Plain data (`#[repr(C)]`).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct StopPlan {
+    /// Start of the stop `t*`, s (monotonic clock).
+    pub t_star: f64,
+    /// `γ(t*)`.
+    pub gamma: f64,
+    /// `γ̇(t*)`, 1/s.
+    pub gamma_dot: f64,
+    /// `γ̈(t*)`, 1/s².
+    pub gamma_ddot: f64,
+    /// Stop time `t_s`, s (> 0).
+    pub t_s: f64,
+}
+
+impl StopPlan {
+    /// A plan.
+    pub const fn new(t_star: f64, gamma: f64, gamma_dot: f64, gamma_ddot: f64, t_s: f64) -> Self {
+        Self {
+            t_star,
+            gamma,
+            gamma_dot,
+            gamma_ddot,
+            t_s,
+        }
+    }
+
+    /// Path distance covered by the stop, `2v₀T/5 + a₀T²/20`.
+    pub fn distance(&self) -> f64 {
+        let t = self.t_s;
+        0.4 * self.gamma_dot * t + self.gamma_ddot * t * t / 20.0
+    }
+
+    /// Whether the stop would run backwards along the path at some time.
+    pub fn reverses(&self) -> bool {
+        self.gamma_dot < 0.0 || 4.0 * self.gamma_dot + self.gamma_ddot * self.t_s < 0.0
+    }
+
+    /// Largest stop time that does not reverse (`∞` unless `a₀ < 0`).
+    pub fn max_no_reversal_time(gamma_dot: f64, gamma_ddot: f64) -> f64 {
+        if gamma_ddot < 0.0 {
+            -4.0 * gamma_dot / gamma_ddot
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// `γ_s` and derivatives at `t`. Before `t*` the plan's start state is
+    /// returned (the caller follows its nominal law there); after
+    /// `t* + t_s` the robot rests at the final `γ`.
+    pub fn eval(&self, t: f64) -> TimingPoint {
+        let (v0, a0, big_t) = (self.gamma_dot, self.gamma_ddot, self.t_s);
+        if !(big_t > 0.0) {
+            return TimingPoint {
+                gamma: self.gamma,
+                ..Default::default()
+            };
+        }
+        let tau = t - self.t_star;
+        if tau.is_nan() || tau <= 0.0 {
+            return TimingPoint {
+                gamma: self.gamma,
+                gamma_dot: v0,
+                gamma_ddot: a0,
+                gamma_dddot: (-12.0 * v0 - 6.0 * a0 * big_t) / (big_t * big_t),
+            };
+        }
+        let u = (tau / big_t).min(1.0);
+        let b = a0 * big_t + 3.0 * v0;
+        let w = 1.0 - u;
+        let (u2, u3) = (u * u, u * u * u);
+        let u4 = u2 * u2;
+        let pos = self.gamma
+            + big_t
+                * (v0 * (u - 1.5 * u2 + u3 - 0.25 * u4)
+                    + b * (0.5 * u2 - u3 + 0.75 * u4 - 0.2 * u4 * u));
+        if tau >= big_t {
+            return TimingPoint {
+                gamma: pos,
+                ..Default::default()
+            };
+        }
+        let lin = v0 + b * u;
+        TimingPoint {
+            gamma: pos,
+            gamma_dot: w * w * w * lin,
+            gamma_ddot: (b * w * w * w - 3.0 * w * w * lin) / big_t,
+            gamma_dddot: (6.0 * w * lin - 6.0 * b * w * w) / (big_t * big_t),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plans() -> [StopPlan; 4] {
+        [
+            StopPlan::new(3.0, 0.4, 0.1, 0.0, 0.2),
+            StopPlan::new(3.0, 0.4, 0.1, 0.3, 0.05),
+            StopPlan::new(3.0, 0.4, 0.1, -0.5, 0.6),
+            StopPlan::new(1.5, 0.9, 0.02, -0.08, 1.0),
+        ]
+    }
+
+    #[test]
+    fn all_six_boundary_conditions_hold() {
+        for p in plans() {
+            let (v0, a0, t) = (p.gamma_dot, p.gamma_ddot, p.t_s);
+            let eps = 1e-9;
+            // Start: value, rate, acceleration (approached from inside).
+            let s = p.eval(p.t_star + eps);
+            assert!((s.gamma - p.gamma).abs() < 1e-8);
+            assert!((s.gamma_dot - v0).abs() < 1e-6);
+            assert!((s.gamma_ddot - a0).abs() < 1e-5 * (1.0 + 1.0 / t));
+            // End: rate, acceleration, jerk vanish (approached from inside).
+            let e = p.eval(p.t_star + t - eps);
+            assert!(e.gamma_dot.abs() < 1e-12);
+            assert!(e.gamma_ddot.abs() < 1e-8);
+            assert!(e.gamma_dddot.abs() < 1e-3);
+            // Distance in closed form.
+            let end = p.eval(p.t_star + t);
+            assert!((end.gamma - p.gamma - p.distance()).abs() < 1e-12);
+            assert!((p.distance() - (0.4 * v0 * t + a0 * t * t / 20.0)).abs() < 1e-15);
+        }
+    }
+
+    #[test]
+    fn derivatives_are_consistent_with_finite_differences() {
+        for p in plans() {
+            let h = 1e-6;
+            for k in 1..10 {
+                let t = p.t_star + p.t_s * k as f64 / 10.0;
+                let (a, b, c) = (p.eval(t - h), p.eval(t), p.eval(t + h));
+                assert!(((c.gamma - a.gamma) / (2.0 * h) - b.gamma_dot).abs() < 1e-6);
+                assert!(((c.gamma_dot - a.gamma_dot) / (2.0 * h) - b.gamma_ddot).abs() < 1e-5);
+                assert!(((c.gamma_ddot - a.gamma_ddot) / (2.0 * h) - b.gamma_dddot).abs() < 1e-2);
+            }
+        }
+    }
+
+    #[test]
+    fn no_reversal_exactly_when_4v0_plus_a0_t_is_non_negative() {
+        for (a0, t) in [
+            (-0.5, 0.6),
+            (-0.5, 0.9),
+            (-2.0, 0.19),
+            (-2.0, 0.21),
+            (1.0, 3.0),
+        ] {
+            let p = StopPlan::new(0.0, 0.5, 0.1, a0, t);
+            let min_rate = (1..1000)
+                .map(|k| p.eval(t * k as f64 / 1000.0).gamma_dot)
+                .fold(f64::INFINITY, f64::min);
+            assert_eq!(
+                p.reverses(),
+                min_rate < -1e-12,
+                "a0 {a0} T {t}: min rate {min_rate}"
+            );
+        }
+        assert!((StopPlan::max_no_reversal_time(0.1, -2.0) - 0.2).abs() < 1e-15);
+    }
+
+    #[test]
+    fn rests_after_the_stop_and_survives_bad_numbers() {
+        let p = plans()[0];
+        let after = p.eval(p.t_star + 10.0);
+        assert_eq!(after.gamma_dot, 0.0);
+        assert!((after.gamma - (p.gamma + p.distance())).abs() < 1e-12);
+        let bad = StopPlan::new(0.0, 0.5, 0.1, 0.0, f64::NAN);
+        assert_eq!(bad.eval(1.0).gamma, 0.5);
+        let _ = StopPlan::new(f64::NAN, 0.5, 0.1, 0.0, 0.1).eval(1.0);
+    }
+}

@@ -1,0 +1,201 @@
+//! The timing law `γ(t)`: a piecewise polynomial of degree ≤ 5 in time on
+//! at most [`MAX_TIMING_SEGMENTS`] segments, twice continuously
+//! differentiable, never decreasing. Before its first break it holds its
+//! start, after its last break its end (both at rest in `γ`).
+
+use crate::path::PathError;
+use crate::poly::{POLY_COEFFS, close, eval3};
+
+/// Maximum number of timing-law segments.
+pub const MAX_TIMING_SEGMENTS: usize = 16;
+
+const TOL: f64 = 1e-9;
+
+/// `γ` and its time derivatives at one instant.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct TimingPoint {
+    /// `γ`.
+    pub gamma: f64,
+    /// `γ̇`, 1/s.
+    pub gamma_dot: f64,
+    /// `γ̈`, 1/s².
+    pub gamma_ddot: f64,
+    /// `d³γ/dt³`, 1/s³.
+    pub gamma_dddot: f64,
+}
+
+/// A timing law, plain data (`#[repr(C)]`, fixed size).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[repr(C)]
+pub struct TimingLaw {
+    /// Segments in use.
+    pub n_segments: u32,
+    /// Padding (zero).
+    pub reserved: u32,
+    /// Segment start times, s (monotonic clock), strictly increasing; the
+    /// last entry in use is the end time.
+    pub breaks: [f64; MAX_TIMING_SEGMENTS + 1],
+    /// `coeffs[k]`: power-form coefficients in `τ = t − breaks[k]` (s).
+    pub coeffs: [[f64; POLY_COEFFS]; MAX_TIMING_SEGMENTS],
+}
+
+impl Default for TimingLaw {
+    fn default() -> Self {
+        Self {
+            n_segments: 0,
+            reserved: 0,
+            breaks: [0.0; MAX_TIMING_SEGMENTS + 1],
+            coeffs: [[0.0; POLY_COEFFS]; MAX_TIMING_SEGMENTS],
+        }
+    }
+}
+
+impl TimingLaw {
+    /// A law from breaks and coefficients, validated.
+    pub fn new(breaks: &[f64], coeffs: &[[f64; POLY_COEFFS]]) -> Result<Self, PathError> {
+        let n = coeffs.len();
+        if n == 0 || n > MAX_TIMING_SEGMENTS || breaks.len() != n + 1 {
+            return Err(PathError::SegmentCount {
+                found: n,
+                max: MAX_TIMING_SEGMENTS,
+            });
+        }
+        let mut l = TimingLaw {
+            n_segments: n as u32,
+            ..Default::default()
+        };
+        l.breaks[..=n].copy_from_slice(breaks);
+        l.coeffs[..n].copy_from_slice(coeffs);
+        l.validate()?;
+        Ok(l)
+    }
+
+    /// `γ` from 0 to 1 at constant rate between `t_start` and `t_end`.
+    pub fn linear(t_start: f64, t_end: f64) -> Result<Self, PathError> {
+        let d = t_end - t_start;
+        Self::new(&[t_start, t_end], &[[0.0, 1.0 / d, 0.0, 0.0, 0.0, 0.0]])
+    }
+
+    /// Check a law (e.g. one received over shared memory): finite, breaks
+    /// increasing, C² at interior breaks, `γ̇ ≥ 0` at the breaks and at
+    /// 8 points inside each segment.
+    pub fn validate(&self) -> Result<(), PathError> {
+        let n = self.n_segments as usize;
+        if n == 0 || n > MAX_TIMING_SEGMENTS {
+            return Err(PathError::SegmentCount {
+                found: n,
+                max: MAX_TIMING_SEGMENTS,
+            });
+        }
+        let b = &self.breaks[..=n];
+        if b.iter().any(|x| !x.is_finite())
+            || self.coeffs[..n].iter().flatten().any(|x| !x.is_finite())
+        {
+            return Err(PathError::NotFinite);
+        }
+        if b.windows(2).any(|w| w[1] <= w[0]) {
+            return Err(PathError::BadBreaks);
+        }
+        for k in 0..n {
+            let h = b[k + 1] - b[k];
+            for m in 0..=8 {
+                let v = eval3(&self.coeffs[k], h * m as f64 / 8.0)[1];
+                if v < -TOL {
+                    return Err(PathError::Decreasing);
+                }
+            }
+            if k > 0 {
+                let l = eval3(&self.coeffs[k - 1], b[k] - b[k - 1]);
+                let r = eval3(&self.coeffs[k], 0.0);
+                for o in 0..3 {
+                    if !close(l[o], r[o], TOL) {
+                        return Err(PathError::Discontinuous {
+                            index: k,
+                            order: o as u8,
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Start time.
+    pub fn start(&self) -> f64 {
+        self.breaks[0]
+    }
+
+    /// End time.
+    pub fn end(&self) -> f64 {
+        let n = (self.n_segments as usize).clamp(1, MAX_TIMING_SEGMENTS);
+        self.breaks[n]
+    }
+
+    /// `γ`, `γ̇`, `γ̈`, `γ⃛` at time `t`.
+    pub fn eval(&self, t: f64) -> TimingPoint {
+        let n = (self.n_segments as usize).clamp(1, MAX_TIMING_SEGMENTS);
+        if t.is_nan() || t <= self.breaks[0] {
+            let v = eval3(&self.coeffs[0], 0.0)[0];
+            return TimingPoint {
+                gamma: v,
+                ..Default::default()
+            };
+        }
+        if t >= self.breaks[n] {
+            let v = eval3(&self.coeffs[n - 1], self.breaks[n] - self.breaks[n - 1])[0];
+            return TimingPoint {
+                gamma: v,
+                ..Default::default()
+            };
+        }
+        let mut k = 0;
+        while k + 1 < n && t >= self.breaks[k + 1] {
+            k += 1;
+        }
+        let [g, d1, d2, d3] = eval3(&self.coeffs[k], t - self.breaks[k]);
+        TimingPoint {
+            gamma: g,
+            gamma_dot: d1,
+            gamma_ddot: d2,
+            gamma_dddot: d3,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_law_holds_its_ends_outside() {
+        let sut = TimingLaw::linear(2.0, 12.0).unwrap();
+        assert_eq!(sut.eval(7.0).gamma, 0.5);
+        assert_eq!(sut.eval(7.0).gamma_dot, 0.1);
+        assert_eq!(
+            sut.eval(1.0),
+            TimingPoint {
+                gamma: 0.0,
+                ..Default::default()
+            }
+        );
+        assert_eq!(sut.eval(13.0).gamma, 1.0);
+        assert_eq!(sut.eval(13.0).gamma_dot, 0.0);
+    }
+
+    #[test]
+    fn a_smooth_ramp_then_constant_rate_is_accepted_and_a_jump_is_not() {
+        // Ramp: γ̇ = v (3u² − 2u³) over T, then constant rate v.
+        let (v, t) = (0.1, 0.5);
+        let ramp = [0.0, 0.0, 0.0, v / (t * t), -v / (2.0 * t * t * t), 0.0];
+        let g1 = v * t / 2.0;
+        let sut = TimingLaw::new(&[0.0, t, 5.0], &[ramp, [g1, v, 0.0, 0.0, 0.0, 0.0]]).unwrap();
+        assert!((sut.eval(t).gamma - g1).abs() < 1e-12);
+        let bad = TimingLaw::new(&[0.0, t, 5.0], &[ramp, [g1, 2.0 * v, 0.0, 0.0, 0.0, 0.0]]);
+        assert_eq!(
+            bad.unwrap_err(),
+            PathError::Discontinuous { index: 1, order: 1 }
+        );
+        let back = TimingLaw::new(&[0.0, 1.0], &[[0.0, -0.1, 0.0, 0.0, 0.0, 0.0]]);
+        assert_eq!(back.unwrap_err(), PathError::Decreasing);
+    }
+}
