@@ -25,6 +25,7 @@ pub mod dynamics;
 pub mod kinematics;
 pub mod model;
 pub mod scalar;
+pub mod stop;
 
 pub use model::{ModelError, RobotModel};
 pub use scalar::Interval;

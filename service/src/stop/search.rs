@@ -1,0 +1,1 @@
+//! Minimum verified stop time (placeholder while being written).
