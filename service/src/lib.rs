@@ -21,11 +21,13 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod config;
 pub mod dynamics;
 pub mod kinematics;
 pub mod model;
 pub mod scalar;
 pub mod stop;
+pub mod zones;
 
 pub use model::{ModelError, RobotModel};
 pub use scalar::Interval;

@@ -24,11 +24,16 @@
 #![deny(missing_docs)]
 #![no_std]
 
+mod messages;
 mod path;
 mod poly;
 mod stop;
 mod timing;
 
+pub use messages::{
+    Action, CONTRACT_VERSION, Capsule, FLAG_FALLBACK, HumanState, MAX_HUMAN_CAPSULES, PathMessage,
+    Reason, RobotMode, RobotState, SafetyCommand,
+};
 pub use path::{JointPath, MAX_PATH_SEGMENTS, PathError, PathPoint};
 pub use poly::POLY_COEFFS;
 pub use stop::StopPlan;

@@ -4,11 +4,14 @@
 //! robust time-optimal stop as the physical reference.
 
 mod joint_state;
-pub mod sqp;
 mod search;
+pub mod sqp;
 pub mod time_optimal;
 mod verify;
+pub use search::{SearchConfig, SearchOutcome, StopTimeError, min_stop_time};
 
-pub use joint_state::{joint_state, JointState};
+pub use joint_state::{JointState, joint_state};
 
-pub use verify::{torque_utilization, verify_stop, Limit, Verification, VerifyConfig, VerifyWorkspace, Violation};
+pub use verify::{
+    Limit, Verification, VerifyConfig, VerifyWorkspace, Violation, torque_utilization, verify_stop,
+};

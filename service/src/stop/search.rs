@@ -1,1 +1,328 @@
-//! Minimum verified stop time (placeholder while being written).
+//! The minimum verified stop time (METHOD.md §4): our search.
+//!
+//! Objective `w0·T + w1·|T − T_prev|` over the stop times whose quintic
+//! stop passes [`verify_stop`] at every controller setpoint. For
+//! `w1 ≥ w0` the objective does not decrease below `T_prev`, so a
+//! feasible `T_prev` is optimal; otherwise the optimum is the smallest
+//! feasible `T`. The search is a safeguarded secant on a model of the
+//! torque utilisation per joint, `ρ_i(T) ≈ A_i + B_i / T` (gravity and
+//! friction do not depend on `T`; the braking torque scales with the
+//! deceleration, `∝ 1/T`): `A_i` starts as the static utilisation at the
+//! start point and is refitted from the two latest verifications; the
+//! next candidate is where the model reaches `target`, kept strictly
+//! inside the bracket `(largest infeasible, smallest feasible)` (else
+//! bisection), on a grid of `resolution`. It stops when the bracket is one
+//! resolution wide or after `max_verifications`.
+//!
+//! Only a verified `T` is ever returned as verified; if none is found the
+//! configured worst case `t_wc` is returned with the reason.
+
+use super::verify::{VerifyConfig, VerifyWorkspace, torque_utilization, verify_stop};
+use crate::model::RobotModel;
+use ssm_shm_types::{DOF, JointPath, StopPlan, TimingPoint};
+
+/// Search settings.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchConfig {
+    /// Weight of the stop time.
+    pub w0: f64,
+    /// Weight of the change from the previous stop time.
+    pub w1: f64,
+    /// Shortest stop time considered, s.
+    pub t_min: f64,
+    /// Worst-case stop time, the fallback, s.
+    pub t_wc: f64,
+    /// Verifications allowed per search.
+    pub max_verifications: u32,
+    /// Grid of candidate stop times, s.
+    pub resolution: f64,
+    /// Utilisation the predictor aims at (just below 1).
+    pub target: f64,
+}
+
+/// Why no verified stop time was returned.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum StopTimeError {
+    /// No candidate up to the upper bound verified within the budget of
+    /// verifications.
+    NoneVerified,
+    /// The worst-case stop time itself was checked and is not feasible.
+    WorstCaseInfeasible,
+    /// Stopping without reversing along the path needs `T` below `t_min`.
+    ReversalBound,
+}
+
+/// Result of the search.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchOutcome {
+    /// The stop time to command, s.
+    pub t_s: f64,
+    /// `t_s` passed verification.
+    pub verified: bool,
+    /// Why the fallback was used.
+    pub fallback: Option<StopTimeError>,
+    /// Verifications run.
+    pub verifications: u32,
+    /// Setpoints evaluated in all.
+    pub setpoints: u32,
+    /// Utilisation of the returned plan (if verified).
+    pub utilization: f64,
+}
+
+#[derive(Clone, Copy)]
+struct Obs {
+    t: f64,
+    rho: [f64; DOF],
+}
+
+fn predict(obs: &[Option<Obs>; 2], a_static: &[f64; DOF], target: f64) -> f64 {
+    let mut t_hat: f64 = 0.0;
+    let Some(a) = obs[0] else {
+        return f64::NAN;
+    };
+    for i in 0..DOF {
+        let (mut aa, mut bb) = (a_static[i], (a.rho[i] - a_static[i]).max(0.0) * a.t);
+        if let Some(b) = obs[1] {
+            let dx = 1.0 / a.t - 1.0 / b.t;
+            if dx.abs() > 1e-12 {
+                let slope = (a.rho[i] - b.rho[i]) / dx;
+                if slope > 0.0 {
+                    bb = slope;
+                    aa = a.rho[i] - slope / a.t;
+                }
+            }
+        }
+        if bb <= 0.0 {
+            continue;
+        }
+        let ti = if target > aa {
+            bb / (target - aa)
+        } else {
+            f64::INFINITY
+        };
+        t_hat = t_hat.max(ti);
+    }
+    t_hat
+}
+
+/// The minimum verified stop time for a stop starting at `t_star` in the
+/// timing state `start`, on `path`, for a controller grid through `t_ref`.
+#[allow(clippy::too_many_arguments)]
+pub fn min_stop_time(
+    model: &RobotModel,
+    ws: &mut VerifyWorkspace,
+    path: &JointPath,
+    t_star: f64,
+    start: &TimingPoint,
+    t_prev: f64,
+    t_ref: f64,
+    vcfg: &VerifyConfig,
+    cfg: &SearchConfig,
+) -> SearchOutcome {
+    let (v0, a0) = (start.gamma_dot, start.gamma_ddot);
+    let plan = |t: f64| StopPlan::new(t_star, start.gamma, v0, a0, t);
+    let res = cfg.resolution.max(1e-6);
+    let t_rev = StopPlan::max_no_reversal_time(v0, a0);
+    let t_up = cfg.t_wc.min(t_rev);
+    let mut out = SearchOutcome {
+        t_s: t_up.max(res).min(cfg.t_wc),
+        verified: false,
+        fallback: Some(StopTimeError::NoneVerified),
+        verifications: 0,
+        setpoints: 0,
+        utilization: f64::NAN,
+    };
+    if t_up < cfg.t_min {
+        out.fallback = Some(StopTimeError::ReversalBound);
+        return out;
+    }
+    let grid = |t: f64| ((t / res).ceil() * res).clamp(cfg.t_min, t_up);
+    let rest = TimingPoint {
+        gamma: start.gamma,
+        ..Default::default()
+    };
+    let a_static = torque_utilization(model, &mut ws.dynamics, path, &rest);
+    let mut obs: [Option<Obs>; 2] = [None, None];
+    let (mut lo, mut hi): (Option<f64>, Option<f64>) = (None, None);
+    let mut hi_util = f64::NAN;
+    let mut t = grid(t_prev);
+    if cfg.w1 >= cfg.w0 {
+        // Below T_prev the objective does not decrease: search upwards only.
+        lo = Some(t - res);
+        if t_prev > t_up {
+            t = t_up;
+        }
+    }
+    while out.verifications < cfg.max_verifications {
+        let v = verify_stop(model, ws, path, &plan(t), t_ref, vcfg, true);
+        out.verifications += 1;
+        out.setpoints += v.setpoints;
+        if v.feasible {
+            if hi.is_none_or(|h| t < h) {
+                hi = Some(t);
+                hi_util = v.utilization;
+            }
+            if cfg.w1 >= cfg.w0 || t <= cfg.t_min {
+                break;
+            }
+        } else {
+            if t >= t_up {
+                out.fallback = Some(StopTimeError::WorstCaseInfeasible);
+                break;
+            }
+            lo = Some(lo.map_or(t, |l: f64| l.max(t)));
+        }
+        obs = [
+            Some(Obs {
+                t,
+                rho: v.torque_util,
+            }),
+            obs[0],
+        ];
+        if let (Some(l), Some(h)) = (lo, hi) {
+            if h - l <= res * 1.0001 {
+                break;
+            }
+        }
+        let lower = lo.unwrap_or(cfg.t_min - res);
+        let upper = hi.unwrap_or(t_up + res);
+        let mut next = grid(predict(&obs, &a_static, cfg.target));
+        if !(next > lower + 0.5 * res && next < upper - 0.5 * res) {
+            next = match (lo, hi) {
+                (Some(l), Some(h)) => grid(0.5 * (l + h)),
+                (_, None) => grid((1.5 * t).max(lower + res)),
+                (None, Some(h)) => grid((0.7 * t).min(h - res)),
+            };
+        }
+        if (next - t).abs() < 0.5 * res || next <= lower || next >= upper {
+            break;
+        }
+        t = next;
+    }
+    if let Some(h) = hi {
+        out.t_s = h;
+        out.verified = true;
+        out.fallback = None;
+        out.utilization = hi_util;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ssm_shm_types::TimingLaw;
+
+    fn setup() -> (RobotModel, JointPath, TimingLaw) {
+        let model = RobotModel::panda().unwrap();
+        let w = [
+            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
+            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
+        ];
+        (
+            model,
+            JointPath::rest_to_rest(&w).unwrap(),
+            TimingLaw::linear(0.0, 2.0).unwrap(),
+        )
+    }
+
+    const VCFG: VerifyConfig = VerifyConfig {
+        dt: 0.001,
+        check_jerk: false,
+        check_torque_rate: false,
+    };
+    const SCFG: SearchConfig = SearchConfig {
+        w0: 1.0,
+        w1: 0.5,
+        t_min: 0.002,
+        t_wc: 0.5,
+        max_verifications: 12,
+        resolution: 0.0005,
+        target: 0.98,
+    };
+
+    /// Brute force: the smallest grid T that verifies.
+    fn brute_force(model: &RobotModel, path: &JointPath, t_star: f64, s: &TimingPoint) -> f64 {
+        let mut ws = VerifyWorkspace::new();
+        let mut t = SCFG.t_min;
+        while t < SCFG.t_wc {
+            let p = StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, t);
+            if verify_stop(model, &mut ws, path, &p, 0.0, &VCFG, true).feasible {
+                return t;
+            }
+            t += SCFG.resolution;
+        }
+        f64::NAN
+    }
+
+    #[test]
+    fn finds_the_brute_force_minimum_within_one_step_and_verifies_it() {
+        let (model, path, law) = setup();
+        let mut ws = VerifyWorkspace::new();
+        for t_star in [0.3, 0.7, 0.9, 1.2, 1.6] {
+            let s = law.eval(t_star);
+            let reference = brute_force(&model, &path, t_star, &s);
+            for t_prev in [0.5, 0.05, reference] {
+                let sut = min_stop_time(
+                    &model, &mut ws, &path, t_star, &s, t_prev, 0.0, &VCFG, &SCFG,
+                );
+                assert!(sut.verified, "t* {t_star}: {sut:?}");
+                assert!(
+                    (sut.t_s - reference).abs() <= SCFG.resolution * 1.01 + 1e-12,
+                    "t* {t_star} prev {t_prev}: {} vs brute force {reference}",
+                    sut.t_s
+                );
+                let p = StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, sut.t_s);
+                assert!(verify_stop(&model, &mut ws, &path, &p, 0.0, &VCFG, false).feasible);
+                assert!(sut.verifications <= SCFG.max_verifications);
+            }
+        }
+    }
+
+    #[test]
+    fn with_a_heavy_change_penalty_a_feasible_previous_time_is_kept() {
+        let (model, path, law) = setup();
+        let mut ws = VerifyWorkspace::new();
+        let s = law.eval(0.9);
+        let cfg = SearchConfig { w1: 2.0, ..SCFG };
+        let sut = min_stop_time(&model, &mut ws, &path, 0.9, &s, 0.3, 0.0, &VCFG, &cfg);
+        assert!(sut.verified && (sut.t_s - 0.3).abs() < 1e-12 && sut.verifications == 1);
+    }
+
+    #[test]
+    fn an_impossible_budget_falls_back_to_the_worst_case_with_a_reason() {
+        let (model, path, law) = setup();
+        let mut ws = VerifyWorkspace::new();
+        let s = law.eval(0.9);
+        // Worst case far too short to be feasible.
+        let cfg = SearchConfig {
+            t_wc: 0.004,
+            ..SCFG
+        };
+        let sut = min_stop_time(&model, &mut ws, &path, 0.9, &s, 0.004, 0.0, &VCFG, &cfg);
+        assert!(!sut.verified);
+        assert_eq!(sut.t_s, 0.004);
+        assert_eq!(sut.fallback, Some(StopTimeError::WorstCaseInfeasible));
+    }
+
+    #[test]
+    fn jerk_limits_make_stops_longer() {
+        let (model, path, law) = setup();
+        let mut ws = VerifyWorkspace::new();
+        let s = law.eval(0.9);
+        let torque_only = min_stop_time(&model, &mut ws, &path, 0.9, &s, 0.5, 0.0, &VCFG, &SCFG);
+        let jcfg = VerifyConfig {
+            check_jerk: true,
+            check_torque_rate: true,
+            ..VCFG
+        };
+        let with_jerk = min_stop_time(&model, &mut ws, &path, 0.9, &s, 0.5, 0.0, &jcfg, &SCFG);
+        assert!(torque_only.verified && with_jerk.verified);
+        assert!(
+            with_jerk.t_s > torque_only.t_s,
+            "{} vs {}",
+            with_jerk.t_s,
+            torque_only.t_s
+        );
+    }
+}

@@ -18,9 +18,11 @@
 //!   drive.
 
 use super::joint_state::joint_state;
-use crate::dynamics::{body_motion, regressor, robust_bounds_from_regressor, DynamicsWorkspace, Regressor};
-use crate::model::{RobotModel, NUM_BARY, NUM_BODIES};
-use ssm_shm_types::{JointPath, StopPlan, TimingPoint, DOF};
+use crate::dynamics::{
+    DynamicsWorkspace, Regressor, body_motion, regressor, robust_bounds_from_regressor,
+};
+use crate::model::{NUM_BARY, NUM_BODIES, RobotModel};
+use ssm_shm_types::{DOF, JointPath, StopPlan, TimingPoint};
 
 /// Which limit a violation concerns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -162,7 +164,12 @@ pub fn verify_stop(
             if !(ratio <= 1.0) {
                 out.feasible = false;
                 if out.violation.is_none() {
-                    out.violation = Some(Violation { t, joint, limit, ratio });
+                    out.violation = Some(Violation {
+                        t,
+                        joint,
+                        limit,
+                        ratio,
+                    });
                 }
             }
         };
@@ -171,7 +178,12 @@ pub fn verify_stop(
             out.torque_util[i] = out.torque_util[i].max(u);
             note(u, i, Limit::Torque, &mut out);
             if cfg.check_jerk {
-                note(s.qddd[i].abs() / model.limits.jerk_max[i], i, Limit::Jerk, &mut out);
+                note(
+                    s.qddd[i].abs() / model.limits.jerk_max[i],
+                    i,
+                    Limit::Jerk,
+                    &mut out,
+                );
             }
         }
         if cfg.check_torque_rate {
@@ -179,7 +191,12 @@ pub fn verify_stop(
                 let dqd: [f64; DOF] = core::array::from_fn(|i| s.qd[i] - ws.prev_qd[i]);
                 let r = rate_bound(model, &dws.regressor, &ws.prev_y, &dqd);
                 for i in 0..DOF {
-                    note(r[i] / dt / model.limits.tau_rate_max[i], i, Limit::TorqueRate, &mut out);
+                    note(
+                        r[i] / dt / model.limits.tau_rate_max[i],
+                        i,
+                        Limit::TorqueRate,
+                        &mut out,
+                    );
                 }
             }
             ws.prev_y = dws.regressor;

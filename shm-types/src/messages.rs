@@ -1,0 +1,216 @@
+//! The messages exchanged over shared memory: plain `#[repr(C)]` data,
+//! fixed size, every field a number or a fixed array. Each carries
+//! [`CONTRACT_VERSION`]; a receiver rejects any other version.
+//!
+//! Times are nanoseconds of `CLOCK_MONOTONIC` (shared by all processes on
+//! the machine).
+
+use crate::path::JointPath;
+use crate::stop::StopPlan;
+use crate::timing::TimingLaw;
+use crate::{DOF, NUM_SSL};
+
+/// Version of this contract; bump on any change of a message layout or
+/// meaning.
+pub const CONTRACT_VERSION: u32 = 1;
+
+/// Capacity of the human capsule list.
+pub const MAX_HUMAN_CAPSULES: usize = 16;
+
+/// What the controller is doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum RobotMode {
+    /// Following the timing law of the current path message.
+    Following = 0,
+    /// Executing a stop plan.
+    Stopping = 1,
+    /// At rest after a stop, waiting to restart.
+    Stopped = 2,
+}
+
+impl RobotMode {
+    /// From the wire value.
+    pub fn from_u32(v: u32) -> Option<Self> {
+        match v {
+            0 => Some(Self::Following),
+            1 => Some(Self::Stopping),
+            2 => Some(Self::Stopped),
+            _ => None,
+        }
+    }
+}
+
+/// The robot's state, published by the controller at every tick (1 kHz).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct RobotState {
+    /// [`CONTRACT_VERSION`].
+    pub version: u32,
+    /// [`RobotMode`] as `u32`.
+    pub mode: u32,
+    /// Sequence number, +1 per sample.
+    pub seq: u64,
+    /// Sample time, ns (monotonic). Also fixes the controller's tick grid.
+    pub stamp_ns: u64,
+    /// Id of the path message the robot follows.
+    pub path_id: u64,
+    /// Joint positions, rad.
+    pub q: [f64; DOF],
+    /// Joint velocities, rad/s.
+    pub qd: [f64; DOF],
+    /// Path coordinate γ.
+    pub gamma: f64,
+    /// γ̇, 1/s.
+    pub gamma_dot: f64,
+    /// γ̈, 1/s².
+    pub gamma_ddot: f64,
+}
+
+/// The path and the timing law the robot follows when allowed to continue.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct PathMessage {
+    /// [`CONTRACT_VERSION`].
+    pub version: u32,
+    /// Padding (zero).
+    pub reserved: u32,
+    /// Id, changed whenever path or law change.
+    pub id: u64,
+    /// Publication time, ns.
+    pub stamp_ns: u64,
+    /// `q(γ)`.
+    pub path: JointPath,
+    /// `γ(t)`, times in seconds of the monotonic clock.
+    pub timing: TimingLaw,
+}
+
+/// A capsule: segment `[a, b]` inflated by `radius` (base frame, m).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct Capsule {
+    /// First end.
+    pub a: [f64; 3],
+    /// Second end.
+    pub b: [f64; 3],
+    /// Radius.
+    pub radius: f64,
+}
+
+/// The human tracker's sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct HumanState {
+    /// [`CONTRACT_VERSION`].
+    pub version: u32,
+    /// Capsules in use (≤ [`MAX_HUMAN_CAPSULES`]).
+    pub count: u32,
+    /// Sequence number.
+    pub seq: u64,
+    /// Sample time, ns.
+    pub stamp_ns: u64,
+    /// The capsules.
+    pub capsules: [Capsule; MAX_HUMAN_CAPSULES],
+}
+
+/// What the controller must do.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Action {
+    /// Follow the timing law.
+    Continue = 0,
+    /// Stop: with the plan if `plan_valid`, else on your own with `t_wc`.
+    Stop = 1,
+}
+
+/// Why the command is what it is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[repr(u32)]
+pub enum Reason {
+    /// No danger; continue.
+    Clear = 0,
+    /// A human is inside a safety zone while the robot moves.
+    Danger = 1,
+    /// No stop time could be verified; zones use `t_wc` (no danger).
+    VerificationFallback = 2,
+    /// An input is missing or older than allowed.
+    StaleInput = 3,
+    /// An input is malformed, out of range or inconsistent.
+    InvalidInput = 4,
+    /// A sequence number went back.
+    OutOfOrder = 5,
+    /// An input carries another contract version.
+    WrongVersion = 6,
+    /// The robot refers to a path the service has not received.
+    UnknownPath = 7,
+    /// The robot is at rest and stays at rest: compliant.
+    RobotAtRest = 8,
+}
+
+impl Reason {
+    /// Lower-case name, for logs and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Reason::Clear => "clear",
+            Reason::Danger => "danger",
+            Reason::VerificationFallback => "verification_fallback",
+            Reason::StaleInput => "stale_input",
+            Reason::InvalidInput => "invalid_input",
+            Reason::OutOfOrder => "out_of_order",
+            Reason::WrongVersion => "wrong_version",
+            Reason::UnknownPath => "unknown_path",
+            Reason::RobotAtRest => "robot_at_rest",
+        }
+    }
+
+    /// All reasons, in wire order.
+    pub const ALL: [Reason; 9] = [
+        Reason::Clear,
+        Reason::Danger,
+        Reason::VerificationFallback,
+        Reason::StaleInput,
+        Reason::InvalidInput,
+        Reason::OutOfOrder,
+        Reason::WrongVersion,
+        Reason::UnknownPath,
+        Reason::RobotAtRest,
+    ];
+}
+
+/// The service's command, one per safety check.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[repr(C)]
+pub struct SafetyCommand {
+    /// [`CONTRACT_VERSION`].
+    pub version: u32,
+    /// [`Action`] as `u32`.
+    pub action: u32,
+    /// [`Reason`] as `u32`.
+    pub reason: u32,
+    /// 1 if `plan` is a verified plan for the current path, else 0.
+    pub plan_valid: u32,
+    /// Sequence number of the command.
+    pub seq: u64,
+    /// Time of the check `t0`, ns.
+    pub stamp_ns: u64,
+    /// Sequence number of the robot state it answers (0 if none).
+    pub state_seq: u64,
+    /// Id of the path the plan refers to.
+    pub path_id: u64,
+    /// The stop plan verified at this check, engaged or not.
+    pub plan: StopPlan,
+    /// Worst-case stop time, s: for stopping on one's own.
+    pub t_wc: f64,
+    /// Safety-zone radii `r_SZ,k`, m.
+    pub radii: [f64; NUM_SSL],
+    /// Smallest `d − r_SZ,k − r_h,j` over all capsule pairs, m (negative:
+    /// inside a zone; +∞ encoded as `f64::MAX` when no human is seen).
+    pub min_clearance: f64,
+    /// Bit 0: the stop time is the unverified fallback `t_wc`.
+    pub flags: u32,
+    /// Padding (zero).
+    pub reserved: u32,
+}
+
+/// [`SafetyCommand::flags`]: the plan's stop time is the fallback.
+pub const FLAG_FALLBACK: u32 = 1;
