@@ -1,12 +1,15 @@
-//! Client side of the safety service: what a controller integrator links.
-//!
-//! At this stage the crate re-exports the shared contract; the publish /
-//! subscribe ports, the stop-plan executor and the command watchdog follow
-//! with the daemon.
+//! Client side of the safety service: what a controller integrator links,
+//! and the scenario models the mocks, the simulator and the benchmarks
+//! share (random joint trajectories, the walking human).
 //!
 //! ```
-//! assert_eq!(ssm_client::DOF, 7);
+//! use ssm_client::scenario::{walking_human, HumanModel};
+//! let h = HumanModel::default();
+//! let caps = walking_human(&h, 2.5);
+//! assert_eq!(caps.len(), 6);
 //! ```
 #![deny(missing_docs)]
+
+pub mod scenario;
 
 pub use ssm_shm_types::{DOF, NUM_SSL};

@@ -22,6 +22,7 @@
 #![deny(missing_docs)]
 
 pub mod config;
+pub mod cycle;
 pub mod dynamics;
 pub mod kinematics;
 pub mod model;

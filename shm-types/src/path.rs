@@ -17,7 +17,7 @@ pub const MAX_PATH_SEGMENTS: usize = 16;
 const TOL: f64 = 1e-9;
 
 /// Why a path or timing law was rejected.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PathError {
     /// No segment, or more than the fixed capacity.
     SegmentCount {

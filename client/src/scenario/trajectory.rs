@@ -1,0 +1,173 @@
+//! The reference task: from a start pose through five random joint-space
+//! waypoints, each leg a rest-to-rest quintic of fixed duration (2 s).
+//!
+//! The path is [`JointPath::rest_to_rest`] (one segment per leg) and the
+//! timing law is linear in time, so each leg is exactly the quintic
+//! `q_k + Δ_k (10s³ − 15s⁴ + 6s⁵)`, `s = (t − t_k)/T`. A leg is redrawn
+//! until it is kinematically feasible (peak speed `1.875|Δ|/T`, peak
+//! acceleration `5.7735|Δ|/T²`, peak jerk `60|Δ|/T³` within the limits)
+//! and accepted by the caller's `accept` test (e.g. robust torques).
+
+use rand::{Rng, RngExt};
+use ssm_shm_types::{JointPath, PathError, TimingLaw, DOF};
+
+/// The Panda's "ready" pose, the default start.
+pub const READY_POSE: [f64; DOF] = [
+    0.0,
+    -core::f64::consts::FRAC_PI_4,
+    0.0,
+    -3.0 * core::f64::consts::FRAC_PI_4,
+    0.0,
+    core::f64::consts::FRAC_PI_2,
+    core::f64::consts::FRAC_PI_4,
+];
+
+/// The kinematic limits a task must respect.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct KinematicLimits {
+    /// Lower position limits.
+    pub q_min: [f64; DOF],
+    /// Upper position limits.
+    pub q_max: [f64; DOF],
+    /// Speed limits.
+    pub qd_max: [f64; DOF],
+    /// Acceleration limits.
+    pub qdd_max: [f64; DOF],
+    /// Jerk limits.
+    pub jerk_max: [f64; DOF],
+}
+
+/// A task: waypoints, path and nominal timing law.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Task {
+    /// Start pose, then the waypoints.
+    pub waypoints: Vec<[f64; DOF]>,
+    /// `q(γ)`.
+    pub path: JointPath,
+    /// Nominal `γ(t)`.
+    pub timing: TimingLaw,
+    /// Duration of one leg, s.
+    pub leg_duration: f64,
+}
+
+/// Why no task could be drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum TaskError {
+    /// A leg was redrawn too often without passing the checks.
+    NoFeasibleLeg {
+        /// Leg index.
+        leg: usize,
+    },
+    /// Path or law construction failed.
+    Path(PathError),
+}
+
+fn leg_ok(a: &[f64; DOF], b: &[f64; DOF], t: f64, lim: &KinematicLimits) -> bool {
+    (0..DOF).all(|i| {
+        let d = (b[i] - a[i]).abs();
+        1.875 * d / t <= lim.qd_max[i]
+            && 5.773_502_7 * d / (t * t) <= lim.qdd_max[i]
+            && 60.0 * d / (t * t * t) <= lim.jerk_max[i]
+    })
+}
+
+/// Draw a task of `legs` legs of `leg_duration` s starting at `start` at
+/// time `t0`. Waypoints are drawn uniformly within `spread` rad of the
+/// start pose in each joint (clamped 5 % inside the position limits).
+/// `accept(from, to)` may reject a leg (e.g. on robust torques); each leg
+/// is drawn at most 200 times.
+#[allow(clippy::too_many_arguments)]
+pub fn random_task<R: Rng + ?Sized>(
+    rng: &mut R,
+    lim: &KinematicLimits,
+    start: &[f64; DOF],
+    legs: usize,
+    leg_duration: f64,
+    spread: f64,
+    t0: f64,
+    mut accept: impl FnMut(&[f64; DOF], &[f64; DOF]) -> bool,
+) -> Result<Task, TaskError> {
+    let mut waypoints = Vec::with_capacity(legs + 1);
+    waypoints.push(*start);
+    for leg in 0..legs {
+        let from = waypoints[leg];
+        let mut found = None;
+        for _ in 0..200 {
+            let to: [f64; DOF] = core::array::from_fn(|i| {
+                let m = 0.05 * (lim.q_max[i] - lim.q_min[i]);
+                let lo = (start[i] - spread).max(lim.q_min[i] + m);
+                let hi = (start[i] + spread).min(lim.q_max[i] - m);
+                if lo < hi { rng.random_range(lo..hi) } else { 0.5 * (lim.q_min[i] + lim.q_max[i]) }
+            });
+            if leg_ok(&from, &to, leg_duration, lim) && accept(&from, &to) {
+                found = Some(to);
+                break;
+            }
+        }
+        waypoints.push(found.ok_or(TaskError::NoFeasibleLeg { leg })?);
+    }
+    let path = JointPath::rest_to_rest(&waypoints).map_err(TaskError::Path)?;
+    let timing = TimingLaw::linear(t0, t0 + legs as f64 * leg_duration).map_err(TaskError::Path)?;
+    Ok(Task {
+        waypoints,
+        path,
+        timing,
+        leg_duration,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+
+    fn panda() -> KinematicLimits {
+        KinematicLimits {
+            q_min: [-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973],
+            q_max: [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973],
+            qd_max: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61],
+            qdd_max: [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0],
+            jerk_max: [7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0],
+        }
+    }
+
+    #[test]
+    fn legs_are_rest_to_rest_quintics_within_limits() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let lim = panda();
+        let task = random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, 1.0, 0.0, |_, _| true).unwrap();
+        assert_eq!(task.waypoints.len(), 6);
+        assert_eq!(task.timing.end(), 10.0);
+        for k in 0..=5 {
+            let g = task.timing.eval(2.0 * k as f64).gamma;
+            let p = task.path.eval(g);
+            for i in 0..DOF {
+                assert!((p.q[i] - task.waypoints[k][i]).abs() < 1e-9);
+                assert!(p.dq[i].abs() < 1e-9);
+                assert!(task.waypoints[k][i] >= lim.q_min[i] && task.waypoints[k][i] <= lim.q_max[i]);
+            }
+        }
+        // Peak speed over a fine scan stays within the limits.
+        for n in 0..1000 {
+            let s = task.timing.eval(n as f64 * 0.01);
+            let p = task.path.eval(s.gamma);
+            for i in 0..DOF {
+                assert!((p.dq[i] * s.gamma_dot).abs() <= lim.qd_max[i] * (1.0 + 1e-9));
+            }
+        }
+    }
+
+    #[test]
+    fn same_seed_same_task_and_rejection_is_honoured() {
+        let lim = panda();
+        let draw = |seed| {
+            let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+            random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, 1.0, 0.0, |_, _| true).unwrap()
+        };
+        assert_eq!(draw(3), draw(3));
+        assert_ne!(draw(3), draw(4));
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let e = random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, 1.0, 0.0, |_, _| false).unwrap_err();
+        assert_eq!(e, TaskError::NoFeasibleLeg { leg: 0 });
+    }
+}
