@@ -27,6 +27,7 @@ pub mod dynamics;
 pub mod kinematics;
 pub mod model;
 pub mod scalar;
+pub mod scenario;
 pub mod stop;
 pub mod zones;
 

@@ -77,7 +77,12 @@ impl HumanModel {
         let dir = [self.end[0] - self.start[0], self.end[1] - self.start[1]];
         let l = self.length().max(1e-9);
         let heading0 = dir[1].atan2(dir[0]);
-        let at = |s: f64| [self.start[0] + dir[0] * s / l, self.start[1] + dir[1] * s / l];
+        let at = |s: f64| {
+            [
+                self.start[0] + dir[0] * s / l,
+                self.start[1] + dir[1] * s / l,
+            ]
+        };
         let half = tp + turn;
         if t < tp {
             (at(self.along(t)), heading0)
@@ -85,7 +90,10 @@ impl HumanModel {
             let f = (t - tp) / turn.max(1e-9);
             (at(l), heading0 + core::f64::consts::PI * f)
         } else if t < half + tp {
-            (at(l - self.along(t - half)), heading0 + core::f64::consts::PI)
+            (
+                at(l - self.along(t - half)),
+                heading0 + core::f64::consts::PI,
+            )
         } else {
             let f = (t - half - tp) / turn.max(1e-9);
             (at(0.0), heading0 + core::f64::consts::PI * (1.0 + f))

@@ -3,5 +3,5 @@
 mod human;
 mod trajectory;
 
-pub use human::{walking_human, HumanModel};
-pub use trajectory::{random_task, KinematicLimits, Task, TaskError, READY_POSE};
+pub use human::{HumanModel, walking_human};
+pub use trajectory::{KinematicLimits, READY_POSE, Task, TaskError, random_task};

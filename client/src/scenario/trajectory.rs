@@ -9,7 +9,7 @@
 //! and accepted by the caller's `accept` test (e.g. robust torques).
 
 use rand::{Rng, RngExt};
-use ssm_shm_types::{JointPath, PathError, TimingLaw, DOF};
+use ssm_shm_types::{DOF, JointPath, PathError, TimingLaw};
 
 /// The Panda's "ready" pose, the default start.
 pub const READY_POSE: [f64; DOF] = [
@@ -97,7 +97,11 @@ pub fn random_task<R: Rng + ?Sized>(
                 let m = 0.05 * (lim.q_max[i] - lim.q_min[i]);
                 let lo = (start[i] - spread).max(lim.q_min[i] + m);
                 let hi = (start[i] + spread).min(lim.q_max[i] - m);
-                if lo < hi { rng.random_range(lo..hi) } else { 0.5 * (lim.q_min[i] + lim.q_max[i]) }
+                if lo < hi {
+                    rng.random_range(lo..hi)
+                } else {
+                    0.5 * (lim.q_min[i] + lim.q_max[i])
+                }
             });
             if leg_ok(&from, &to, leg_duration, lim) && accept(&from, &to) {
                 found = Some(to);
@@ -123,7 +127,9 @@ mod tests {
 
     fn panda() -> KinematicLimits {
         KinematicLimits {
-            q_min: [-2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973],
+            q_min: [
+                -2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973,
+            ],
             q_max: [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973],
             qd_max: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61],
             qdd_max: [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0],
@@ -144,7 +150,9 @@ mod tests {
             for i in 0..DOF {
                 assert!((p.q[i] - task.waypoints[k][i]).abs() < 1e-9);
                 assert!(p.dq[i].abs() < 1e-9);
-                assert!(task.waypoints[k][i] >= lim.q_min[i] && task.waypoints[k][i] <= lim.q_max[i]);
+                assert!(
+                    task.waypoints[k][i] >= lim.q_min[i] && task.waypoints[k][i] <= lim.q_max[i]
+                );
             }
         }
         // Peak speed over a fine scan stays within the limits.
@@ -167,7 +175,8 @@ mod tests {
         assert_eq!(draw(3), draw(3));
         assert_ne!(draw(3), draw(4));
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let e = random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, 1.0, 0.0, |_, _| false).unwrap_err();
+        let e =
+            random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, 1.0, 0.0, |_, _| false).unwrap_err();
         assert_eq!(e, TaskError::NoFeasibleLeg { leg: 0 });
     }
 }

@@ -1,15 +1,15 @@
 //! The safety check itself (ARCHITECTURE.md timing contract, steps 1–5).
 
-use super::inputs::{validate_inputs, CycleInputs, InputError};
+use super::inputs::{CycleInputs, InputError, validate_inputs};
 use super::ns_to_s;
 use crate::config::ServiceConfig;
 use crate::kinematics::{forward_kinematics, ssl_end_points};
 use crate::model::RobotModel;
 use crate::scalar::V3;
-use crate::stop::{min_stop_time, SearchOutcome, VerifyWorkspace};
-use crate::zones::{closest_human, swept_distance, KinematicsWorkspace};
+use crate::stop::{SearchOutcome, VerifyWorkspace, min_stop_time};
+use crate::zones::{KinematicsWorkspace, closest_human, swept_distance};
 use ssm_shm_types::{
-    Action, Reason, SafetyCommand, StopPlan, CONTRACT_VERSION, FLAG_FALLBACK, NUM_SSL,
+    Action, CONTRACT_VERSION, FLAG_FALLBACK, NUM_SSL, Reason, SafetyCommand, StopPlan,
 };
 
 /// Diagnostics of the last check (not part of the command).
@@ -99,13 +99,25 @@ pub fn cycle(
     let law = &v.path.timing;
     let path = &v.path.path;
     let start = law.eval(t_star);
-    let moving = law.eval(now).gamma_dot > REST || start.gamma_dot > REST || start.gamma - law.eval(now).gamma > REST;
+    let moving = law.eval(now).gamma_dot > REST
+        || start.gamma_dot > REST
+        || start.gamma - law.eval(now).gamma > REST;
     ws.report.moving = moving;
 
     // 3. Minimum verified stop time.
     let (t_s, fallback) = if moving {
         let t_ref = ns_to_s(v.robot.stamp_ns);
-        let s = min_stop_time(model, &mut ws.verify, path, t_star, &start, ws.t_prev, t_ref, &cfg.verify, &cfg.search);
+        let s = min_stop_time(
+            model,
+            &mut ws.verify,
+            path,
+            t_star,
+            &start,
+            ws.t_prev,
+            t_ref,
+            &cfg.verify,
+            &cfg.search,
+        );
         ws.report.search = Some(s);
         ws.t_prev = s.t_s;
         (s.t_s, !s.verified)
@@ -133,9 +145,29 @@ pub fn cycle(
     let mut swept = [0.0; NUM_SSL];
     if moving {
         let dt = cfg.controller_dt;
-        swept_distance(model, &mut ws.kin, path, |t| law.eval(t), now, t_star, dt, &delta, &mut swept);
+        swept_distance(
+            model,
+            &mut ws.kin,
+            path,
+            |t| law.eval(t),
+            now,
+            t_star,
+            dt,
+            &delta,
+            &mut swept,
+        );
         let plan = cmd.plan;
-        swept_distance(model, &mut ws.kin, path, |t| plan.eval(t), t_star, t_star + t_s, dt, &delta, &mut swept);
+        swept_distance(
+            model,
+            &mut ws.kin,
+            path,
+            |t| plan.eval(t),
+            t_star,
+            t_star + t_s,
+            dt,
+            &delta,
+            &mut swept,
+        );
     }
     ws.report.swept = swept;
     let s_h = cfg.human_speed * (cfg.reaction_time + t_s);
@@ -144,7 +176,11 @@ pub fn cycle(
         cmd.radii[k] = model.ssl[k].radius + swept[k] + s_h + cfg.perception_error;
         min_clearance = min_clearance.min(gap[k] - cmd.radii[k]);
     }
-    cmd.min_clearance = if min_clearance.is_finite() { min_clearance } else { f64::MAX };
+    cmd.min_clearance = if min_clearance.is_finite() {
+        min_clearance
+    } else {
+        f64::MAX
+    };
 
     // 5. Decision: danger only while the robot moves (a robot at rest is compliant).
     let danger = moving && min_clearance < 0.0;

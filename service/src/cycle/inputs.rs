@@ -5,8 +5,8 @@ use super::ns_to_s;
 use crate::config::ServiceConfig;
 use crate::model::RobotModel;
 use ssm_shm_types::{
-    HumanState, PathError, PathMessage, Reason, RobotMode, RobotState, CONTRACT_VERSION, DOF,
-    MAX_HUMAN_CAPSULES,
+    CONTRACT_VERSION, DOF, HumanState, MAX_HUMAN_CAPSULES, PathError, PathMessage, Reason,
+    RobotMode, RobotState,
 };
 
 /// The inputs of one check: the newest sample of each channel (or none).
@@ -100,7 +100,13 @@ pub struct Validated<'a> {
     pub human: &'a HumanState,
 }
 
-fn age_check(now: f64, stamp_ns: u64, max_age: f64, max_future: f64, src: Source) -> Result<(), InputError> {
+fn age_check(
+    now: f64,
+    stamp_ns: u64,
+    max_age: f64,
+    max_future: f64,
+    src: Source,
+) -> Result<(), InputError> {
     let t = ns_to_s(stamp_ns);
     if t > now + max_future {
         return Err(InputError::FromFuture(src));
@@ -130,7 +136,11 @@ pub fn validate_inputs<'a>(
         return Err(InputError::WrongVersion(Source::Robot));
     }
     let mode = RobotMode::from_u32(robot.mode).ok_or(InputError::BadMode)?;
-    if robot.q.iter().chain(robot.qd.iter()).any(|x| !x.is_finite())
+    if robot
+        .q
+        .iter()
+        .chain(robot.qd.iter())
+        .any(|x| !x.is_finite())
         || !(robot.gamma.is_finite() && robot.gamma_dot.is_finite() && robot.gamma_ddot.is_finite())
     {
         return Err(InputError::NotFinite(Source::Robot));
@@ -138,7 +148,13 @@ pub fn validate_inputs<'a>(
     if last_robot_seq.is_some_and(|s| robot.seq < s) {
         return Err(InputError::OutOfOrder(Source::Robot));
     }
-    age_check(now, robot.stamp_ns, cfg.max_robot_age, cfg.max_future, Source::Robot)?;
+    age_check(
+        now,
+        robot.stamp_ns,
+        cfg.max_robot_age,
+        cfg.max_future,
+        Source::Robot,
+    )?;
     let l = &model.limits;
     let tol = cfg.limit_tolerance;
     for i in 0..DOF {
@@ -180,7 +196,13 @@ pub fn validate_inputs<'a>(
     if last_human_seq.is_some_and(|s| human.seq < s) {
         return Err(InputError::OutOfOrder(Source::Human));
     }
-    age_check(now, human.stamp_ns, cfg.max_human_age, cfg.max_future, Source::Human)?;
+    age_check(
+        now,
+        human.stamp_ns,
+        cfg.max_human_age,
+        cfg.max_future,
+        Source::Human,
+    )?;
     let n = human.count as usize;
     if n > MAX_HUMAN_CAPSULES {
         return Err(InputError::OutOfRange(Source::Human));
@@ -189,7 +211,8 @@ pub fn validate_inputs<'a>(
         if c.a.iter().chain(c.b.iter()).any(|x| !x.is_finite()) || !c.radius.is_finite() {
             return Err(InputError::NotFinite(Source::Human));
         }
-        if c.radius < 0.0 || c.radius > 2.0 || c.a.iter().chain(c.b.iter()).any(|x| x.abs() > 100.0) {
+        if c.radius < 0.0 || c.radius > 2.0 || c.a.iter().chain(c.b.iter()).any(|x| x.abs() > 100.0)
+        {
             return Err(InputError::OutOfRange(Source::Human));
         }
     }

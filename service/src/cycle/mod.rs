@@ -19,11 +19,14 @@
 mod check;
 mod inputs;
 
-pub use check::{cycle, CycleReport, CycleWorkspace};
-pub use inputs::{validate_inputs, CycleInputs, InputError, Source, Validated};
+pub use check::{CycleReport, CycleWorkspace, cycle};
+pub use inputs::{CycleInputs, InputError, Source, Validated, validate_inputs};
 
 /// Nanoseconds of the monotonic clock to seconds.
 #[inline]
 pub fn ns_to_s(ns: u64) -> f64 {
     ns as f64 * 1e-9
 }
+
+#[cfg(test)]
+mod tests;
