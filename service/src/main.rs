@@ -2,7 +2,7 @@
 //!
 //! Subcommands: `dynamics` (torque and robust enclosures for states read as
 //! JSON lines), `tightness` (enclosure width against a sampled inner
-//! estimate).
+//! estimate), `bench` (the safety check on the reference scenario).
 
 mod cli;
 
@@ -26,6 +26,8 @@ enum Command {
     Dynamics(cli::dynamics::Args),
     /// How much wider than a sampled inner estimate each enclosure is.
     Tightness(cli::tightness::Args),
+    /// The safety check on the reference scenario: latency, stop times, the SQP baseline.
+    Bench(cli::bench::Args),
 }
 
 fn main() -> ExitCode {
@@ -33,6 +35,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Dynamics(a) => cli::dynamics::run(&a),
         Command::Tightness(a) => cli::tightness::run(&a),
+        Command::Bench(a) => cli::bench::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

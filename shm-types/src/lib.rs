@@ -17,7 +17,7 @@
 //! let law = TimingLaw::linear(10.0, 12.0).unwrap();
 //! let now = law.eval(11.0);
 //! let plan = StopPlan::new(11.0, now.gamma, now.gamma_dot, now.gamma_ddot, 0.2);
-//! let end = plan.eval(11.3); // after t* + t_s: at rest
+//! let end = plan.eval(11.2); // t* + t_s: at rest
 //! assert_eq!(end.gamma_dot, 0.0);
 //! assert!((path.eval(end.gamma).q[0] - 0.25).abs() < 0.1);
 //! ```

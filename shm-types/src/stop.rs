@@ -85,7 +85,10 @@ impl StopPlan {
                 gamma_dddot: (-12.0 * v0 - 6.0 * a0 * big_t) / (big_t * big_t),
             };
         }
-        let u = (tau / big_t).min(1.0);
+        // At (or, by rounding of t* + T − t*, within 1e-12 of) the end: at
+        // rest exactly, so that the final standstill is checked as such.
+        let at_end = tau >= big_t * (1.0 - 1e-12);
+        let u = if at_end { 1.0 } else { tau / big_t };
         let b = a0 * big_t + 3.0 * v0;
         let w = 1.0 - u;
         let (u2, u3) = (u * u, u * u * u);
@@ -179,6 +182,18 @@ mod tests {
             );
         }
         assert!((StopPlan::max_no_reversal_time(0.1, -2.0) - 0.2).abs() < 1e-15);
+    }
+
+    /// Regression: `(t* + T) − t*` rounds below `T` for many `T`; the end
+    /// must still be the standstill (zero rate), not a moving state.
+    #[test]
+    fn the_end_time_computed_as_t_star_plus_t_s_is_at_rest() {
+        for n in 1..2000 {
+            let t = 0.1 + n as f64 * 1e-4;
+            let p = StopPlan::new(0.9, 0.3, 0.1, 0.0, t);
+            let e = p.eval(p.t_star + p.t_s);
+            assert_eq!((e.gamma_dot, e.gamma_ddot, e.gamma_dddot), (0.0, 0.0, 0.0), "T = {t}");
+        }
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! Subcommands of the `ssm` binary (I/O around the library).
 
+pub mod bench;
 pub mod dynamics;
 pub mod tightness;
 

@@ -186,7 +186,13 @@ pub fn min_stop_time(
         }
         let lower = lo.unwrap_or(cfg.t_min - res);
         let upper = hi.unwrap_or(t_up + res);
-        let mut next = grid(predict(&obs, &a_static, cfg.target));
+        // The optimum moves little between checks: probe one step next to
+        // the first candidate (T_prev) before trusting the predictor.
+        let mut next = if out.verifications == 1 {
+            if v.feasible { t - res } else { t + res }
+        } else {
+            grid(predict(&obs, &a_static, cfg.target))
+        };
         if !(next > lower + 0.5 * res && next < upper - 0.5 * res) {
             next = match (lo, hi) {
                 (Some(l), Some(h)) => grid(0.5 * (l + h)),

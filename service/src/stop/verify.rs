@@ -82,12 +82,18 @@ pub struct VerifyWorkspace {
     pub dynamics: DynamicsWorkspace,
     prev_y: Regressor,
     prev_qd: [f64; DOF],
+    /// Where in the stop (`u = (t − t*)/t_s`) the last verification found
+    /// its largest torque utilisation: the next one looks there first.
+    pub hot_u: f64,
 }
 
 impl VerifyWorkspace {
     /// Fresh buffers.
     pub fn new() -> Self {
-        Self::default()
+        Self {
+            hot_u: f64::NAN,
+            ..Self::default()
+        }
     }
 }
 
@@ -122,6 +128,42 @@ fn rate_bound(model: &RobotModel, y: &Regressor, prev: &Regressor, dqd: &[f64; D
     })
 }
 
+/// Points of a stop: index 0 is `t*`, `1..=m` the grid times strictly
+/// inside the stop, `m + 1` its end.
+#[derive(Clone, Copy)]
+struct Points {
+    t0: f64,
+    t_end: f64,
+    first_grid: f64,
+    dt: f64,
+    m: usize,
+}
+
+impl Points {
+    fn new(plan: &StopPlan, t_ref: f64, dt: f64) -> Self {
+        let (t0, t_end) = (plan.t_star, plan.t_star + plan.t_s);
+        let k0 = ((t0 - t_ref) / dt).floor() + 1.0;
+        let first_grid = t_ref + k0 * dt;
+        let span = t_end - first_grid;
+        let m = if span > 0.0 { (span / dt).ceil() as usize } else { 0 };
+        // Grid times are first_grid + (k − 1)·dt for k in 1..=m, all < t_end.
+        let m = if m > 0 && first_grid + (m - 1) as f64 * dt >= t_end { m - 1 } else { m };
+        Self { t0, t_end, first_grid, dt, m }
+    }
+    fn count(&self) -> usize {
+        self.m + 2
+    }
+    fn time(&self, k: usize) -> f64 {
+        if k == 0 {
+            self.t0
+        } else if k > self.m {
+            self.t_end
+        } else {
+            self.first_grid + (k - 1) as f64 * self.dt
+        }
+    }
+}
+
 /// Verify `plan` on `path` for a controller whose grid passes through
 /// `t_ref`. With `early_exit` the check stops at the first violation.
 pub fn verify_stop(
@@ -140,18 +182,48 @@ pub fn verify_stop(
         setpoints: 0,
         violation: None,
     };
-    let (t0, t_end) = (plan.t_star, plan.t_star + plan.t_s);
     let dt = cfg.dt;
-    if !(dt > 0.0) || !(plan.t_s > 0.0) || !t0.is_finite() || !t_ref.is_finite() {
+    let valid = dt > 0.0 && plan.t_s > 0.0 && plan.t_star.is_finite() && t_ref.is_finite() && plan.t_s < 1e3;
+    if !valid {
         out.feasible = false;
         out.utilization = f64::INFINITY;
         return out;
     }
-    // First grid index strictly after t*.
-    let mut k = ((t0 - t_ref) / dt).floor() as i64 + 1;
-    let mut t = t0;
-    let mut first = true;
-    loop {
+    let pts = Points::new(plan, t_ref, dt);
+    let n = pts.count();
+    // Visit order. Sequential for the torque-rate check (it needs
+    // consecutive points) or without early exit. Otherwise outward from
+    // the point nearest `hot_u` (where the neighbouring candidate peaked),
+    // so that a barely infeasible candidate fails within a few points.
+    let ordered = early_exit && !cfg.check_torque_rate;
+    let hot = if ordered && ws.hot_u.is_finite() {
+        ((ws.hot_u.clamp(0.0, 1.0) * (n - 1) as f64).round() as usize).min(n - 1)
+    } else {
+        0
+    };
+    let order = |m: usize| -> usize {
+        // m-th index of the sequence hot, hot+1, hot−1, hot+2, …, clipped to 0..n.
+        if !ordered {
+            return m;
+        }
+        let below = hot;
+        let above = n - 1 - hot;
+        let both = 2 * below.min(above);
+        if m == 0 {
+            hot
+        } else if m <= both {
+            let r = m.div_ceil(2);
+            if m % 2 == 1 { hot + r } else { hot - r }
+        } else if above > below {
+            hot + (m - below)
+        } else {
+            hot - (m - above)
+        }
+    };
+    let mut prev_t = f64::NAN;
+    let (mut best, mut best_u) = (f64::NEG_INFINITY, f64::NAN);
+    for m in 0..n {
+        let t = pts.time(order(m));
         let tp = plan.eval(t);
         let s = joint_state(path, &tp);
         let dws = &mut ws.dynamics;
@@ -161,57 +233,72 @@ pub fn verify_stop(
         out.setpoints += 1;
         let note = |ratio: f64, joint: usize, limit: Limit, out: &mut Verification| {
             out.utilization = out.utilization.max(ratio);
-            if !(ratio <= 1.0) {
+            if ratio.is_nan() || ratio > 1.0 {
                 out.feasible = false;
                 if out.violation.is_none() {
-                    out.violation = Some(Violation {
-                        t,
-                        joint,
-                        limit,
-                        ratio,
-                    });
+                    out.violation = Some(Violation { t, joint, limit, ratio });
                 }
             }
         };
         for i in 0..DOF {
             let u = b[i].lo.abs().max(b[i].hi.abs()) / model.limits.tau_max[i];
             out.torque_util[i] = out.torque_util[i].max(u);
+            if u > best {
+                best = u;
+                best_u = (t - plan.t_star) / plan.t_s;
+            }
             note(u, i, Limit::Torque, &mut out);
             if cfg.check_jerk {
-                note(
-                    s.qddd[i].abs() / model.limits.jerk_max[i],
-                    i,
-                    Limit::Jerk,
-                    &mut out,
-                );
+                note(s.qddd[i].abs() / model.limits.jerk_max[i], i, Limit::Jerk, &mut out);
             }
         }
         if cfg.check_torque_rate {
-            if !first {
+            if prev_t.is_finite() {
                 let dqd: [f64; DOF] = core::array::from_fn(|i| s.qd[i] - ws.prev_qd[i]);
                 let r = rate_bound(model, &dws.regressor, &ws.prev_y, &dqd);
                 for i in 0..DOF {
-                    note(
-                        r[i] / dt / model.limits.tau_rate_max[i],
-                        i,
-                        Limit::TorqueRate,
-                        &mut out,
-                    );
+                    note(r[i] / dt / model.limits.tau_rate_max[i], i, Limit::TorqueRate, &mut out);
                 }
             }
             ws.prev_y = dws.regressor;
             ws.prev_qd = s.qd;
+            prev_t = t;
         }
-        first = false;
         if early_exit && !out.feasible {
-            return out;
-        }
-        if t >= t_end {
             break;
         }
-        let next = t_ref + k as f64 * dt;
-        k += 1;
-        t = if next < t_end { next } else { t_end };
     }
+    ws.hot_u = best_u;
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ssm_shm_types::TimingLaw;
+
+    #[test]
+    fn coarse_to_fine_order_visits_every_point_once() {
+        let model = RobotModel::panda().unwrap();
+        let w = [[0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8], [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3]];
+        let path = JointPath::rest_to_rest(&w).unwrap();
+        let law = TimingLaw::linear(0.0, 2.0).unwrap();
+        let mut ws = VerifyWorkspace::new();
+        let cfg = VerifyConfig { dt: 0.001, check_jerk: false, check_torque_rate: false };
+        for (t_star, t_s, t_ref) in [(0.9, 0.3, 0.0), (0.9003, 0.0517, 0.0001), (1.2, 0.002, 0.0), (0.5, 0.0005, 0.0)] {
+            let s = law.eval(t_star);
+            let plan = StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, t_s);
+            let seq = verify_stop(&model, &mut ws, &path, &plan, t_ref, &cfg, false);
+            let ord = verify_stop(&model, &mut ws, &path, &plan, t_ref, &cfg, true);
+            // Expected count: t*, the grid times strictly inside, the end.
+            let inside = (1..100_000).map(|k| t_ref + k as f64 * 0.001).filter(|t| *t > t_star && *t < t_star + t_s).count();
+            assert_eq!(seq.setpoints as usize, inside + 2, "{t_star} {t_s}");
+            if seq.feasible {
+                assert_eq!(ord.setpoints, seq.setpoints);
+                assert_eq!(ord.torque_util, seq.torque_util);
+            } else {
+                assert!(!ord.feasible && ord.setpoints <= seq.setpoints);
+            }
+        }
+    }
 }
