@@ -53,8 +53,10 @@ pub struct RawStopTime {
     pub worst_case: f64,
     /// Shortest stop time considered, s.
     pub min: f64,
-    /// Candidate grid, s.
+    /// Candidate grid, s (at least).
     pub resolution: f64,
+    /// Candidate grid relative to the previous stop time.
+    pub relative_resolution: f64,
     /// Verifications allowed per check.
     pub max_verifications: u32,
     /// Utilisation the predictor aims at, in (0, 1].
@@ -145,12 +147,9 @@ const SHIPPED: &str = include_str!("../../../config/service.toml");
 impl Default for ServiceConfig {
     /// The shipped `config/service.toml`.
     fn default() -> Self {
-        match Self::from_toml_str(SHIPPED) {
-            Ok(c) => c,
-            // The shipped file is checked by a test; this arm is unreachable
-            // in a released build.
-            Err(_) => unreachable_shipped(),
-        }
+        // The shipped file is checked by a test; the fallback (all NaN,
+        // rejected everywhere) is unreachable in a released build.
+        Self::from_toml_str(SHIPPED).unwrap_or_else(|_| unreachable_shipped())
     }
 }
 
@@ -170,6 +169,7 @@ fn unreachable_shipped() -> ServiceConfig {
             t_wc: f64::NAN,
             max_verifications: 0,
             resolution: f64::NAN,
+            relative_resolution: f64::NAN,
             target: f64::NAN,
         },
         verify: VerifyConfig {
@@ -289,6 +289,13 @@ impl ServiceConfig {
             0.1,
             "must be in 1e-5..=0.1 s",
         )?;
+        let rel_res = range(
+            "stop_time.relative_resolution",
+            st.relative_resolution,
+            0.0,
+            0.1,
+            "must be in 0..=0.1",
+        )?;
         if st.max_verifications == 0 || st.max_verifications > 64 {
             return Err(ConfigError::Invalid {
                 field: "stop_time.max_verifications",
@@ -319,6 +326,7 @@ impl ServiceConfig {
                 t_wc,
                 max_verifications: st.max_verifications,
                 resolution: res,
+                relative_resolution: rel_res,
                 target,
             },
             verify: VerifyConfig {

@@ -34,8 +34,11 @@ pub struct SearchConfig {
     pub t_wc: f64,
     /// Verifications allowed per search.
     pub max_verifications: u32,
-    /// Grid of candidate stop times, s.
+    /// Grid of candidate stop times, s (at least).
     pub resolution: f64,
+    /// Grid relative to the previous stop time: the grid step is
+    /// `max(resolution, relative_resolution · T_prev)`.
+    pub relative_resolution: f64,
     /// Utilisation the predictor aims at (just below 1).
     pub target: f64,
 }
@@ -121,7 +124,7 @@ pub fn min_stop_time(
 ) -> SearchOutcome {
     let (v0, a0) = (start.gamma_dot, start.gamma_ddot);
     let plan = |t: f64| StopPlan::new(t_star, start.gamma, v0, a0, t);
-    let res = cfg.resolution.max(1e-6);
+    let res = cfg.resolution.max(cfg.relative_resolution * t_prev).max(1e-6);
     let t_rev = StopPlan::max_no_reversal_time(v0, a0);
     let t_up = cfg.t_wc.min(t_rev);
     let mut out = SearchOutcome {
@@ -146,6 +149,7 @@ pub fn min_stop_time(
     let (mut lo, mut hi): (Option<f64>, Option<f64>) = (None, None);
     let mut hi_util = f64::NAN;
     let mut t = grid(t_prev);
+    let mut prev_t = t;
     if cfg.w1 >= cfg.w0 {
         // Below T_prev the objective does not decrease: search upwards only.
         lo = Some(t - res);
@@ -179,20 +183,33 @@ pub fn min_stop_time(
             }),
             obs[0],
         ];
-        if let (Some(l), Some(h)) = (lo, hi) {
-            if h - l <= res * 1.0001 {
-                break;
-            }
+        if let (Some(l), Some(h)) = (lo, hi)
+            && h - l <= res * 1.0001
+        {
+            break;
         }
         let lower = lo.unwrap_or(cfg.t_min - res);
         let upper = hi.unwrap_or(t_up + res);
         // The optimum moves little between checks: probe one step next to
-        // the first candidate (T_prev) before trusting the predictor.
+        // the first candidate (T_prev); then follow the predictor, but
+        // outside a bracket take at least twice the last step (galloping),
+        // and inside one stay strictly within it (else bisect).
+        let step = (t - prev_t).abs();
         let mut next = if out.verifications == 1 {
             if v.feasible { t - res } else { t + res }
         } else {
-            grid(predict(&obs, &a_static, cfg.target))
+            // Secant only over well-separated points (the utilisation is
+            // not smooth on the scale of the grid).
+            let use_two = obs[1].is_some_and(|b| (b.t - t).abs() >= 8.0 * res);
+            let o = if use_two { obs } else { [obs[0], None] };
+            grid(predict(&o, &a_static, cfg.target))
         };
+        match (lo, hi) {
+            (Some(_), Some(_)) => {}
+            (_, None) if out.verifications > 1 => next = next.max(grid(t + 2.0 * step)),
+            (None, Some(_)) if out.verifications > 1 => next = next.min(grid(t - 2.0 * step)),
+            _ => {}
+        }
         if !(next > lower + 0.5 * res && next < upper - 0.5 * res) {
             next = match (lo, hi) {
                 (Some(l), Some(h)) => grid(0.5 * (l + h)),
@@ -200,6 +217,7 @@ pub fn min_stop_time(
                 (None, Some(h)) => grid((0.7 * t).min(h - res)),
             };
         }
+        prev_t = t;
         if (next - t).abs() < 0.5 * res || next <= lower || next >= upper {
             break;
         }
@@ -244,6 +262,7 @@ mod tests {
         t_wc: 0.5,
         max_verifications: 12,
         resolution: 0.0005,
+        relative_resolution: 0.0,
         target: 0.98,
     };
 
