@@ -28,6 +28,7 @@ pub mod kinematics;
 pub mod model;
 pub mod scalar;
 pub mod scenario;
+pub mod sim;
 pub mod stop;
 pub mod zones;
 

@@ -1,7 +1,9 @@
 //! Scenario models of the method's reference experiment (METHOD.md §6).
 
 mod human;
+mod restart;
 mod trajectory;
 
 pub use human::{HumanModel, walking_human};
+pub use restart::restart_law;
 pub use trajectory::{KinematicLimits, READY_POSE, Task, TaskError, random_task};

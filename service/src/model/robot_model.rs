@@ -107,6 +107,9 @@ pub struct ParamBox {
 /// box `[com_min, com_max]` of the flange frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PayloadBound {
+    /// Lower mass bound, kg (0 from a model file; an oracle model of a
+    /// known payload sets it to the payload's mass).
+    pub mass_min: f64,
     /// Upper mass bound, kg (0 = no payload).
     pub mass_max: f64,
     /// Lower corner, flange frame, m.
@@ -124,7 +127,7 @@ impl PayloadBound {
         };
         LinkInertia {
             mass: Interval {
-                lo: 0.0,
+                lo: self.mass_min,
                 hi: self.mass_max,
             },
             com: V3([c(0), c(1), c(2)]),
@@ -203,9 +206,49 @@ impl RobotModel {
         }
         let mut m = self.clone();
         m.payload.mass_max = mass_max;
+        m.payload.mass_min = m.payload.mass_min.min(mass_max);
         m.bary = BaryBox::new(&m.box_bodies());
         m.tables = BoxTables::new(&m.box_bodies());
         Ok(m)
+    }
+
+    /// The same robot with every parameter known exactly: the box shrunk
+    /// to the parameter set `p` (links, payload and friction). The check
+    /// run with it is the oracle that knows the true dynamics.
+    pub fn with_known_parameters(&self, p: &super::ParamSample) -> Self {
+        let mut m = self.clone();
+        for j in 0..DOF {
+            let b = &p.bodies[j];
+            m.uncertainty.links[j] = LinkInertia {
+                mass: Interval::point(b.mass),
+                com: V3(b.com.0.map(Interval::point)),
+                inertia: b.inertia.map(Interval::point),
+            };
+            m.uncertainty.friction[j] = Friction {
+                viscous: Interval::point(p.friction[j].viscous),
+                coulomb: Interval::point(p.friction[j].coulomb),
+            };
+        }
+        let pl = &p.bodies[DOF];
+        m.payload = PayloadBound {
+            mass_min: pl.mass,
+            mass_max: pl.mass,
+            com_min: pl.com.0,
+            com_max: pl.com.0,
+        };
+        m.bary = BaryBox::new(&m.box_bodies());
+        m.tables = BoxTables::new(&m.box_bodies());
+        m
+    }
+
+    /// The nominal parameters as a known parameter set, without payload
+    /// (the paper's "nominal dynamics" case).
+    pub fn nominal_parameters(&self) -> super::ParamSample {
+        super::ParamSample {
+            bodies: self.nominal_bodies(),
+            friction: self.friction,
+            stiction: [0.0; DOF],
+        }
     }
 
     /// Nominal bodies: the links, and a massless flange body.

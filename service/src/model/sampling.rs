@@ -49,7 +49,7 @@ pub fn sample_params<R: Rng + ?Sized>(
         };
     }
     let mut pb = model.payload.body_box();
-    pb.mass.hi = payload_max;
+    pb.mass.hi = payload_max.max(pb.mass.lo);
     bodies[DOF] = LinkInertia {
         mass: pick(rng, &pb.mass, vertex_prob),
         com: V3(core::array::from_fn(|k| {

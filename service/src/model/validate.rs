@@ -354,6 +354,7 @@ impl RobotModel {
                 friction: box_friction,
             },
             payload: PayloadBound {
+                mass_min: 0.0,
                 mass_max,
                 com_min: p.com_min,
                 com_max: p.com_max,

@@ -1,0 +1,333 @@
+//! One closed-loop run: an ideal-tracking 1 kHz controller follows path +
+//! timing law, engages stop plans at their `t*`, and restarts by the
+//! restart policy; the safety check runs at its configured rate and calls
+//! [`cycle`]; the human walks as in METHOD.md §6.
+//!
+//! Controller policy (our choice, shared with the mock controller): a
+//! stop command while following schedules its plan (a later command does
+//! not cancel it); commands are ignored while stopping; at rest, the
+//! controller publishes the restart law with its ramp starting half a
+//! reaction time ahead, re-timed at every check, and commits to it when a
+//! check answers *continue*. The ramp is the shortest of
+//! [`RAMP_CANDIDATES`] whose robust torques are feasible at every setpoint.
+
+use crate::config::ServiceConfig;
+use crate::cycle::{CycleInputs, CycleWorkspace, cycle};
+use crate::model::RobotModel;
+use crate::stop::{VerifyWorkspace, joint_state, min_stop_time, torque_utilization};
+use ssm_client::scenario::{HumanModel, Task, restart_law, walking_human};
+use ssm_shm_types::{
+    Action, CONTRACT_VERSION, DOF, HumanState, NUM_SSL, PathMessage, RobotMode, RobotState,
+    StopPlan, TimingLaw,
+};
+
+/// Restart ramp durations tried, shortest first, s.
+pub const RAMP_CANDIDATES: [f64; 6] = [0.25, 0.5, 0.75, 1.0, 1.5, 2.5];
+
+/// Options of a run.
+#[derive(Debug, Clone, Copy)]
+pub struct SimOptions {
+    /// Record every controller sample.
+    pub record: bool,
+    /// Give up after this much simulated time, s.
+    pub max_time: f64,
+}
+
+impl Default for SimOptions {
+    fn default() -> Self {
+        Self {
+            record: false,
+            max_time: 120.0,
+        }
+    }
+}
+
+/// What the controller is doing at a sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Following the nominal law.
+    Nominal,
+    /// Executing a stop.
+    Stop,
+    /// At rest, waiting.
+    Rest,
+    /// Following a restart law.
+    Restart,
+}
+
+/// One controller sample.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// Time since the start of the task, s.
+    pub t: f64,
+    /// Joint positions.
+    pub q: [f64; DOF],
+    /// Joint velocities.
+    pub qd: [f64; DOF],
+    /// Joint accelerations.
+    pub qdd: [f64; DOF],
+    /// Phase.
+    pub phase: Phase,
+}
+
+/// Result of a run.
+#[derive(Debug, Clone, Default)]
+pub struct SimResult {
+    /// Time to reach the last waypoint (stops and restarts included), s;
+    /// `None` if the run gave up.
+    pub task_time: Option<f64>,
+    /// Stops engaged.
+    pub stops: u32,
+    /// Checks run.
+    pub checks: u32,
+    /// `t_s` at each check while the robot followed its law and moved.
+    pub stop_times: Vec<f64>,
+    /// Zone radii at those checks.
+    pub radii: Vec<[f64; NUM_SSL]>,
+    /// `t_s` the oracle (true parameters known) would choose at those checks.
+    pub oracle_stop_times: Vec<f64>,
+    /// Checks whose stop time was the unverified fallback.
+    pub fallbacks: u32,
+    /// Every controller sample (if recorded).
+    pub samples: Vec<Sample>,
+    /// Times (since start) at which stops were engaged, and their ends.
+    pub stop_intervals: Vec<(f64, f64)>,
+}
+
+enum Mode {
+    Following { law: TimingLaw, nominal: bool },
+    Stopping { plan: StopPlan },
+    Stopped { gamma: f64 },
+}
+
+fn ramp_feasible(
+    model: &RobotModel,
+    ws: &mut VerifyWorkspace,
+    task: &Task,
+    law: &TimingLaw,
+    dt: f64,
+) -> bool {
+    let (t0, t1) = (law.start(), law.breaks[1].min(law.end()));
+    let n = ((t1 - t0) / dt).ceil() as usize;
+    (0..=n).all(|k| {
+        let tp = law.eval((t0 + k as f64 * dt).min(t1));
+        torque_utilization(model, &mut ws.dynamics, &task.path, &tp)
+            .iter()
+            .all(|u| *u <= 1.0)
+    })
+}
+
+fn choose_restart(
+    model: &RobotModel,
+    ws: &mut VerifyWorkspace,
+    task: &Task,
+    t_start: f64,
+    gamma: f64,
+    rate: f64,
+    dt: f64,
+) -> Option<TimingLaw> {
+    RAMP_CANDIDATES.iter().find_map(|r| {
+        let law = restart_law(t_start, gamma, rate, *r).ok()?;
+        ramp_feasible(model, ws, task, &law, dt).then_some(law)
+    })
+}
+
+/// Run `task` with `human` in closed loop. The check uses `check_model`;
+/// `oracle`, if given, is the model with the true parameters known, whose
+/// stop time is recorded beside the check's at every counted check.
+pub fn simulate(
+    check_model: &RobotModel,
+    oracle: Option<&RobotModel>,
+    cfg: &ServiceConfig,
+    task: &Task,
+    human: &HumanModel,
+    opts: &SimOptions,
+) -> SimResult {
+    let dt = cfg.controller_dt;
+    let per_check = (cfg.period / dt).round().max(1.0) as u64;
+    let t0 = task.timing.start();
+    let rate = 1.0 / (task.timing.end() - t0);
+    let mut res = SimResult::default();
+    let mut ws = CycleWorkspace::new(cfg);
+    let mut oracle_ws = VerifyWorkspace::new();
+    let mut oracle_prev = cfg.search.t_wc;
+    let mut restart_ws = VerifyWorkspace::new();
+    let mut mode = Mode::Following {
+        law: task.timing,
+        nominal: true,
+    };
+    let mut pending: Option<StopPlan> = None;
+    let mut published = task.timing;
+    let mut path_id = 1u64;
+    let mut seq = 0u64;
+    let max_ticks = (opts.max_time / dt).ceil() as u64;
+    for tick in 0..=max_ticks {
+        let t = t0 + tick as f64 * dt;
+        // Controller: the timing state at this tick.
+        if let Mode::Following { .. } = mode
+            && let Some(p) = pending
+            && t >= p.t_star - 1e-12
+        {
+            mode = Mode::Stopping { plan: p };
+            pending = None;
+            res.stops += 1;
+            res.stop_intervals
+                .push((p.t_star - t0, p.t_star + p.t_s - t0));
+        }
+        let (tp, phase) = match &mode {
+            Mode::Following { law, nominal } => (
+                law.eval(t),
+                if *nominal {
+                    Phase::Nominal
+                } else {
+                    Phase::Restart
+                },
+            ),
+            Mode::Stopping { plan } => (plan.eval(t), Phase::Stop),
+            Mode::Stopped { gamma } => (
+                ssm_shm_types::TimingPoint {
+                    gamma: *gamma,
+                    ..Default::default()
+                },
+                Phase::Rest,
+            ),
+        };
+        if let Mode::Stopping { plan } = &mode
+            && t >= plan.t_star + plan.t_s
+        {
+            mode = Mode::Stopped { gamma: tp.gamma };
+        }
+        let js = joint_state(&task.path, &tp);
+        if opts.record {
+            res.samples.push(Sample {
+                t: t - t0,
+                q: js.q,
+                qd: js.qd,
+                qdd: js.qdd,
+                phase,
+            });
+        }
+        if matches!(mode, Mode::Following { .. }) && tp.gamma >= 1.0 - 1e-12 {
+            res.task_time = Some(t - t0);
+            break;
+        }
+        if tick % per_check != 0 {
+            continue;
+        }
+        // At rest: publish the restart law, ramp half a reaction time ahead.
+        if let Mode::Stopped { gamma } = mode {
+            match choose_restart(
+                check_model,
+                &mut restart_ws,
+                task,
+                t + 0.5 * cfg.reaction_time,
+                gamma,
+                rate,
+                dt,
+            ) {
+                Some(l) => {
+                    published = l;
+                    path_id += 1;
+                }
+                None => continue,
+            }
+        }
+        // The check.
+        seq += 1;
+        let robot_mode = match mode {
+            Mode::Following { .. } => RobotMode::Following,
+            Mode::Stopping { .. } => RobotMode::Stopping,
+            Mode::Stopped { .. } => RobotMode::Stopped,
+        };
+        let stamp_ns = (t * 1e9).round() as u64;
+        let robot = RobotState {
+            version: CONTRACT_VERSION,
+            mode: robot_mode as u32,
+            seq,
+            stamp_ns,
+            path_id,
+            q: js.q,
+            qd: js.qd,
+            gamma: tp.gamma,
+            gamma_dot: tp.gamma_dot,
+            gamma_ddot: tp.gamma_ddot,
+        };
+        let pm = PathMessage {
+            version: CONTRACT_VERSION,
+            reserved: 0,
+            id: path_id,
+            stamp_ns,
+            path: task.path,
+            timing: published,
+        };
+        let caps = walking_human(human, t - t0);
+        let mut hs = HumanState {
+            version: CONTRACT_VERSION,
+            count: caps.len() as u32,
+            seq,
+            stamp_ns,
+            ..Default::default()
+        };
+        hs.capsules[..caps.len()].copy_from_slice(&caps);
+        let inp = CycleInputs {
+            now_ns: stamp_ns,
+            robot: Some(&robot),
+            path: Some(&pm),
+            human: Some(&hs),
+        };
+        let cmd = cycle(check_model, cfg, &mut ws, &inp);
+        res.checks += 1;
+        let following = matches!(mode, Mode::Following { .. });
+        if following && let Some(s) = ws.report.search {
+            res.stop_times.push(s.t_s);
+            res.radii.push(cmd.radii);
+            if !s.verified {
+                res.fallbacks += 1;
+            }
+            if let Some(om) = oracle {
+                let p = cmd.plan;
+                let start = ssm_shm_types::TimingPoint {
+                    gamma: p.gamma,
+                    gamma_dot: p.gamma_dot,
+                    gamma_ddot: p.gamma_ddot,
+                    gamma_dddot: 0.0,
+                };
+                let o = min_stop_time(
+                    om,
+                    &mut oracle_ws,
+                    &task.path,
+                    p.t_star,
+                    &start,
+                    oracle_prev,
+                    t,
+                    &cfg.verify,
+                    &cfg.search,
+                );
+                oracle_prev = o.t_s;
+                res.oracle_stop_times.push(o.t_s);
+            }
+        }
+        // The controller's response.
+        let stop = cmd.action == Action::Stop as u32;
+        match &mode {
+            Mode::Following { .. } if stop && pending.is_none() => {
+                pending = Some(if cmd.plan_valid == 1 {
+                    cmd.plan
+                } else {
+                    // Stop on its own with t_wc from its law at t + t_r.
+                    let ts = t + cfg.reaction_time;
+                    let s = published.eval(ts);
+                    StopPlan::new(ts, s.gamma, s.gamma_dot, s.gamma_ddot, cfg.search.t_wc)
+                });
+            }
+            Mode::Stopped { .. } if !stop && cmd.path_id == path_id => {
+                mode = Mode::Following {
+                    law: published,
+                    nominal: false,
+                };
+            }
+            _ => {}
+        }
+    }
+    res
+}

@@ -1,0 +1,14 @@
+//! The offline simulator: the reference experiments of the method
+//! (METHOD.md §6) in closed loop around the very same [`cycle`] the
+//! daemon runs.
+//!
+//! [`cycle`]: crate::cycle::cycle
+
+mod closed_loop;
+mod evaluate;
+
+pub use closed_loop::{Phase, Sample, SimOptions, SimResult, simulate};
+pub use evaluate::{TorqueEvaluation, evaluate_torques};
+
+#[cfg(test)]
+mod tests;
