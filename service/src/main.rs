@@ -28,6 +28,8 @@ enum Command {
     Tightness(cli::tightness::Args),
     /// The safety check on the reference scenario: latency, stop times, the SQP baseline.
     Bench(cli::bench::Args),
+    /// The method's reference experiments in closed loop (robustness, payload sweep).
+    Simulate(cli::simulate::Args),
 }
 
 fn main() -> ExitCode {
@@ -36,6 +38,7 @@ fn main() -> ExitCode {
         Command::Dynamics(a) => cli::dynamics::run(&a),
         Command::Tightness(a) => cli::tightness::run(&a),
         Command::Bench(a) => cli::bench::run(&a),
+        Command::Simulate(a) => cli::simulate::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -2,6 +2,8 @@
 
 pub mod bench;
 pub mod dynamics;
+pub mod simulate;
+pub mod simulate_plots;
 pub mod tightness;
 
 use anyhow::Context;

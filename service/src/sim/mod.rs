@@ -6,6 +6,7 @@
 
 mod closed_loop;
 mod evaluate;
+pub mod experiments;
 
 pub use closed_loop::{Phase, Sample, SimOptions, SimResult, simulate};
 pub use evaluate::{TorqueEvaluation, evaluate_torques};
