@@ -110,3 +110,42 @@ fn same_inputs_same_run() {
     assert_eq!(a.stop_times, b.stop_times);
     assert_eq!(a.samples, b.samples);
 }
+
+#[test]
+fn metric_definitions_on_a_hand_made_run() {
+    use super::experiments::run_metrics;
+    let r = SimResult {
+        task_time: Some(12.5),
+        stops: 2,
+        checks: 10,
+        stop_times: vec![0.02, 0.04, 0.06],
+        radii: vec![[0.3, 0.4, 0.5, 0.6], [0.5, 0.4, 0.3, 0.2], [0.4, 0.4, 0.4, 0.4]],
+        oracle_stop_times: vec![0.01, 0.04, 0.03],
+        fallbacks: 1,
+        ..SimResult::default()
+    };
+    let sut = run_metrics(0.75, 3, &r);
+    assert!((sut.mean_stop_time_s - 0.04).abs() < 1e-15);
+    for (k, want) in [0.4, 0.4, 0.4, 0.4].iter().enumerate() {
+        assert!((sut.mean_radius_m[k] - want).abs() < 1e-15);
+    }
+    assert_eq!(sut.task_time_s, 12.5);
+    assert_eq!(sut.stops, 2);
+    // Mean of the per-check ratios (2 + 1 + 2) / 3, not the ratio of means.
+    assert!((sut.oracle_ratio - 5.0 / 3.0).abs() < 1e-12);
+    assert_eq!((sut.payload_bound_kg, sut.sim, sut.fallbacks), (0.75, 3, 1));
+    let unfinished = run_metrics(0.0, 0, &SimResult { task_time: None, ..r });
+    assert!(unfinished.task_time_s.is_nan());
+}
+
+#[test]
+fn the_robustness_experiment_is_deterministic_by_seed() {
+    let model = RobotModel::panda().unwrap();
+    let cfg = ServiceConfig::default();
+    let run = |seed| super::experiments::robustness(&model, &cfg, 2, 3, seed, &|| {}).unwrap();
+    let (a, b, c) = (run(4), run(4), run(5));
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    assert_eq!(a[0].name, "robust");
+    assert_eq!(a[0].sims, 2);
+}
