@@ -2,12 +2,12 @@
 //!
 //! Run: `cargo bench -p ssm-service --bench cycle`.
 
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{Criterion, criterion_group, criterion_main};
 use ssm_client::scenario::HumanModel;
-use ssm_service::config::ServiceConfig;
-use ssm_service::cycle::{cycle, CycleInputs, CycleWorkspace};
-use ssm_service::scenario::{reference_task, scenario_inputs};
 use ssm_service::RobotModel;
+use ssm_service::config::ServiceConfig;
+use ssm_service::cycle::{CycleInputs, CycleWorkspace, cycle};
+use ssm_service::scenario::{reference_task, scenario_inputs};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
@@ -18,7 +18,10 @@ fn bench(c: &mut Criterion) {
     let inputs: Vec<_> = (0..2000u64)
         .map(|n| {
             let t0 = 100.0 + n as f64 * cfg.period;
-            ((t0 * 1e9).round() as u64, scenario_inputs(&task, &human, t0, n + 1, 1))
+            (
+                (t0 * 1e9).round() as u64,
+                scenario_inputs(&task, &human, t0, n + 1, 1),
+            )
         })
         .collect();
     let mut ws = CycleWorkspace::new(&cfg);
@@ -27,7 +30,12 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             k = (k + 1) % inputs.len();
             let (now_ns, s) = &inputs[k];
-            let inp = CycleInputs { now_ns: *now_ns, robot: Some(&s.robot), path: Some(&s.path), human: Some(&s.human) };
+            let inp = CycleInputs {
+                now_ns: *now_ns,
+                robot: Some(&s.robot),
+                path: Some(&s.path),
+                human: Some(&s.human),
+            };
             black_box(cycle(&model, &cfg, &mut ws, &inp))
         })
     });

@@ -26,6 +26,7 @@ pub mod cycle;
 pub mod dynamics;
 pub mod kinematics;
 pub mod model;
+pub mod report;
 pub mod scalar;
 pub mod scenario;
 pub mod sim;

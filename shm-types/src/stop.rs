@@ -192,7 +192,11 @@ mod tests {
             let t = 0.1 + n as f64 * 1e-4;
             let p = StopPlan::new(0.9, 0.3, 0.1, 0.0, t);
             let e = p.eval(p.t_star + p.t_s);
-            assert_eq!((e.gamma_dot, e.gamma_ddot, e.gamma_dddot), (0.0, 0.0, 0.0), "T = {t}");
+            assert_eq!(
+                (e.gamma_dot, e.gamma_ddot, e.gamma_dddot),
+                (0.0, 0.0, 0.0),
+                "T = {t}"
+            );
         }
     }
 

@@ -6,11 +6,12 @@ use super::load_model;
 use anyhow::Context;
 use ssm_client::scenario::HumanModel;
 use ssm_service::config::ServiceConfig;
-use ssm_service::cycle::{cycle, ns_to_s, CycleInputs, CycleWorkspace};
+use ssm_service::cycle::{CycleInputs, CycleWorkspace, cycle, ns_to_s};
 use ssm_service::dynamics::DynamicsWorkspace;
 use ssm_service::scenario::{reference_task, scenario_inputs};
-use ssm_service::stop::sqp::{sqp_stop_time, SqpConfig};
-use ssm_service::stop::{verify_stop, VerifyWorkspace};
+use ssm_service::stop::sqp::{SqpConfig, sqp_stop_time};
+use ssm_service::stop::time_optimal::{TimeOptimalConfig, time_optimal_stop};
+use ssm_service::stop::{VerifyWorkspace, verify_stop};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -38,9 +39,12 @@ pub struct Args {
     /// Checks on which the time-optimal reference is computed (spread evenly).
     #[arg(long, default_value_t = 40)]
     reference_samples: usize,
-    /// Verify joint jerk and torque-rate limits too.
+    /// Verify joint jerk limits too (default: the settings').
     #[arg(long)]
-    jerk_limits: bool,
+    jerk_limit: bool,
+    /// Verify torque-rate limits too (default: the settings').
+    #[arg(long)]
+    torque_rate_limit: bool,
 }
 
 fn pct(sorted: &[f64], p: f64) -> f64 {
@@ -59,19 +63,26 @@ fn summary(mut v: Vec<f64>) -> serde_json::Value {
 }
 
 fn mean(v: &[f64]) -> f64 {
-    if v.is_empty() { f64::NAN } else { v.iter().sum::<f64>() / v.len() as f64 }
+    if v.is_empty() {
+        f64::NAN
+    } else {
+        v.iter().sum::<f64>() / v.len() as f64
+    }
 }
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let mut cfg = ServiceConfig::load(&args.config).with_context(|| format!("loading {}", args.config.display()))?;
-    if args.jerk_limits {
-        cfg.verify.check_jerk = true;
-        cfg.verify.check_torque_rate = true;
-    }
+    let mut cfg = ServiceConfig::load(&args.config)
+        .with_context(|| format!("loading {}", args.config.display()))?;
+    cfg.verify.check_jerk |= args.jerk_limit;
+    cfg.verify.check_torque_rate |= args.torque_rate_limit;
     let model_path = match &args.model {
         Some(p) => p.clone(),
-        None => args.config.parent().unwrap_or_else(|| std::path::Path::new(".")).join(&cfg.model),
+        None => args
+            .config
+            .parent()
+            .unwrap_or_else(|| std::path::Path::new("."))
+            .join(&cfg.model),
     };
     let model = load_model(&model_path, args.payload_max)?;
     let human = HumanModel::default();
@@ -87,6 +98,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         t_min: cfg.search.t_min,
         t_max: cfg.search.t_wc,
     };
+    let topp_cfg = TimeOptimalConfig::default();
     let mut sqp_prev = cfg.search.t_wc;
     let (mut cycle_us, mut sqp_us) = (Vec::with_capacity(args.cycles), Vec::new());
     let (mut stop_ms, mut sqp_stop_ms, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
@@ -94,26 +106,35 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut verifications = Vec::new();
     let mut setpoints = Vec::new();
     let every = (args.cycles / args.reference_samples.max(1)).max(1);
-    let mut task = reference_task(&model, args.seed, 100.0).map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+    let mut task =
+        reference_task(&model, args.seed, 100.0).map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
     let mut task_no = 0u64;
     for n in 0..args.cycles {
         let k = n % checks_per_task;
         if n > 0 && k == 0 {
             task_no += 1;
             let t0 = 100.0 + task_no as f64 * 20.0;
-            task = reference_task(&model, args.seed + task_no, t0).map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+            task = reference_task(&model, args.seed + task_no, t0)
+                .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
         }
         let t0 = task.timing.start() + k as f64 * cfg.period;
         let s = scenario_inputs(&task, &human, t0, n as u64 + 1, task_no + 1);
         let now_ns = (t0 * 1e9).round() as u64;
-        let inp = CycleInputs { now_ns, robot: Some(&s.robot), path: Some(&s.path), human: Some(&s.human) };
+        let inp = CycleInputs {
+            now_ns,
+            robot: Some(&s.robot),
+            path: Some(&s.path),
+            human: Some(&s.human),
+        };
         let t = Instant::now();
         let cmd = cycle(&model, &cfg, &mut ws, &inp);
         cycle_us.push(t.elapsed().as_secs_f64() * 1e6);
         if cmd.reason == ssm_shm_types::Reason::Danger as u32 {
             danger += 1;
         }
-        let Some(search) = ws.report.search else { continue };
+        let Some(search) = ws.report.search else {
+            continue;
+        };
         moving += 1;
         verifications.push(f64::from(search.verifications));
         setpoints.push(f64::from(search.setpoints));
@@ -124,13 +145,48 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         // The paper's SQP on the same inputs.
         let p = cmd.plan;
         let t = Instant::now();
-        let sqp = sqp_stop_time(&model, &mut dws, &s.path.path, p.t_star, p.gamma, p.gamma_dot, p.gamma_ddot, sqp_prev, &sqp_cfg);
+        let sqp = sqp_stop_time(
+            &model,
+            &mut dws,
+            &s.path.path,
+            p.t_star,
+            p.gamma,
+            p.gamma_dot,
+            p.gamma_ddot,
+            sqp_prev,
+            &sqp_cfg,
+        );
         sqp_us.push(t.elapsed().as_secs_f64() * 1e6);
         sqp_prev = sqp.t_s;
         sqp_stop_ms.push(sqp.t_s * 1e3);
         let plan = ssm_shm_types::StopPlan { t_s: sqp.t_s, ..p };
-        if !verify_stop(&model, &mut vws, &s.path.path, &plan, ns_to_s(s.robot.stamp_ns), &cfg.verify, true).feasible {
+        if !verify_stop(
+            &model,
+            &mut vws,
+            &s.path.path,
+            &plan,
+            ns_to_s(s.robot.stamp_ns),
+            &cfg.verify,
+            true,
+        )
+        .feasible
+        {
             unverified += 1;
+        }
+        // The physical limit, on a sample.
+        if n % every == 0
+            && search.verified
+            && let Ok(opt) = time_optimal_stop(
+                &model,
+                &mut dws,
+                &s.path.path,
+                p.gamma,
+                p.gamma_dot,
+                &topp_cfg,
+            )
+            && opt.t_s > 0.0
+        {
+            ratios.push(search.t_s / opt.t_s);
         }
     }
     let out = serde_json::json!({
@@ -148,8 +204,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "danger_cycles": danger,
         "mean_verifications": mean(&verifications),
         "mean_setpoints": mean(&setpoints),
+        "setpoints_per_cycle": summary(setpoints.clone()),
+        "verifications_per_cycle": summary(verifications.clone()),
         "payload_max_kg": model.payload.mass_max,
-        "jerk_and_torque_rate_limits": cfg.verify.check_jerk,
+        "jerk_limit": cfg.verify.check_jerk,
+        "torque_rate_limit": cfg.verify.check_torque_rate,
     });
     println!("{out}");
     Ok(())

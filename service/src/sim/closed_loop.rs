@@ -66,6 +66,8 @@ pub struct Sample {
     pub qd: [f64; DOF],
     /// Joint accelerations.
     pub qdd: [f64; DOF],
+    /// Path coordinate γ.
+    pub gamma: f64,
     /// Phase.
     pub phase: Phase,
 }
@@ -94,6 +96,7 @@ pub struct SimResult {
     pub stop_intervals: Vec<(f64, f64)>,
 }
 
+#[allow(clippy::large_enum_variant)] // one per run, on the stack
 enum Mode {
     Following { law: TimingLaw, nominal: bool },
     Stopping { plan: StopPlan },
@@ -204,6 +207,7 @@ pub fn simulate(
                 q: js.q,
                 qd: js.qd,
                 qdd: js.qdd,
+                gamma: tp.gamma,
                 phase,
             });
         }

@@ -31,7 +31,7 @@ pub fn run_scenario(
         .with_payload_max(payload_bound)
         .unwrap_or_else(|_| model.clone());
     let task = reference_task(&m, s, 100.0)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(s ^ 0x5eed_0f_4a11);
+    let mut rng = ChaCha8Rng::seed_from_u64(s ^ 0x5EED_F4A1);
     let human = HumanModel {
         phase: rng.random_range(0.0..10.0),
         ..HumanModel::default()

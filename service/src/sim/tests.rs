@@ -119,7 +119,11 @@ fn metric_definitions_on_a_hand_made_run() {
         stops: 2,
         checks: 10,
         stop_times: vec![0.02, 0.04, 0.06],
-        radii: vec![[0.3, 0.4, 0.5, 0.6], [0.5, 0.4, 0.3, 0.2], [0.4, 0.4, 0.4, 0.4]],
+        radii: vec![
+            [0.3, 0.4, 0.5, 0.6],
+            [0.5, 0.4, 0.3, 0.2],
+            [0.4, 0.4, 0.4, 0.4],
+        ],
         oracle_stop_times: vec![0.01, 0.04, 0.03],
         fallbacks: 1,
         ..SimResult::default()
@@ -134,7 +138,14 @@ fn metric_definitions_on_a_hand_made_run() {
     // Mean of the per-check ratios (2 + 1 + 2) / 3, not the ratio of means.
     assert!((sut.oracle_ratio - 5.0 / 3.0).abs() < 1e-12);
     assert_eq!((sut.payload_bound_kg, sut.sim, sut.fallbacks), (0.75, 3, 1));
-    let unfinished = run_metrics(0.0, 0, &SimResult { task_time: None, ..r });
+    let unfinished = run_metrics(
+        0.0,
+        0,
+        &SimResult {
+            task_time: None,
+            ..r
+        },
+    );
     assert!(unfinished.task_time_s.is_nan());
 }
 

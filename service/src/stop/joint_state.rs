@@ -1,7 +1,7 @@
 //! Joint state from a path point and a timing point (chain rule):
 //! `q̇ = q′ γ̇`, `q̈ = q″ γ̇² + q′ γ̈`, `q⃛ = q‴ γ̇³ + 3 q″ γ̇ γ̈ + q′ γ⃛`.
 
-use ssm_shm_types::{JointPath, TimingPoint, DOF};
+use ssm_shm_types::{DOF, JointPath, TimingPoint};
 
 /// Joint position and its first three time derivatives.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -40,7 +40,10 @@ mod tests {
 
     #[test]
     fn chain_rule_matches_finite_differences_along_a_stop() {
-        let w = [[0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8], [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3]];
+        let w = [
+            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
+            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
+        ];
         let path = JointPath::rest_to_rest(&w).unwrap();
         let law = TimingLaw::linear(0.0, 2.0).unwrap();
         let s0 = law.eval(0.7);

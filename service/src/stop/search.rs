@@ -124,7 +124,10 @@ pub fn min_stop_time(
 ) -> SearchOutcome {
     let (v0, a0) = (start.gamma_dot, start.gamma_ddot);
     let plan = |t: f64| StopPlan::new(t_star, start.gamma, v0, a0, t);
-    let res = cfg.resolution.max(cfg.relative_resolution * t_prev).max(1e-6);
+    let res = cfg
+        .resolution
+        .max(cfg.relative_resolution * t_prev)
+        .max(1e-6);
     let t_rev = StopPlan::max_no_reversal_time(v0, a0);
     let t_up = cfg.t_wc.min(t_rev);
     let mut out = SearchOutcome {

@@ -145,10 +145,24 @@ impl Points {
         let k0 = ((t0 - t_ref) / dt).floor() + 1.0;
         let first_grid = t_ref + k0 * dt;
         let span = t_end - first_grid;
-        let m = if span > 0.0 { (span / dt).ceil() as usize } else { 0 };
+        let m = if span > 0.0 {
+            (span / dt).ceil() as usize
+        } else {
+            0
+        };
         // Grid times are first_grid + (k − 1)·dt for k in 1..=m, all < t_end.
-        let m = if m > 0 && first_grid + (m - 1) as f64 * dt >= t_end { m - 1 } else { m };
-        Self { t0, t_end, first_grid, dt, m }
+        let m = if m > 0 && first_grid + (m - 1) as f64 * dt >= t_end {
+            m - 1
+        } else {
+            m
+        };
+        Self {
+            t0,
+            t_end,
+            first_grid,
+            dt,
+            m,
+        }
     }
     fn count(&self) -> usize {
         self.m + 2
@@ -183,7 +197,11 @@ pub fn verify_stop(
         violation: None,
     };
     let dt = cfg.dt;
-    let valid = dt > 0.0 && plan.t_s > 0.0 && plan.t_star.is_finite() && t_ref.is_finite() && plan.t_s < 1e3;
+    let valid = dt > 0.0
+        && plan.t_s > 0.0
+        && plan.t_star.is_finite()
+        && t_ref.is_finite()
+        && plan.t_s < 1e3;
     if !valid {
         out.feasible = false;
         out.utilization = f64::INFINITY;
@@ -236,7 +254,12 @@ pub fn verify_stop(
             if ratio.is_nan() || ratio > 1.0 {
                 out.feasible = false;
                 if out.violation.is_none() {
-                    out.violation = Some(Violation { t, joint, limit, ratio });
+                    out.violation = Some(Violation {
+                        t,
+                        joint,
+                        limit,
+                        ratio,
+                    });
                 }
             }
         };
@@ -249,7 +272,12 @@ pub fn verify_stop(
             }
             note(u, i, Limit::Torque, &mut out);
             if cfg.check_jerk {
-                note(s.qddd[i].abs() / model.limits.jerk_max[i], i, Limit::Jerk, &mut out);
+                note(
+                    s.qddd[i].abs() / model.limits.jerk_max[i],
+                    i,
+                    Limit::Jerk,
+                    &mut out,
+                );
             }
         }
         if cfg.check_torque_rate {
@@ -257,7 +285,12 @@ pub fn verify_stop(
                 let dqd: [f64; DOF] = core::array::from_fn(|i| s.qd[i] - ws.prev_qd[i]);
                 let r = rate_bound(model, &dws.regressor, &ws.prev_y, &dqd);
                 for i in 0..DOF {
-                    note(r[i] / dt / model.limits.tau_rate_max[i], i, Limit::TorqueRate, &mut out);
+                    note(
+                        r[i] / dt / model.limits.tau_rate_max[i],
+                        i,
+                        Limit::TorqueRate,
+                        &mut out,
+                    );
                 }
             }
             ws.prev_y = dws.regressor;
@@ -280,18 +313,33 @@ mod tests {
     #[test]
     fn coarse_to_fine_order_visits_every_point_once() {
         let model = RobotModel::panda().unwrap();
-        let w = [[0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8], [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3]];
+        let w = [
+            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
+            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
+        ];
         let path = JointPath::rest_to_rest(&w).unwrap();
         let law = TimingLaw::linear(0.0, 2.0).unwrap();
         let mut ws = VerifyWorkspace::new();
-        let cfg = VerifyConfig { dt: 0.001, check_jerk: false, check_torque_rate: false };
-        for (t_star, t_s, t_ref) in [(0.9, 0.3, 0.0), (0.9003, 0.0517, 0.0001), (1.2, 0.002, 0.0), (0.5, 0.0005, 0.0)] {
+        let cfg = VerifyConfig {
+            dt: 0.001,
+            check_jerk: false,
+            check_torque_rate: false,
+        };
+        for (t_star, t_s, t_ref) in [
+            (0.9, 0.3, 0.0),
+            (0.9003, 0.0517, 0.0001),
+            (1.2, 0.002, 0.0),
+            (0.5, 0.0005, 0.0),
+        ] {
             let s = law.eval(t_star);
             let plan = StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, t_s);
             let seq = verify_stop(&model, &mut ws, &path, &plan, t_ref, &cfg, false);
             let ord = verify_stop(&model, &mut ws, &path, &plan, t_ref, &cfg, true);
             // Expected count: t*, the grid times strictly inside, the end.
-            let inside = (1..100_000).map(|k| t_ref + k as f64 * 0.001).filter(|t| *t > t_star && *t < t_star + t_s).count();
+            let inside = (1..100_000)
+                .map(|k| t_ref + k as f64 * 0.001)
+                .filter(|t| *t > t_star && *t < t_star + t_s)
+                .count();
             assert_eq!(seq.setpoints as usize, inside + 2, "{t_star} {t_s}");
             if seq.feasible {
                 assert_eq!(ord.setpoints, seq.setpoints);
