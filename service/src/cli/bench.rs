@@ -47,6 +47,9 @@ pub struct Args {
     torque_rate_limit: bool,
 }
 
+/// Smallest joint speed (rad/s) at which the time-optimal reference is sampled.
+const REFERENCE_MIN_SPEED: f64 = 0.2;
+
 fn pct(sorted: &[f64], p: f64) -> f64 {
     if sorted.is_empty() {
         return f64::NAN;
@@ -174,8 +177,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             unverified += 1;
         }
         // The physical limit, on a sample.
+        // Only where the arm really moves: near a waypoint (q' = 0) the
+        // time-optimal stop of the path coordinate tends to 0 s, and the
+        // ratio says nothing about braking.
+        let speed = s.robot.qd.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         if n % every == 0
             && search.verified
+            && speed >= REFERENCE_MIN_SPEED
             && let Ok(opt) = time_optimal_stop(
                 &model,
                 &mut dws,
@@ -199,7 +207,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "stop_time_ms": {"mean": mean(&sqp_stop_ms)},
             "unverified_fraction": if moving > 0 { unverified as f64 / moving as f64 } else { 0.0 },
         },
-        "time_optimal_ratio": {"mean": mean(&ratios), "max": ratios.iter().copied().fold(f64::NAN, f64::max), "samples": ratios.len()},
+        "time_optimal_ratio": {"mean": mean(&ratios), "max": ratios.iter().copied().fold(f64::NAN, f64::max), "min": ratios.iter().copied().fold(f64::NAN, f64::min), "samples": ratios.len(), "min_joint_speed": REFERENCE_MIN_SPEED},
         "moving_cycles": moving,
         "danger_cycles": danger,
         "mean_verifications": mean(&verifications),
