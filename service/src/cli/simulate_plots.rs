@@ -103,10 +103,14 @@ fn example_trajectory(
     let (mut t, mut q, mut qd, mut tau, mut lo, mut hi) =
         (vec![], vec![], vec![], vec![], vec![], vec![]);
     let mut markers = vec![];
+    let mut gamma_dot = vec![];
+    let mut prev_gamma = f64::NAN;
     let legs = task.waypoints.len() - 1;
     let mut next_wp = 1;
     for s in &r.samples {
         t.push(s.t);
+        gamma_dot.push(if prev_gamma.is_finite() { (s.gamma - prev_gamma) / cfg.controller_dt } else { 0.0 });
+        prev_gamma = s.gamma;
         q.push(s.q[0]);
         qd.push(s.qd[0]);
         tau.push(inverse_dynamics(&check, &mut ws, &s.q, &s.qd, &s.qdd)[0]);
@@ -141,9 +145,13 @@ fn example_trajectory(
                 y_label: "tau1 [N m]".into(),
                 series: vec![("nominal torque".into(), tau)],
                 band: Some((lo, hi)),
-                band_label: Some("robust enclosure".into()),
-                limits: Some((-tau_max, tau_max)),
-                limits_label: Some("torque limit".into()),
+                band_label: Some(format!("robust enclosure (limit ±{tau_max} N m)")),
+                ..Default::default()
+            },
+            SeriesPanel {
+                y_label: "path rate [1/s]".into(),
+                series: vec![("dγ/dt (stops and restarts)".into(), gamma_dot)],
+                ..Default::default()
             },
         ],
         shaded: r.stop_intervals.clone(),
