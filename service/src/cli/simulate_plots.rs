@@ -109,7 +109,11 @@ fn example_trajectory(
     let mut next_wp = 1;
     for s in &r.samples {
         t.push(s.t);
-        gamma_dot.push(if prev_gamma.is_finite() { (s.gamma - prev_gamma) / cfg.controller_dt } else { 0.0 });
+        gamma_dot.push(if prev_gamma.is_finite() {
+            (s.gamma - prev_gamma) / cfg.controller_dt
+        } else {
+            0.0
+        });
         prev_gamma = s.gamma;
         q.push(s.q[0]);
         qd.push(s.qd[0]);
