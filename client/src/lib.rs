@@ -10,6 +10,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod controller;
 pub mod scenario;
 
 pub use ssm_shm_types::{DOF, NUM_SSL};

@@ -3,22 +3,21 @@
 //! restart policy; the safety check runs at its configured rate and calls
 //! [`cycle`]; the human walks as in METHOD.md §6.
 //!
-//! Controller policy (our choice, shared with the mock controller): a
-//! stop command while following schedules its plan (a later command does
-//! not cancel it); commands are ignored while stopping; at rest, the
-//! controller publishes the restart law with its ramp starting half a
-//! reaction time ahead, re-timed at every check, and commits to it when a
-//! check answers *continue*. The ramp is the shortest of
+//! The controller is [`ControllerCore`], shared with the mock controller
+//! (its policy is documented there); at rest the simulator publishes the
+//! restart law with its ramp starting half a reaction time ahead,
+//! re-timed at every check. The ramp is the shortest of
 //! [`RAMP_CANDIDATES`] whose robust torques are feasible at every setpoint.
 
 use crate::config::ServiceConfig;
 use crate::cycle::{CycleInputs, CycleWorkspace, cycle};
 use crate::model::RobotModel;
 use crate::stop::{VerifyWorkspace, joint_state, min_stop_time, torque_utilization};
+use ssm_client::controller::ControllerCore;
+pub use ssm_client::controller::Phase;
 use ssm_client::scenario::{HumanModel, Task, restart_law, walking_human};
 use ssm_shm_types::{
-    Action, CONTRACT_VERSION, DOF, HumanState, NUM_SSL, PathMessage, RobotMode, RobotState,
-    StopPlan, TimingLaw,
+    CONTRACT_VERSION, DOF, HumanState, NUM_SSL, PathMessage, RobotState, TimingLaw,
 };
 
 /// Restart ramp durations tried, shortest first, s.
@@ -40,19 +39,6 @@ impl Default for SimOptions {
             max_time: 120.0,
         }
     }
-}
-
-/// What the controller is doing at a sample.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Phase {
-    /// Following the nominal law.
-    Nominal,
-    /// Executing a stop.
-    Stop,
-    /// At rest, waiting.
-    Rest,
-    /// Following a restart law.
-    Restart,
 }
 
 /// One controller sample.
@@ -94,13 +80,6 @@ pub struct SimResult {
     pub samples: Vec<Sample>,
     /// Times (since start) at which stops were engaged, and their ends.
     pub stop_intervals: Vec<(f64, f64)>,
-}
-
-#[allow(clippy::large_enum_variant)] // one per run, on the stack
-enum Mode {
-    Following { law: TimingLaw, nominal: bool },
-    Stopping { plan: StopPlan },
-    Stopped { gamma: f64 },
 }
 
 fn ramp_feasible(
@@ -155,51 +134,18 @@ pub fn simulate(
     let mut oracle_ws = VerifyWorkspace::new();
     let mut oracle_prev = cfg.search.t_wc;
     let mut restart_ws = VerifyWorkspace::new();
-    let mut mode = Mode::Following {
-        law: task.timing,
-        nominal: true,
-    };
-    let mut pending: Option<StopPlan> = None;
-    let mut published = task.timing;
-    let mut path_id = 1u64;
+    let mut ctl = ControllerCore::new(task.timing, 1, t0, cfg.search.t_wc, 3.0 * cfg.period);
     let mut seq = 0u64;
     let max_ticks = (opts.max_time / dt).ceil() as u64;
     for tick in 0..=max_ticks {
         let t = t0 + tick as f64 * dt;
-        // Controller: the timing state at this tick.
-        if let Mode::Following { .. } = mode
-            && let Some(p) = pending
-            && t >= p.t_star - 1e-12
-        {
-            mode = Mode::Stopping { plan: p };
-            pending = None;
+        let tk = ctl.tick(t);
+        if let Some(p) = tk.engaged {
             res.stops += 1;
             res.stop_intervals
                 .push((p.t_star - t0, p.t_star + p.t_s - t0));
         }
-        let (tp, phase) = match &mode {
-            Mode::Following { law, nominal } => (
-                law.eval(t),
-                if *nominal {
-                    Phase::Nominal
-                } else {
-                    Phase::Restart
-                },
-            ),
-            Mode::Stopping { plan } => (plan.eval(t), Phase::Stop),
-            Mode::Stopped { gamma } => (
-                ssm_shm_types::TimingPoint {
-                    gamma: *gamma,
-                    ..Default::default()
-                },
-                Phase::Rest,
-            ),
-        };
-        if let Mode::Stopping { plan } = &mode
-            && t >= plan.t_star + plan.t_s
-        {
-            mode = Mode::Stopped { gamma: tp.gamma };
-        }
+        let tp = tk.point;
         let js = joint_state(&task.path, &tp);
         if opts.record {
             res.samples.push(Sample {
@@ -208,10 +154,10 @@ pub fn simulate(
                 qd: js.qd,
                 qdd: js.qdd,
                 gamma: tp.gamma,
-                phase,
+                phase: tk.phase,
             });
         }
-        if matches!(mode, Mode::Following { .. }) && tp.gamma >= 1.0 - 1e-12 {
+        if tk.finished {
             res.task_time = Some(t - t0);
             break;
         }
@@ -219,34 +165,29 @@ pub fn simulate(
             continue;
         }
         // At rest: publish the restart law, ramp half a reaction time ahead.
-        if let Mode::Stopped { gamma } = mode {
+        if ctl.phase() == Phase::Rest {
             match choose_restart(
                 check_model,
                 &mut restart_ws,
                 task,
                 t + 0.5 * cfg.reaction_time,
-                gamma,
+                ctl.rest_gamma(),
                 rate,
                 dt,
             ) {
                 Some(l) => {
-                    published = l;
-                    path_id += 1;
+                    ctl.publish(l);
                 }
                 None => continue,
             }
         }
         // The check.
         seq += 1;
-        let robot_mode = match mode {
-            Mode::Following { .. } => RobotMode::Following,
-            Mode::Stopping { .. } => RobotMode::Stopping,
-            Mode::Stopped { .. } => RobotMode::Stopped,
-        };
+        let (published, path_id) = ctl.published();
         let stamp_ns = (t * 1e9).round() as u64;
         let robot = RobotState {
             version: CONTRACT_VERSION,
-            mode: robot_mode as u32,
+            mode: ctl.phase().mode() as u32,
             seq,
             stamp_ns,
             path_id,
@@ -262,7 +203,7 @@ pub fn simulate(
             id: path_id,
             stamp_ns,
             path: task.path,
-            timing: published,
+            timing: *published,
         };
         let caps = walking_human(human, t - t0);
         let mut hs = HumanState {
@@ -281,7 +222,7 @@ pub fn simulate(
         };
         let cmd = cycle(check_model, cfg, &mut ws, &inp);
         res.checks += 1;
-        let following = matches!(mode, Mode::Following { .. });
+        let following = matches!(ctl.phase(), Phase::Nominal | Phase::Restart);
         if following && let Some(s) = ws.report.search {
             res.stop_times.push(s.t_s);
             res.radii.push(cmd.radii);
@@ -311,27 +252,7 @@ pub fn simulate(
                 res.oracle_stop_times.push(o.t_s);
             }
         }
-        // The controller's response.
-        let stop = cmd.action == Action::Stop as u32;
-        match &mode {
-            Mode::Following { .. } if stop && pending.is_none() => {
-                pending = Some(if cmd.plan_valid == 1 {
-                    cmd.plan
-                } else {
-                    // Stop on its own with t_wc from its law at t + t_r.
-                    let ts = t + cfg.reaction_time;
-                    let s = published.eval(ts);
-                    StopPlan::new(ts, s.gamma, s.gamma_dot, s.gamma_ddot, cfg.search.t_wc)
-                });
-            }
-            Mode::Stopped { .. } if !stop && cmd.path_id == path_id => {
-                mode = Mode::Following {
-                    law: published,
-                    nominal: false,
-                };
-            }
-            _ => {}
-        }
+        ctl.on_command(&cmd, t);
     }
     res
 }

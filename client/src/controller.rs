@@ -1,0 +1,249 @@
+//! The controller's side of the contract, as a pure state machine shared
+//! by the simulator and the mock controller: follow the timing law,
+//! execute a commanded stop plan exactly as verified (the shared stop law
+//! from its `t*`), rest, restart on *continue*, and stop on its own with
+//! `t_wc` when commands stop arriving (watchdog) or arrive after their `t*`.
+//!
+//! Policy (our choice): a stop command while following schedules its plan
+//! and a later *continue* does not cancel it; commands are ignored while
+//! stopping; at rest the caller publishes a restart law (see
+//! [`restart_law`](crate::scenario::restart_law)) with
+//! [`ControllerCore::publish`], and the controller commits to it when a
+//! command answering that law's id says *continue*.
+
+use ssm_shm_types::{Action, RobotMode, SafetyCommand, StopPlan, TimingLaw, TimingPoint};
+
+/// What the controller is doing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Following the task's nominal law.
+    Nominal,
+    /// Executing a stop.
+    Stop,
+    /// At rest after a stop.
+    Rest,
+    /// Following a restart law.
+    Restart,
+}
+
+impl Phase {
+    /// The mode reported in the robot state.
+    pub fn mode(self) -> RobotMode {
+        match self {
+            Phase::Nominal | Phase::Restart => RobotMode::Following,
+            Phase::Stop => RobotMode::Stopping,
+            Phase::Rest => RobotMode::Stopped,
+        }
+    }
+}
+
+/// Result of one controller tick.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Tick {
+    /// The timing state to execute now.
+    pub point: TimingPoint,
+    /// Phase after the tick.
+    pub phase: Phase,
+    /// A stop engaged at this tick.
+    pub engaged: Option<StopPlan>,
+    /// The path end was reached while following.
+    pub finished: bool,
+}
+
+/// The controller state machine.
+#[derive(Debug, Clone)]
+pub struct ControllerCore {
+    phase: Phase,
+    law: TimingLaw,
+    plan: StopPlan,
+    rest_gamma: f64,
+    pending: Option<StopPlan>,
+    published: TimingLaw,
+    published_id: u64,
+    t_wc: f64,
+    watchdog_timeout: f64,
+    last_command: f64,
+    /// Stops engaged by the watchdog or a late command.
+    pub watchdog_stops: u32,
+}
+
+impl ControllerCore {
+    /// Start following `law` (published with `id`) at time `t`; stop on
+    /// one's own with `t_wc` if no command arrives for `watchdog_timeout` s.
+    pub fn new(law: TimingLaw, id: u64, t: f64, t_wc: f64, watchdog_timeout: f64) -> Self {
+        Self {
+            phase: Phase::Nominal,
+            law,
+            plan: StopPlan::default(),
+            rest_gamma: 0.0,
+            pending: None,
+            published: law,
+            published_id: id,
+            t_wc,
+            watchdog_timeout,
+            last_command: t,
+            watchdog_stops: 0,
+        }
+    }
+
+    /// Current phase.
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    /// The published law and its id.
+    pub fn published(&self) -> (&TimingLaw, u64) {
+        (&self.published, self.published_id)
+    }
+
+    /// γ at rest (meaningful in [`Phase::Rest`]).
+    pub fn rest_gamma(&self) -> f64 {
+        self.rest_gamma
+    }
+
+    /// Publish a new law (at rest: the restart law); returns its id.
+    pub fn publish(&mut self, law: TimingLaw) -> u64 {
+        self.published = law;
+        self.published_id += 1;
+        self.published_id
+    }
+
+    fn own_stop(&mut self, t: f64) {
+        if self.pending.is_none() && matches!(self.phase, Phase::Nominal | Phase::Restart) {
+            let s = self.law.eval(t);
+            self.pending = Some(StopPlan::new(
+                t,
+                s.gamma,
+                s.gamma_dot,
+                s.gamma_ddot,
+                self.t_wc,
+            ));
+            self.watchdog_stops += 1;
+        }
+    }
+
+    /// Advance to time `t` (call once per controller period).
+    pub fn tick(&mut self, t: f64) -> Tick {
+        if t - self.last_command > self.watchdog_timeout {
+            self.own_stop(t);
+        }
+        let mut engaged = None;
+        if matches!(self.phase, Phase::Nominal | Phase::Restart)
+            && let Some(p) = self.pending
+            && t >= p.t_star - 1e-12
+        {
+            self.phase = Phase::Stop;
+            self.plan = p;
+            self.pending = None;
+            engaged = Some(p);
+        }
+        let point = match self.phase {
+            Phase::Nominal | Phase::Restart => self.law.eval(t),
+            Phase::Stop => self.plan.eval(t),
+            Phase::Rest => TimingPoint {
+                gamma: self.rest_gamma,
+                ..Default::default()
+            },
+        };
+        let phase = self.phase;
+        if self.phase == Phase::Stop && t >= self.plan.t_star + self.plan.t_s {
+            self.phase = Phase::Rest;
+            self.rest_gamma = point.gamma;
+        }
+        let finished =
+            matches!(phase, Phase::Nominal | Phase::Restart) && point.gamma >= 1.0 - 1e-12;
+        Tick {
+            point,
+            phase,
+            engaged,
+            finished,
+        }
+    }
+
+    /// Handle a command received at time `t`.
+    pub fn on_command(&mut self, cmd: &SafetyCommand, t: f64) {
+        self.last_command = t;
+        let stop = cmd.action == Action::Stop as u32;
+        match self.phase {
+            Phase::Nominal | Phase::Restart if stop && self.pending.is_none() => {
+                if cmd.plan_valid == 1
+                    && cmd.path_id == self.published_id
+                    && cmd.plan.t_star >= t - 1e-9
+                {
+                    self.pending = Some(cmd.plan);
+                } else {
+                    // No usable plan, or it arrived after its t*: own stop now.
+                    self.own_stop(t);
+                }
+            }
+            Phase::Rest if !stop && cmd.path_id == self.published_id => {
+                self.law = self.published;
+                self.phase = Phase::Restart;
+            }
+            _ => {}
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stop_cmd(plan: StopPlan, id: u64) -> SafetyCommand {
+        SafetyCommand {
+            action: Action::Stop as u32,
+            plan_valid: 1,
+            path_id: id,
+            plan,
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn executes_the_commanded_plan_exactly_then_rests_then_restarts_on_continue() {
+        let law = TimingLaw::linear(0.0, 10.0).unwrap();
+        let mut sut = ControllerCore::new(law, 1, 1.0, 0.5, 0.05);
+        let s = law.eval(1.01);
+        let plan = StopPlan::new(1.01, s.gamma, s.gamma_dot, s.gamma_ddot, 0.1);
+        assert_eq!(sut.tick(1.0).phase, Phase::Nominal);
+        sut.on_command(&stop_cmd(plan, 1), 1.0);
+        let tk = sut.tick(1.011);
+        assert_eq!(tk.phase, Phase::Stop);
+        assert_eq!(tk.point, plan.eval(1.011));
+        sut.on_command(&SafetyCommand::default(), 1.05); // continue: ignored while stopping
+        for k in 0..200 {
+            sut.on_command(&stop_cmd(plan, 1), 1.012 + k as f64 * 0.001);
+            sut.tick(1.012 + k as f64 * 0.001);
+        }
+        assert_eq!(sut.phase(), Phase::Rest);
+        assert!((sut.rest_gamma() - (plan.gamma + plan.distance())).abs() < 1e-12);
+        let id = sut.publish(TimingLaw::linear(2.0, 12.0).unwrap());
+        sut.on_command(
+            &SafetyCommand {
+                path_id: id,
+                ..Default::default()
+            },
+            1.3,
+        );
+        assert_eq!(sut.phase(), Phase::Restart);
+        assert_eq!(sut.watchdog_stops, 0);
+    }
+
+    #[test]
+    fn silence_or_a_late_plan_makes_it_stop_on_its_own_with_t_wc() {
+        let law = TimingLaw::linear(0.0, 10.0).unwrap();
+        let mut sut = ControllerCore::new(law, 1, 0.0, 0.3, 0.02);
+        sut.tick(0.01);
+        let tk = sut.tick(0.03); // 30 ms without a command > 20 ms timeout
+        assert_eq!(tk.phase, Phase::Stop);
+        assert_eq!(tk.engaged.map(|p| p.t_s), Some(0.3));
+        assert_eq!(sut.watchdog_stops, 1);
+
+        let mut late = ControllerCore::new(law, 1, 0.0, 0.3, 1.0);
+        let s = law.eval(0.5);
+        let plan = StopPlan::new(0.5, s.gamma, s.gamma_dot, s.gamma_ddot, 0.1);
+        late.on_command(&stop_cmd(plan, 1), 0.6); // after its t*
+        assert_eq!(late.tick(0.6).engaged.map(|p| p.t_s), Some(0.3));
+        assert_eq!(late.watchdog_stops, 1);
+    }
+}
