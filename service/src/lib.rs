@@ -23,6 +23,7 @@
 
 pub mod config;
 pub mod cycle;
+pub mod daemon;
 pub mod dynamics;
 pub mod kinematics;
 pub mod model;

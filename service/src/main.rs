@@ -2,7 +2,8 @@
 //!
 //! Subcommands: `dynamics` (torque and robust enclosures for states read as
 //! JSON lines), `tightness` (enclosure width against a sampled inner
-//! estimate), `bench` (the safety check on the reference scenario).
+//! estimate), `bench` (the safety check on the reference scenario),
+//! `simulate` (closed-loop experiments), `serve` (the daemon).
 
 mod cli;
 
@@ -30,15 +31,24 @@ enum Command {
     Bench(cli::bench::Args),
     /// The method's reference experiments in closed loop (robustness, payload sweep).
     Simulate(cli::simulate::Args),
+    /// The safety service: read robot, path and human over shared memory, publish commands.
+    Serve(cli::serve::Args),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Logs (the daemon's summary lines) go to stderr; stdout stays data.
+    let _ = tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
+        .with_max_level(tracing::Level::INFO)
+        .try_init();
     let result = match cli.command {
         Command::Dynamics(a) => cli::dynamics::run(&a),
         Command::Tightness(a) => cli::tightness::run(&a),
         Command::Bench(a) => cli::bench::run(&a),
         Command::Simulate(a) => cli::simulate::run(&a),
+        Command::Serve(a) => cli::serve::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -24,9 +24,12 @@
 #![deny(missing_docs)]
 #![no_std]
 
+extern crate alloc;
+
 mod messages;
 mod path;
 mod poly;
+pub mod services;
 mod stop;
 mod timing;
 
@@ -47,3 +50,22 @@ pub const DOF: usize = 7;
 
 /// Number of robot sphere-swept lines (capsules) that form the safety zones.
 pub const NUM_SSL: usize = 4;
+
+// The layouts are part of the contract (iceoryx2 also checks size and
+// alignment when a port opens a service): a change here is a change of
+// `CONTRACT_VERSION` and of the `::vN` suffix of the type names.
+const _: () = {
+    use core::mem::{align_of, size_of};
+    assert!(size_of::<StopPlan>() == 40);
+    assert!(size_of::<Capsule>() == 56);
+    assert!(size_of::<JointPath>() == 5520);
+    assert!(size_of::<TimingLaw>() == 912);
+    assert!(size_of::<RobotState>() == 168);
+    assert!(size_of::<PathMessage>() == 6456);
+    assert!(size_of::<HumanState>() == 920);
+    assert!(size_of::<SafetyCommand>() == 144);
+    assert!(align_of::<RobotState>() == 8);
+    assert!(align_of::<PathMessage>() == 8);
+    assert!(align_of::<HumanState>() == 8);
+    assert!(align_of::<SafetyCommand>() == 8);
+};

@@ -9,6 +9,7 @@ use crate::path::JointPath;
 use crate::stop::StopPlan;
 use crate::timing::TimingLaw;
 use crate::{DOF, NUM_SSL};
+use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this contract; bump on any change of a message layout or
 /// meaning.
@@ -42,8 +43,9 @@ impl RobotMode {
 }
 
 /// The robot's state, published by the controller at every tick (1 kHz).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
+#[type_name("ssm::RobotState::v1")]
 pub struct RobotState {
     /// [`CONTRACT_VERSION`].
     pub version: u32,
@@ -68,8 +70,9 @@ pub struct RobotState {
 }
 
 /// The path and the timing law the robot follows when allowed to continue.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
+#[type_name("ssm::PathMessage::v1")]
 pub struct PathMessage {
     /// [`CONTRACT_VERSION`].
     pub version: u32,
@@ -86,8 +89,9 @@ pub struct PathMessage {
 }
 
 /// A capsule: segment `[a, b]` inflated by `radius` (base frame, m).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
+#[type_name("ssm::Capsule::v1")]
 pub struct Capsule {
     /// First end.
     pub a: [f64; 3],
@@ -98,8 +102,9 @@ pub struct Capsule {
 }
 
 /// The human tracker's sample.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
+#[type_name("ssm::HumanState::v1")]
 pub struct HumanState {
     /// [`CONTRACT_VERSION`].
     pub version: u32,
@@ -178,8 +183,9 @@ impl Reason {
 }
 
 /// The service's command, one per safety check.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
+#[type_name("ssm::SafetyCommand::v1")]
 pub struct SafetyCommand {
     /// [`CONTRACT_VERSION`].
     pub version: u32,

@@ -10,6 +10,7 @@
 
 use crate::DOF;
 use crate::poly::{POLY_COEFFS, close, eval3};
+use iceoryx2::prelude::ZeroCopySend;
 
 /// Maximum number of path segments (a start pose and 15 waypoints).
 pub const MAX_PATH_SEGMENTS: usize = 16;
@@ -78,8 +79,9 @@ pub struct PathPoint {
 }
 
 /// A joint-space path, plain data (`#[repr(C)]`, fixed size).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
+#[type_name("ssm::JointPath::v1")]
 pub struct JointPath {
     /// Segments in use.
     pub n_segments: u32,

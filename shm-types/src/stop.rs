@@ -15,11 +15,13 @@
 //! reversed iff `v₀ ≥ 0` and `4v₀ + a₀T ≥ 0`.
 
 use crate::timing::TimingPoint;
+use iceoryx2::prelude::ZeroCopySend;
 
 /// A stop plan: the state of the timing law where the stop begins, and
 /// the stop time. Plain data (`#[repr(C)]`).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
+#[type_name("ssm::StopPlan::v1")]
 pub struct StopPlan {
     /// Start of the stop `t*`, s (monotonic clock).
     pub t_star: f64,

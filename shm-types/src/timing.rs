@@ -5,6 +5,7 @@
 
 use crate::path::PathError;
 use crate::poly::{POLY_COEFFS, close, eval3};
+use iceoryx2::prelude::ZeroCopySend;
 
 /// Maximum number of timing-law segments.
 pub const MAX_TIMING_SEGMENTS: usize = 16;
@@ -25,8 +26,9 @@ pub struct TimingPoint {
 }
 
 /// A timing law, plain data (`#[repr(C)]`, fixed size).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
+#[type_name("ssm::TimingLaw::v1")]
 pub struct TimingLaw {
     /// Segments in use.
     pub n_segments: u32,

@@ -2,6 +2,7 @@
 
 pub mod bench;
 pub mod dynamics;
+pub mod serve;
 pub mod simulate;
 pub mod simulate_plots;
 pub mod tightness;

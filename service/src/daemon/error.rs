@@ -1,0 +1,74 @@
+//! Typed errors of the daemon: setting up the IPC, and writing the report.
+
+use iceoryx2::node::NodeCreationFailure;
+use iceoryx2::port::publisher::PublisherCreateError;
+use iceoryx2::port::subscriber::SubscriberCreateError;
+use iceoryx2::prelude::SemanticStringError;
+use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::service_name::ServiceNameError;
+
+/// Why the daemon could not start, or could not write its report.
+///
+/// Errors while running (a failed receive or send) do not stop the daemon:
+/// they are counted in the report, and a missing command is what the
+/// controller's watchdog is for.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    /// The iceoryx2 node could not be created.
+    #[error("iceoryx2 node: {0}")]
+    Node(#[from] NodeCreationFailure),
+    /// The node name is not a valid iceoryx2 node name.
+    #[error("node name: {0:?}")]
+    NodeName(#[from] SemanticStringError),
+    /// A service name (prefix + base) is not a valid iceoryx2 service name.
+    #[error("service name `{name}`: {source}")]
+    ServiceName {
+        /// The name.
+        name: String,
+        /// Why.
+        source: ServiceNameError,
+    },
+    /// A publish–subscribe service could not be opened or created (for
+    /// instance a peer built against another message layout:
+    /// `IncompatibleTypes`).
+    #[error("service `{name}`: {source:?}")]
+    Service {
+        /// The service name.
+        name: String,
+        /// Why.
+        source: PublishSubscribeOpenOrCreateError,
+    },
+    /// The command publisher could not be created.
+    #[error("publisher on `{name}`: {source}")]
+    Publisher {
+        /// The service name.
+        name: String,
+        /// Why.
+        source: PublisherCreateError,
+    },
+    /// An input subscriber could not be created.
+    #[error("subscriber on `{name}`: {source}")]
+    Subscriber {
+        /// The service name.
+        name: String,
+        /// Why.
+        source: SubscriberCreateError,
+    },
+    /// The monotonic clock could not be read.
+    #[error("CLOCK_MONOTONIC: {0}")]
+    Clock(std::io::Error),
+    /// The settings cannot be run (for instance a period of zero).
+    #[error("bad setting: {0}")]
+    Setting(&'static str),
+    /// The report folder or file could not be written.
+    #[error("report {path}: {source}")]
+    ReportIo {
+        /// The file or folder.
+        path: String,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The latency figure could not be drawn.
+    #[error("report figure: {0}")]
+    Plot(#[from] crate::report::PlotError),
+}

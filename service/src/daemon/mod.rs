@@ -1,0 +1,244 @@
+//! The daemon: the thin real-time runtime around the pure [`cycle`].
+//!
+//! One thread, one loop, on `CLOCK_MONOTONIC`:
+//!
+//! 1. sleep until the next tick of a fixed grid (`clock_nanosleep` with
+//!    an absolute deadline: µs resolution, no drift, correct at 1 kHz;
+//!    iceoryx2 WaitSet intervals round to whole ms, see ICEORYX2.md §2;
+//!    the thread's timer slack is set to 1 ns, else the kernel may add
+//!    up to 50 µs to every wake-up);
+//! 2. drain the three input subscribers, keeping the newest sample of
+//!    each (buffer 1 and safe overflow: there is at most one);
+//! 3. run [`cycle`] with `now_ns` = the clock at the start of the check;
+//! 4. publish exactly one [`SafetyCommand`], also when inputs are missing
+//!    (a stop, never silence);
+//! 5. record compute time, robot-state age and start lateness in
+//!    preallocated HDR histograms, count deadline misses and reasons.
+//!
+//! Nothing is allocated in the loop except by iceoryx2 itself and by the
+//! periodic summary line (once per [`ServeOptions::log_every`]).
+//!
+//! Shutdown: iceoryx2's signal handler (installed by the node; mode
+//! `HandleTerminationRequests`) records SIGINT/SIGTERM; the loop asks
+//! `node.wait(Duration::ZERO)` after every check and when a sleep was
+//! interrupted, so it stops within one period, writes the report and
+//! drops its ports (no stale shared memory left behind).
+//!
+//! A dead peer's (or an earlier daemon's) resources are removed at start
+//! (`Node::try_cleanup_dead_nodes`, on top of iceoryx2's default cleanup
+//! on node creation), so a restart after `kill -9` works.
+
+pub mod clock;
+mod error;
+pub mod ports;
+mod stats;
+
+pub use clock::{Wake, monotonic_ns, set_timer_slack_ns, sleep_until};
+pub use error::DaemonError;
+pub use ports::{Input, Ports, open_latest};
+pub use stats::{Latency, Percentiles, ServeReport, Stats, write_report};
+
+use crate::config::ServiceConfig;
+use crate::cycle::{CycleInputs, CycleWorkspace, cycle};
+use crate::model::RobotModel;
+use iceoryx2::prelude::*;
+use ssm_shm_types::Reason;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// Default node name of the daemon.
+pub const NODE_NAME: &str = "ssm_service";
+
+/// What [`serve`] runs.
+#[derive(Debug, Clone)]
+pub struct ServeOptions {
+    /// Validated settings (rate: [`ServiceConfig::period`]).
+    pub config: ServiceConfig,
+    /// The robot model.
+    pub model: RobotModel,
+    /// Prefix of every service name (empty: the plain names of
+    /// [`ssm_shm_types::services`]).
+    pub prefix: String,
+    /// iceoryx2 node name.
+    pub node_name: String,
+    /// Where to write `service.json` and `service_latency.png` at exit.
+    pub report_dir: Option<PathBuf>,
+    /// Stop after this many checks (tests); `None`: until SIGINT/SIGTERM.
+    pub max_cycles: Option<u64>,
+    /// Interval of the one-line summary log.
+    pub log_every: Duration,
+}
+
+impl ServeOptions {
+    /// Run `model` with `config` on the plain service names, no report,
+    /// until a signal, a summary every 10 s.
+    pub fn new(config: ServiceConfig, model: RobotModel) -> Self {
+        Self {
+            config,
+            model,
+            prefix: String::new(),
+            node_name: NODE_NAME.to_owned(),
+            report_dir: None,
+            max_cycles: None,
+            log_every: Duration::from_secs(10),
+        }
+    }
+}
+
+/// Whether a termination request (SIGINT/SIGTERM) has arrived.
+fn termination_requested(node: &Node<ipc::Service>) -> bool {
+    node.wait(Duration::ZERO).is_err()
+}
+
+/// Run the safety service until SIGINT/SIGTERM or `max_cycles` checks;
+/// then write the report (if a folder is given) and return it.
+///
+/// # Errors
+///
+/// [`DaemonError`] if the node, a service or a port cannot be set up, the
+/// clock cannot be read, or the report cannot be written. Errors of single
+/// sends and receives while running are counted, not returned.
+pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
+    let cfg = &opts.config;
+    let period_ns = (cfg.period * 1e9).round();
+    if !(1.0..1e10).contains(&period_ns) {
+        return Err(DaemonError::Setting("check period must be in 1 ns..10 s"));
+    }
+    let period_ns = period_ns as u64;
+    let log_every_ns = u64::try_from(opts.log_every.as_nanos())
+        .unwrap_or(u64::MAX)
+        .max(period_ns);
+
+    let node = NodeBuilder::new()
+        .name(&NodeName::new(&opts.node_name)?)
+        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+        .create::<ipc::Service>()?;
+    let cleaned = node.try_cleanup_dead_nodes();
+    if cleaned.cleanups + cleaned.failed_cleanups > 0 {
+        tracing::info!(
+            cleaned = cleaned.cleanups,
+            failed = cleaned.failed_cleanups,
+            "removed resources of dead iceoryx2 nodes"
+        );
+    }
+    let ports = Ports::open(&node, &opts.prefix)?;
+    if let Err(e) = set_timer_slack_ns(1) {
+        tracing::warn!(error = %e, "cannot reduce the timer slack; wake-ups may be up to 50 µs late");
+    }
+    let mut stats = Stats::new()?;
+    let mut ws = CycleWorkspace::new(cfg);
+    let (mut robot, mut path, mut human) = (None, None, None);
+    tracing::info!(
+        prefix = %opts.prefix,
+        rate_hz = 1.0 / cfg.period,
+        max_cycles = ?opts.max_cycles,
+        "ssm serve: running"
+    );
+
+    let clock = |r: std::io::Result<u64>| r.map_err(DaemonError::Clock);
+    let mut deadline = clock(monotonic_ns())?.saturating_add(period_ns);
+    let mut next_log = deadline.saturating_add(log_every_ns);
+    let mut logged = (0u64, 0u64); // cycles, stops at the last summary
+    let mut last_reason = Reason::StaleInput;
+    let mut terminated = termination_requested(&node);
+    while !terminated && opts.max_cycles.is_none_or(|m| stats.cycles < m) {
+        match sleep_until(deadline).map_err(DaemonError::Clock)? {
+            Wake::Reached => {}
+            Wake::Interrupted => {
+                terminated = termination_requested(&node);
+                continue;
+            }
+        }
+        let t0 = clock(monotonic_ns())?;
+        let late = t0.saturating_sub(deadline);
+        stats.jitter.record(late);
+
+        for fresh in [
+            ports.robot.update(&mut robot),
+            ports.path.update(&mut path),
+            ports.human.update(&mut human),
+        ] {
+            if fresh.is_err() {
+                stats.receive_errors += 1;
+            }
+        }
+        if let Some(r) = &robot {
+            stats.input_age.record(t0.saturating_sub(r.stamp_ns));
+        }
+        let cmd = cycle(
+            &opts.model,
+            cfg,
+            &mut ws,
+            &CycleInputs {
+                now_ns: t0,
+                robot: robot.as_ref(),
+                path: path.as_ref(),
+                human: human.as_ref(),
+            },
+        );
+        if ports.command.send_copy(cmd).is_err() {
+            stats.send_errors += 1;
+        }
+        stats.count(&cmd);
+        if let Some(r) = Reason::ALL.get(cmd.reason as usize) {
+            last_reason = *r;
+        }
+
+        let t1 = clock(monotonic_ns())?;
+        let compute = t1.saturating_sub(t0);
+        stats.cycle.record(compute);
+        if compute.saturating_add(late) > period_ns {
+            stats.deadline_misses += 1;
+        }
+        deadline = deadline.saturating_add(period_ns);
+        if t1 >= deadline.saturating_add(period_ns) {
+            // Fell more than a whole period behind: skip the ticks that
+            // passed, keep the grid.
+            let n = (t1 - deadline) / period_ns;
+            deadline = deadline.saturating_add(n.saturating_mul(period_ns));
+            stats.skipped_ticks += n;
+            stats.deadline_misses += n;
+        }
+        if t1 >= next_log {
+            next_log = next_log.saturating_add(log_every_ns).max(t1);
+            summary(&stats, logged, last_reason, "ssm serve");
+            logged = (stats.cycles, stats.stops);
+        }
+        terminated = termination_requested(&node);
+    }
+    summary(
+        &stats,
+        (0, 0),
+        last_reason,
+        if terminated {
+            "ssm serve: terminated by signal"
+        } else {
+            "ssm serve: cycle limit reached"
+        },
+    );
+    drop(ports);
+    match &opts.report_dir {
+        Some(dir) => write_report(dir, &stats),
+        None => Ok(stats.report()),
+    }
+}
+
+/// One summary line: totals, and checks/stops since `since`.
+fn summary(stats: &Stats, since: (u64, u64), last: Reason, what: &'static str) {
+    let c = stats.cycle.summary();
+    let a = stats.input_age.summary();
+    let j = stats.jitter.summary();
+    tracing::info!(
+        cycles = stats.cycles,
+        new_cycles = stats.cycles - since.0,
+        new_stops = stats.stops - since.1,
+        last_reason = last.name(),
+        misses = stats.deadline_misses,
+        cycle_p99_us = c.p99,
+        cycle_max_us = c.max,
+        age_p99_us = a.p99,
+        jitter_p99_us = j.p99,
+        jitter_max_us = j.max,
+        "{what}"
+    );
+}
