@@ -31,6 +31,12 @@ enum Command {
     Bench(cli::bench::Args),
     /// The method's reference experiments in closed loop (robustness, payload sweep).
     Simulate(cli::simulate::Args),
+    /// A 1 kHz controller on the reference task over shared memory (executes stops, restarts).
+    MockController(cli::mock_controller::Args),
+    /// The product demo: service, mock tracker and mock controller as three processes.
+    Demo(cli::demo::Args),
+    /// The walking human over shared memory.
+    MockTracker(cli::mock_tracker::Args),
     /// The safety service: read robot, path and human over shared memory, publish commands.
     Serve(cli::serve::Args),
 }
@@ -48,6 +54,9 @@ fn main() -> ExitCode {
         Command::Tightness(a) => cli::tightness::run(&a),
         Command::Bench(a) => cli::bench::run(&a),
         Command::Simulate(a) => cli::simulate::run(&a),
+        Command::MockController(a) => cli::mock_controller::run(&a),
+        Command::Demo(a) => cli::demo::run(&a),
+        Command::MockTracker(a) => cli::mock_tracker::run(&a),
         Command::Serve(a) => cli::serve::run(&a),
     };
     match result {

@@ -1,7 +1,10 @@
 //! Subcommands of the `ssm` binary (I/O around the library).
 
 pub mod bench;
+pub mod demo;
 pub mod dynamics;
+pub mod mock_controller;
+pub mod mock_tracker;
 pub mod serve;
 pub mod simulate;
 pub mod simulate_plots;

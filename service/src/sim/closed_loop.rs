@@ -99,7 +99,8 @@ fn ramp_feasible(
     })
 }
 
-fn choose_restart(
+/// The shortest restart ramp of [`RAMP_CANDIDATES`] whose robust torques verify.
+pub fn choose_restart(
     model: &RobotModel,
     ws: &mut VerifyWorkspace,
     task: &Task,

@@ -1,0 +1,181 @@
+//! `ssm demo`: the product's one-command default. Starts `ssm serve`,
+//! `ssm mock-tracker` and `ssm mock-controller` as three processes over
+//! real shared memory, runs the reference task, stops the service and the
+//! tracker, and prints a summary of the reports.
+
+use anyhow::Context;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command};
+use std::time::{Duration, Instant};
+
+/// Arguments.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Longest run, s (the task normally ends after 10–15 s).
+    #[arg(long, default_value_t = 60.0)]
+    seconds: f64,
+    /// Payload mass bound in kg (default: the model file's).
+    #[arg(long)]
+    payload_max: Option<f64>,
+    /// Where the reports go.
+    #[arg(long, default_value = "report/demo")]
+    report: PathBuf,
+    /// Service settings.
+    #[arg(long, default_value = "config/service.toml")]
+    config: PathBuf,
+    /// Scenario seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+struct Guard(Vec<(&'static str, Child)>);
+
+impl Drop for Guard {
+    fn drop(&mut self) {
+        for (_, c) in &mut self.0 {
+            let _ = c.kill();
+            let _ = c.wait();
+        }
+    }
+}
+
+#[allow(unsafe_code)]
+fn terminate(c: &Child) {
+    // SAFETY: kill(2) on the pid of our own child, no memory involved.
+    unsafe {
+        libc::kill(c.id() as libc::pid_t, libc::SIGTERM);
+    }
+}
+
+fn wait_for(c: &mut Child, limit: Duration) -> anyhow::Result<Option<std::process::ExitStatus>> {
+    let t = Instant::now();
+    while t.elapsed() < limit {
+        if let Some(s) = c.try_wait()? {
+            return Ok(Some(s));
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    Ok(None)
+}
+
+fn read_json(p: &Path) -> anyhow::Result<serde_json::Value> {
+    let t = std::fs::read_to_string(p).with_context(|| format!("reading {}", p.display()))?;
+    Ok(serde_json::from_str(&t)?)
+}
+
+/// Run the subcommand.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let exe = std::env::current_exe().context("locating the ssm executable")?;
+    let prefix = format!("demo{}", std::process::id());
+    std::fs::create_dir_all(&args.report)?;
+    let report = args.report.to_string_lossy().into_owned();
+    let config = args.config.to_string_lossy().into_owned();
+    let payload: Vec<String> = args
+        .payload_max
+        .map(|p| vec!["--payload-max".into(), p.to_string()])
+        .unwrap_or_default();
+    let spawn = |name: &str, extra: &[String]| -> anyhow::Result<Child> {
+        Command::new(&exe)
+            .arg(name)
+            .args(["--prefix", &prefix])
+            .args(extra)
+            .spawn()
+            .with_context(|| format!("starting ssm {name}"))
+    };
+    println!("ssm demo: service, tracker and controller over shared memory (prefix {prefix}) ...");
+    let mut guard = Guard(Vec::new());
+    guard.0.push((
+        "serve",
+        spawn(
+            "serve",
+            &[
+                "--config".into(),
+                config.clone(),
+                "--report".into(),
+                report.clone(),
+            ],
+        )?,
+    ));
+    guard.0.push((
+        "mock-tracker",
+        spawn(
+            "mock-tracker",
+            &["--seconds".into(), (args.seconds + 15.0).to_string()],
+        )?,
+    ));
+    let mut ctl_args = vec![
+        "--config".into(),
+        config,
+        "--report".into(),
+        report,
+        "--seconds".into(),
+        args.seconds.to_string(),
+        "--seed".into(),
+        args.seed.to_string(),
+    ];
+    ctl_args.extend(payload);
+    let mut controller = Command::new(&exe)
+        .arg("mock-controller")
+        .args(["--prefix", &prefix])
+        .args(&ctl_args)
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .context("starting ssm mock-controller")?;
+    let status = wait_for(
+        &mut controller,
+        Duration::from_secs_f64(args.seconds + 20.0),
+    )?;
+    if status.is_none() {
+        let _ = controller.kill();
+    }
+    for (_, c) in &guard.0 {
+        terminate(c);
+    }
+    for (name, c) in &mut guard.0 {
+        if wait_for(c, Duration::from_secs(5))?.is_none() {
+            eprintln!("ssm demo: {name} did not stop on SIGTERM; killing it");
+            let _ = c.kill();
+        }
+    }
+    guard.0.clear();
+    anyhow::ensure!(
+        status.is_some_and(|s| s.success()),
+        "the mock controller failed: {status:?}"
+    );
+    let svc = read_json(&args.report.join("service.json"))?;
+    let ctl = read_json(&args.report.join("controller.json"))?;
+    let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
+    println!();
+    println!(
+        "  task:        finished {}  in {:.2} s (10 s without stops), {} stops ({} by the watchdog)",
+        ctl["finished"],
+        f(&ctl["task_time_s"]),
+        ctl["stops"],
+        ctl["watchdog_stops"]
+    );
+    println!(
+        "  service:     {} checks, {} deadline misses, {} stop commands",
+        svc["cycles"], svc["deadline_misses"], svc["stops"]
+    );
+    let p = |v: &serde_json::Value| {
+        format!(
+            "p50 {:.0} / p99 {:.0} / p99.9 {:.0} / max {:.0} µs",
+            f(&v["p50"]),
+            f(&v["p99"]),
+            f(&v["p999"]),
+            f(&v["max"])
+        )
+    };
+    println!("  check time:  {}", p(&svc["cycle_us"]));
+    println!("  jitter:      {}", p(&svc["jitter_us"]));
+    println!(
+        "  round trip:  {}  (state published -> command answering it, polled at 1 kHz)",
+        p(&ctl["round_trip_us"])
+    );
+    println!("  reasons:     {}", svc["reasons"]);
+    println!(
+        "  reports:     {}/service.json, service_latency.png, controller.json",
+        args.report.display()
+    );
+    Ok(())
+}

@@ -1,0 +1,214 @@
+//! `ssm mock-controller`: a 1 kHz controller on the reference task over
+//! shared memory, with the client's controller state machine (executes
+//! the verified stop plans, restarts, watchdog), measuring the round trip
+//! state published → command answering it received.
+
+use anyhow::Context;
+use iceoryx2::prelude::*;
+use ssm_client::controller::{ControllerCore, Phase};
+use ssm_service::config::ServiceConfig;
+use ssm_service::daemon::{Input, Latency, monotonic_ns, open_latest, sleep_until};
+use ssm_service::scenario::reference_task;
+use ssm_service::sim::choose_restart;
+use ssm_service::stop::{VerifyWorkspace, joint_state};
+use ssm_shm_types::services::{self, MAX_INPUT_PUBLISHERS, service_name};
+use ssm_shm_types::{CONTRACT_VERSION, PathMessage, RobotState, SafetyCommand};
+use std::path::PathBuf;
+
+/// Arguments.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Service-name prefix (must match `ssm serve --prefix`).
+    #[arg(long, default_value = "")]
+    prefix: String,
+    /// Service settings (rates, t_wc, the model).
+    #[arg(long, default_value = "config/service.toml")]
+    config: PathBuf,
+    /// Payload mass bound in kg for the restart checks (default: the model file's).
+    #[arg(long)]
+    payload_max: Option<f64>,
+    /// Scenario seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    /// Give up after this many seconds.
+    #[arg(long, default_value_t = 60.0)]
+    seconds: f64,
+    /// Write `controller.json` here.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// Watchdog: stop on one's own after this many check periods without a command.
+    #[arg(long, default_value_t = 4.0)]
+    watchdog_periods: f64,
+    /// Stop (exit 0) after the task ends; otherwise start the same task again.
+    #[arg(long, default_value_t = true)]
+    once: bool,
+}
+
+/// Run the subcommand.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let cfg = ServiceConfig::load(&args.config)
+        .with_context(|| format!("loading {}", args.config.display()))?;
+    let model_path = args
+        .config
+        .parent()
+        .unwrap_or_else(|| std::path::Path::new("."))
+        .join(&cfg.model);
+    let model = super::load_model(&model_path, args.payload_max)?;
+    let node = NodeBuilder::new()
+        .name(&NodeName::new("ssm_mock_controller")?)
+        .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
+        .create::<ipc::Service>()
+        .context("creating the iceoryx2 node")?;
+    let state_ch = open_latest::<RobotState>(
+        &node,
+        &service_name(&args.prefix, services::ROBOT_STATE),
+        MAX_INPUT_PUBLISHERS,
+    )?;
+    let path_ch = open_latest::<PathMessage>(
+        &node,
+        &service_name(&args.prefix, services::PATH),
+        MAX_INPUT_PUBLISHERS,
+    )?;
+    let state_pub = state_ch
+        .publisher_builder()
+        .create()
+        .context("state publisher")?;
+    let path_pub = path_ch
+        .publisher_builder()
+        .create()
+        .context("path publisher")?;
+    let commands: Input<SafetyCommand> =
+        Input::open(&node, &service_name(&args.prefix, services::COMMAND))?;
+
+    let dt_ns = (cfg.controller_dt * 1e9) as u64;
+    let mut rtt = Latency::new()?;
+    let mut sent_at = vec![0u64; 4096];
+    let mut latest: Option<SafetyCommand> = None;
+    let mut last_seq = 0u64;
+
+    // Wait for the service to answer (up to 10 s) before starting the task.
+    let t_wait = monotonic_ns()?;
+    while latest.is_none() && monotonic_ns()? - t_wait < 10_000_000_000 {
+        let _ = commands.update(&mut latest);
+        sleep_until(monotonic_ns()? + dt_ns)?;
+    }
+    if latest.is_none() {
+        anyhow::bail!(
+            "no command from the safety service within 10 s (is `ssm serve --prefix {}` running?)",
+            args.prefix
+        );
+    }
+    let start = monotonic_ns()? as f64 * 1e-9 + 0.2;
+    let task =
+        reference_task(&model, args.seed, start).map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+    let rate = 1.0 / (task.timing.end() - task.timing.start());
+    let mut ctl = ControllerCore::new(
+        task.timing,
+        1,
+        start - 0.2,
+        cfg.search.t_wc,
+        args.watchdog_periods * cfg.period,
+    );
+    let mut vws = VerifyWorkspace::new();
+    let per_check = (cfg.period / cfg.controller_dt).round().max(1.0) as u64;
+    let (mut stops, mut task_time, mut seq, mut tick) = (0u32, None::<f64>, 0u64, 0u64);
+    let mut published_id = 0u64;
+    let t_end = monotonic_ns()? + (args.seconds * 1e9) as u64;
+    let mut deadline = monotonic_ns()?;
+    tracing::info!(prefix = %args.prefix, "ssm mock-controller: running the reference task");
+    while node.wait(core::time::Duration::ZERO).is_ok() {
+        let now_ns = monotonic_ns()?;
+        if now_ns >= t_end {
+            break;
+        }
+        let t = now_ns as f64 * 1e-9;
+        // Newest command.
+        if commands.update(&mut latest).is_ok()
+            && let Some(cmd) = latest
+            && cmd.seq != last_seq
+        {
+            last_seq = cmd.seq;
+            if cmd.state_seq > 0 && sent_at[(cmd.state_seq % 4096) as usize] > 0 {
+                rtt.record(now_ns.saturating_sub(sent_at[(cmd.state_seq % 4096) as usize]));
+            }
+            ctl.on_command(&cmd, t);
+        }
+        let tk = ctl.tick(t);
+        if tk.engaged.is_some() {
+            stops += 1;
+        }
+        if tk.finished {
+            task_time = Some(t - task.timing.start());
+            break;
+        }
+        if ctl.phase() == Phase::Rest
+            && tick % per_check == 0
+            && let Some(l) = choose_restart(
+                &model,
+                &mut vws,
+                &task,
+                t + 0.5 * cfg.reaction_time,
+                ctl.rest_gamma(),
+                rate,
+                cfg.controller_dt,
+            )
+        {
+            ctl.publish(l);
+        }
+        let (law, id) = ctl.published();
+        if id != published_id || tick % 100 == 0 {
+            let pm = PathMessage {
+                version: CONTRACT_VERSION,
+                reserved: 0,
+                id,
+                stamp_ns: now_ns,
+                path: task.path,
+                timing: *law,
+            };
+            if path_pub.send_copy(pm).is_ok() {
+                published_id = id;
+            }
+        }
+        let js = joint_state(&task.path, &tk.point);
+        seq += 1;
+        let st = RobotState {
+            version: CONTRACT_VERSION,
+            mode: ctl.phase().mode() as u32,
+            seq,
+            stamp_ns: now_ns,
+            path_id: id,
+            q: js.q,
+            qd: js.qd,
+            gamma: tk.point.gamma,
+            gamma_dot: tk.point.gamma_dot,
+            gamma_ddot: tk.point.gamma_ddot,
+        };
+        if state_pub.send_copy(st).is_ok() {
+            sent_at[(seq % 4096) as usize] = now_ns;
+        }
+        tick += 1;
+        deadline += dt_ns;
+        if deadline < now_ns {
+            deadline = now_ns + dt_ns;
+        }
+        sleep_until(deadline)?;
+    }
+    let p = rtt.summary();
+    let report = serde_json::json!({
+        "task_time_s": task_time,
+        "finished": task_time.is_some(),
+        "stops": stops,
+        "watchdog_stops": ctl.watchdog_stops,
+        "states_published": seq,
+        "round_trip_us": p,
+    });
+    println!("{report}");
+    if let Some(dir) = &args.report {
+        std::fs::create_dir_all(dir)?;
+        std::fs::write(
+            dir.join("controller.json"),
+            serde_json::to_string_pretty(&report)? + "\n",
+        )?;
+    }
+    Ok(())
+}
