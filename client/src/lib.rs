@@ -11,6 +11,7 @@
 #![deny(missing_docs)]
 
 pub mod controller;
+pub mod ports;
 pub mod scenario;
 
 pub use ssm_shm_types::{DOF, NUM_SSL};

@@ -6,12 +6,12 @@
 use anyhow::Context;
 use iceoryx2::prelude::*;
 use ssm_client::controller::{ControllerCore, Phase};
+use ssm_client::ports::{ControllerPorts, RoundTrip};
 use ssm_service::config::ServiceConfig;
-use ssm_service::daemon::{Input, Latency, monotonic_ns, open_latest, sleep_until};
+use ssm_service::daemon::{monotonic_ns, sleep_until};
 use ssm_service::scenario::reference_task;
 use ssm_service::sim::choose_restart;
 use ssm_service::stop::{VerifyWorkspace, joint_state};
-use ssm_shm_types::services::{self, MAX_INPUT_PUBLISHERS, service_name};
 use ssm_shm_types::{CONTRACT_VERSION, PathMessage, RobotState, SafetyCommand};
 use std::path::PathBuf;
 
@@ -59,37 +59,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
         .create::<ipc::Service>()
         .context("creating the iceoryx2 node")?;
-    let state_ch = open_latest::<RobotState>(
-        &node,
-        &service_name(&args.prefix, services::ROBOT_STATE),
-        MAX_INPUT_PUBLISHERS,
-    )?;
-    let path_ch = open_latest::<PathMessage>(
-        &node,
-        &service_name(&args.prefix, services::PATH),
-        MAX_INPUT_PUBLISHERS,
-    )?;
-    let state_pub = state_ch
-        .publisher_builder()
-        .create()
-        .context("state publisher")?;
-    let path_pub = path_ch
-        .publisher_builder()
-        .create()
-        .context("path publisher")?;
-    let commands: Input<SafetyCommand> =
-        Input::open(&node, &service_name(&args.prefix, services::COMMAND))?;
-
+    let ports = ControllerPorts::open(&node, &args.prefix)?;
     let dt_ns = (cfg.controller_dt * 1e9) as u64;
-    let mut rtt = Latency::new()?;
-    let mut sent_at = vec![0u64; 4096];
+
+    let mut rtt = RoundTrip::new()?;
     let mut latest: Option<SafetyCommand> = None;
     let mut last_seq = 0u64;
 
     // Wait for the service to answer (up to 10 s) before starting the task.
     let t_wait = monotonic_ns()?;
     while latest.is_none() && monotonic_ns()? - t_wait < 10_000_000_000 {
-        let _ = commands.update(&mut latest);
+        let _ = ports.command.update(&mut latest);
         sleep_until(monotonic_ns()? + dt_ns)?;
     }
     if latest.is_none() {
@@ -123,14 +103,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
         let t = now_ns as f64 * 1e-9;
         // Newest command.
-        if commands.update(&mut latest).is_ok()
+        if ports.command.update(&mut latest).is_ok()
             && let Some(cmd) = latest
             && cmd.seq != last_seq
         {
             last_seq = cmd.seq;
-            if cmd.state_seq > 0 && sent_at[(cmd.state_seq % 4096) as usize] > 0 {
-                rtt.record(now_ns.saturating_sub(sent_at[(cmd.state_seq % 4096) as usize]));
-            }
+            rtt.answered(cmd.state_seq, now_ns);
             ctl.on_command(&cmd, t);
         }
         let tk = ctl.tick(t);
@@ -165,7 +143,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 path: task.path,
                 timing: *law,
             };
-            if path_pub.send_copy(pm).is_ok() {
+            if ports.path.send(pm) {
                 published_id = id;
             }
         }
@@ -183,8 +161,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             gamma_dot: tk.point.gamma_dot,
             gamma_ddot: tk.point.gamma_ddot,
         };
-        if state_pub.send_copy(st).is_ok() {
-            sent_at[(seq % 4096) as usize] = now_ns;
+        if ports.state.send(st) {
+            rtt.sent(seq, now_ns);
         }
         tick += 1;
         deadline += dt_ns;
@@ -193,14 +171,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
         sleep_until(deadline)?;
     }
-    let p = rtt.summary();
+    let ([p50, p99, p999, max], answered) = rtt.summary_us();
     let report = serde_json::json!({
         "task_time_s": task_time,
         "finished": task_time.is_some(),
         "stops": stops,
         "watchdog_stops": ctl.watchdog_stops,
         "states_published": seq,
-        "round_trip_us": p,
+        "round_trip_us": {"p50": p50, "p99": p99, "p999": p999, "max": max, "count": answered},
     });
     println!("{report}");
     if let Some(dir) = &args.report {

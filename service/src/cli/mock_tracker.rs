@@ -3,9 +3,9 @@
 
 use anyhow::Context;
 use iceoryx2::prelude::*;
+use ssm_client::ports::TrackerPorts;
 use ssm_client::scenario::{HumanModel, walking_human};
-use ssm_service::daemon::{monotonic_ns, open_latest, sleep_until};
-use ssm_shm_types::services::{self, MAX_INPUT_PUBLISHERS, service_name};
+use ssm_service::daemon::{monotonic_ns, sleep_until};
 use ssm_shm_types::{CONTRACT_VERSION, HumanState};
 
 /// Arguments.
@@ -35,12 +35,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)
         .create::<ipc::Service>()
         .context("creating the iceoryx2 node")?;
-    let name = service_name(&args.prefix, services::HUMAN);
-    let channel = open_latest::<HumanState>(&node, &name, MAX_INPUT_PUBLISHERS)?;
-    let publisher = channel
-        .publisher_builder()
-        .create()
-        .context("human publisher")?;
+    let name = ssm_shm_types::services::service_name(&args.prefix, ssm_shm_types::services::HUMAN);
+    let ports = TrackerPorts::open(&node, &args.prefix)?;
     let human = HumanModel {
         start: [-1.0, args.distance],
         end: [1.0, args.distance],
@@ -67,8 +63,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ..Default::default()
         };
         s.capsules[..caps.len()].copy_from_slice(&caps);
-        if let Err(e) = publisher.send_copy(s) {
-            tracing::warn!(error = ?e, "human sample not sent");
+        if !ports.human.send(s) {
+            tracing::warn!("human sample not sent");
         }
         deadline += period;
         if deadline < now {

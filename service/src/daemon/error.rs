@@ -1,11 +1,7 @@
 //! Typed errors of the daemon: setting up the IPC, and writing the report.
 
 use iceoryx2::node::NodeCreationFailure;
-use iceoryx2::port::publisher::PublisherCreateError;
-use iceoryx2::port::subscriber::SubscriberCreateError;
 use iceoryx2::prelude::SemanticStringError;
-use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
-use iceoryx2::service::service_name::ServiceNameError;
 
 /// Why the daemon could not start, or could not write its report.
 ///
@@ -20,40 +16,10 @@ pub enum DaemonError {
     /// The node name is not a valid iceoryx2 node name.
     #[error("node name: {0:?}")]
     NodeName(#[from] SemanticStringError),
-    /// A service name (prefix + base) is not a valid iceoryx2 service name.
-    #[error("service name `{name}`: {source}")]
-    ServiceName {
-        /// The name.
-        name: String,
-        /// Why.
-        source: ServiceNameError,
-    },
-    /// A publish–subscribe service could not be opened or created (for
-    /// instance a peer built against another message layout:
-    /// `IncompatibleTypes`).
-    #[error("service `{name}`: {source:?}")]
-    Service {
-        /// The service name.
-        name: String,
-        /// Why.
-        source: PublishSubscribeOpenOrCreateError,
-    },
-    /// The command publisher could not be created.
-    #[error("publisher on `{name}`: {source}")]
-    Publisher {
-        /// The service name.
-        name: String,
-        /// Why.
-        source: PublisherCreateError,
-    },
-    /// An input subscriber could not be created.
-    #[error("subscriber on `{name}`: {source}")]
-    Subscriber {
-        /// The service name.
-        name: String,
-        /// Why.
-        source: SubscriberCreateError,
-    },
+    /// A shared-memory port could not be opened (bad name, a peer with
+    /// another message layout, a second service instance, …).
+    #[error("{0}")]
+    Port(#[from] ssm_client::ports::PortError),
     /// The monotonic clock could not be read.
     #[error("CLOCK_MONOTONIC: {0}")]
     Clock(std::io::Error),

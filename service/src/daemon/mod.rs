@@ -35,7 +35,7 @@ mod stats;
 
 pub use clock::{Wake, monotonic_ns, set_timer_slack_ns, sleep_until};
 pub use error::DaemonError;
-pub use ports::{Input, Ports, open_latest};
+pub use ports::{Input, Output, Ports, open_latest};
 pub use stats::{Latency, Percentiles, ServeReport, Stats, write_report};
 
 use crate::config::ServiceConfig;
@@ -176,7 +176,7 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
                 human: human.as_ref(),
             },
         );
-        if ports.command.send_copy(cmd).is_err() {
+        if !ports.command.send(cmd) {
             stats.send_errors += 1;
         }
         stats.count(&cmd);
