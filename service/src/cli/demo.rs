@@ -11,9 +11,10 @@ use std::time::{Duration, Instant};
 /// Arguments.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Longest run, s (the task normally ends after 10–15 s).
-    #[arg(long, default_value_t = 60.0)]
-    seconds: f64,
+    /// Run this long, repeating the task forwards and backwards; without
+    /// it, the demo ends when the reference task ends (10–15 s).
+    #[arg(long)]
+    seconds: Option<f64>,
     /// Payload mass bound in kg (default: the model file's).
     #[arg(long)]
     payload_max: Option<f64>,
@@ -96,11 +97,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ],
         )?,
     ));
+    let seconds = args.seconds.unwrap_or(60.0);
     guard.0.push((
         "mock-tracker",
         spawn(
             "mock-tracker",
-            &["--seconds".into(), (args.seconds + 15.0).to_string()],
+            &["--seconds".into(), (seconds + 15.0).to_string()],
         )?,
     ));
     let mut ctl_args = vec![
@@ -109,11 +111,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "--report".into(),
         report,
         "--seconds".into(),
-        args.seconds.to_string(),
+        seconds.to_string(),
         "--seed".into(),
         args.seed.to_string(),
     ];
     ctl_args.extend(payload);
+    if args.seconds.is_some() {
+        ctl_args.push("--repeat".into());
+    }
     let mut controller = Command::new(&exe)
         .arg("mock-controller")
         .args(["--prefix", &prefix])
@@ -121,10 +126,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .stdout(std::process::Stdio::null())
         .spawn()
         .context("starting ssm mock-controller")?;
-    let status = wait_for(
-        &mut controller,
-        Duration::from_secs_f64(args.seconds + 20.0),
-    )?;
+    let status = wait_for(&mut controller, Duration::from_secs_f64(seconds + 20.0))?;
     if status.is_none() {
         let _ = controller.kill();
     }

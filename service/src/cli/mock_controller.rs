@@ -39,9 +39,10 @@ pub struct Args {
     /// Watchdog: stop on one's own after this many check periods without a command.
     #[arg(long, default_value_t = 4.0)]
     watchdog_periods: f64,
-    /// Stop (exit 0) after the task ends; otherwise start the same task again.
-    #[arg(long, default_value_t = true)]
-    once: bool,
+    /// After the task ends, run it backwards to the start and so on until
+    /// `--seconds` (default: exit when the task ends).
+    #[arg(long)]
+    repeat: bool,
 }
 
 /// Run the subcommand.
@@ -79,9 +80,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         );
     }
     let start = monotonic_ns()? as f64 * 1e-9 + 0.2;
-    let task =
+    let mut task =
         reference_task(&model, args.seed, start).map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
     let rate = 1.0 / (task.timing.end() - task.timing.start());
+    let mut task_times: Vec<f64> = Vec::new();
+    let mut watchdog_stops = 0u32;
     let mut ctl = ControllerCore::new(
         task.timing,
         1,
@@ -116,8 +119,39 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             stops += 1;
         }
         if tk.finished {
-            task_time = Some(t - task.timing.start());
-            break;
+            task_times.push(t - task.timing.start());
+            if task_time.is_none() {
+                task_time = Some(t - task.timing.start());
+            }
+            if !args.repeat {
+                break;
+            }
+            // The same waypoints backwards, from where the robot stands.
+            let mut back = task.waypoints.clone();
+            back.reverse();
+            let t1 = t + 0.2;
+            let path = ssm_shm_types::JointPath::rest_to_rest(&back)
+                .map_err(|e| anyhow::anyhow!("path: {e}"))?;
+            let timing = ssm_shm_types::TimingLaw::linear(
+                t1,
+                t1 + (task.timing.end() - task.timing.start()),
+            )
+            .map_err(|e| anyhow::anyhow!("timing: {e}"))?;
+            task = ssm_client::scenario::Task {
+                waypoints: back,
+                path,
+                timing,
+                leg_duration: task.leg_duration,
+            };
+            watchdog_stops += ctl.watchdog_stops;
+            let (_, id) = ctl.published();
+            ctl = ControllerCore::new(
+                task.timing,
+                id + 1,
+                t,
+                cfg.search.t_wc,
+                args.watchdog_periods * cfg.period,
+            );
         }
         if ctl.phase() == Phase::Rest
             && tick % per_check == 0
@@ -176,7 +210,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "task_time_s": task_time,
         "finished": task_time.is_some(),
         "stops": stops,
-        "watchdog_stops": ctl.watchdog_stops,
+        "watchdog_stops": watchdog_stops + ctl.watchdog_stops,
+        "tasks_finished": task_times.len(),
+        "task_times_s": task_times,
         "states_published": seq,
         "round_trip_us": {"p50": p50, "p99": p99, "p999": p999, "max": max, "count": answered},
     });
