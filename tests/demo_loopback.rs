@@ -9,6 +9,13 @@ use std::time::{Duration, Instant};
 
 const CONFIG: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/service.toml");
 static N: AtomicU32 = AtomicU32::new(0);
+/// One scenario at a time: each runs three real-time processes, and the
+/// CI machine has two cores.
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
 
 fn unique(name: &str) -> (String, PathBuf) {
     let n = N.fetch_add(1, Ordering::SeqCst);
@@ -64,15 +71,16 @@ fn json(p: PathBuf) -> serde_json::Value {
 
 #[test]
 fn the_demo_stops_for_the_human_resumes_and_finishes_the_task() {
+    let _one = serial();
     let (_, dir) = unique("demo");
     let d = dir.to_str().unwrap();
     let mut demo = Command::new(env!("CARGO_BIN_EXE_ssm"))
-        .args(["demo", "--seconds", "60", "--report", d, "--config", CONFIG])
+        .args(["demo", "--report", d, "--config", CONFIG])
         .stdout(Stdio::piped())
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let status = wait(&mut demo, Duration::from_secs(120)).expect("demo ends");
+    let status = wait(&mut demo, Duration::from_secs(150)).expect("demo ends");
     assert!(status.success());
     let ctl = json(dir.join("controller.json"));
     let svc = json(dir.join("service.json"));
@@ -87,6 +95,7 @@ fn the_demo_stops_for_the_human_resumes_and_finishes_the_task() {
 
 #[test]
 fn a_killed_service_makes_the_controller_stop_on_its_own() {
+    let _one = serial();
     let (prefix, dir) = unique("kill");
     let d = dir.to_str().unwrap();
     let mut kids = Kids(vec![
@@ -118,6 +127,7 @@ fn a_killed_service_makes_the_controller_stop_on_its_own() {
 
 #[test]
 fn a_silent_tracker_means_stale_input_stops() {
+    let _one = serial();
     let (prefix, dir) = unique("silent");
     let d = dir.to_str().unwrap();
     let mut kids = Kids(vec![ssm(&[
