@@ -59,10 +59,19 @@ impl Latency {
     /// Buckets `(upper edge µs, count)` of the recorded values, as
     /// [`crate::report::latency_histogram`] takes them.
     pub fn buckets_us(&self) -> Vec<(f64, u64)> {
-        self.0
-            .iter_recorded()
-            .map(|v| (v.value_iterated_to() as f64 / 1000.0, v.count_at_value()))
-            .collect()
+        // Aggregate the histogram's fine buckets into 40 log-spaced bins
+        // per decade, so that the plot shows a distribution, not noise.
+        let per_decade = 40.0_f64;
+        let mut out: Vec<(f64, u64)> = Vec::new();
+        for v in self.0.iter_recorded() {
+            let us = v.value_iterated_to() as f64 / 1000.0;
+            let edge = 10f64.powf((us.max(1e-3).log10() * per_decade).ceil() / per_decade);
+            match out.last_mut() {
+                Some((e, c)) if (*e - edge).abs() <= 1e-9 * edge => *c += v.count_at_value(),
+                _ => out.push((edge, v.count_at_value())),
+            }
+        }
+        out
     }
 }
 
