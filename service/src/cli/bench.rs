@@ -3,9 +3,7 @@
 //! time-optimal stop as the physical reference on a sample of them.
 
 use super::load_model;
-use anyhow::Context;
 use ssm_client::scenario::HumanModel;
-use ssm_service::config::ServiceConfig;
 use ssm_service::cycle::{CycleInputs, CycleWorkspace, cycle, ns_to_s};
 use ssm_service::dynamics::DynamicsWorkspace;
 use ssm_service::scenario::{reference_task, scenario_inputs};
@@ -75,17 +73,12 @@ fn mean(v: &[f64]) -> f64 {
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let mut cfg = ServiceConfig::load(&args.config)
-        .with_context(|| format!("loading {}", args.config.display()))?;
+    let mut cfg = super::load_config(&args.config)?;
     cfg.verify.check_jerk |= args.jerk_limit;
     cfg.verify.check_torque_rate |= args.torque_rate_limit;
     let model_path = match &args.model {
         Some(p) => p.clone(),
-        None => args
-            .config
-            .parent()
-            .unwrap_or_else(|| std::path::Path::new("."))
-            .join(&cfg.model),
+        None => super::model_path(&args.config, &cfg),
     };
     let model = load_model(&model_path, args.payload_max)?;
     let human = HumanModel::default();

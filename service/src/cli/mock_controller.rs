@@ -7,7 +7,6 @@ use anyhow::Context;
 use iceoryx2::prelude::*;
 use ssm_client::controller::{ControllerCore, Phase};
 use ssm_client::ports::{ControllerPorts, RoundTrip};
-use ssm_service::config::ServiceConfig;
 use ssm_service::daemon::{monotonic_ns, sleep_until};
 use ssm_service::scenario::reference_task;
 use ssm_service::sim::choose_restart;
@@ -47,13 +46,8 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let cfg = ServiceConfig::load(&args.config)
-        .with_context(|| format!("loading {}", args.config.display()))?;
-    let model_path = args
-        .config
-        .parent()
-        .unwrap_or_else(|| std::path::Path::new("."))
-        .join(&cfg.model);
+    let cfg = super::load_config(&args.config)?;
+    let model_path = super::model_path(&args.config, &cfg);
     let model = super::load_model(&model_path, args.payload_max)?;
     let node = NodeBuilder::new()
         .name(&NodeName::new("ssm_mock_controller")?)

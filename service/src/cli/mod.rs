@@ -22,3 +22,17 @@ pub fn load_model(path: &Path, payload_max: Option<f64>) -> anyhow::Result<Robot
         None => Ok(model),
     }
 }
+
+/// Load the service settings.
+pub fn load_config(path: &Path) -> anyhow::Result<ssm_service::config::ServiceConfig> {
+    ssm_service::config::ServiceConfig::load(path)
+        .with_context(|| format!("loading {}", path.display()))
+}
+
+/// The model file the settings name, relative to the settings' folder.
+pub fn model_path(config: &Path, cfg: &ssm_service::config::ServiceConfig) -> std::path::PathBuf {
+    config
+        .parent()
+        .unwrap_or_else(|| Path::new("."))
+        .join(&cfg.model)
+}

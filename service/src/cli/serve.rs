@@ -2,7 +2,6 @@
 
 use super::load_model;
 use anyhow::Context;
-use ssm_service::config::ServiceConfig;
 use ssm_service::daemon::{ServeOptions, serve};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -30,13 +29,8 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let cfg = ServiceConfig::load(&args.config)
-        .with_context(|| format!("loading {}", args.config.display()))?;
-    let model_path = args
-        .config
-        .parent()
-        .unwrap_or_else(|| std::path::Path::new("."))
-        .join(&cfg.model);
+    let cfg = super::load_config(&args.config)?;
+    let model_path = super::model_path(&args.config, &cfg);
     let model = load_model(&model_path, None)?;
     let log_every = Duration::try_from_secs_f64(args.log_every)
         .ok()

@@ -2,7 +2,6 @@
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
-use ssm_service::config::ServiceConfig;
 use ssm_service::sim::experiments::{
     RobustnessCase, SWEEP_BOUNDS, SweepRun, payload_sweep, robustness,
 };
@@ -79,13 +78,8 @@ fn write_json(path: &Path, v: &serde_json::Value) -> anyhow::Result<()> {
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let cfg = ServiceConfig::load(&args.config)
-        .with_context(|| format!("loading {}", args.config.display()))?;
-    let model_path = args
-        .config
-        .parent()
-        .unwrap_or_else(|| Path::new("."))
-        .join(&cfg.model);
+    let cfg = super::load_config(&args.config)?;
+    let model_path = super::model_path(&args.config, &cfg);
     let model = super::load_model(&model_path, None)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
