@@ -1,0 +1,2 @@
+//! Placeholder.
+#![allow(missing_docs)]
