@@ -5,4 +5,6 @@
 
 mod service_config;
 
-pub use service_config::{ConfigError, RawServiceConfig, ServiceConfig};
+pub use service_config::{
+    ConfigError, MAX_CPU, RawRealtime, RawServiceConfig, RealtimeConfig, ServiceConfig,
+};

@@ -17,6 +17,21 @@ pub struct RawServiceConfig {
     pub stop_time: RawStopTime,
     /// Input validation.
     pub inputs: RawInputs,
+    /// Real-time settings of the daemon.
+    pub realtime: RawRealtime,
+}
+
+/// `[realtime]`.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawRealtime {
+    /// Lock all present and future memory (`mlockall`).
+    pub lock_memory: bool,
+    /// SCHED_FIFO priority of the check thread, 1..=99; 0 leaves the
+    /// scheduling as started (e.g. by the systemd unit).
+    pub fifo_priority: u32,
+    /// CPUs the daemon may run on; empty: any.
+    pub cpu_affinity: Vec<u32>,
 }
 
 /// `[check]`.
@@ -140,7 +155,24 @@ pub struct ServiceConfig {
     pub limit_tolerance: f64,
     /// Future tolerance, s.
     pub max_future: f64,
+    /// Real-time settings of the daemon.
+    pub realtime: RealtimeConfig,
 }
+
+/// Real-time settings of the daemon, validated (see
+/// `ssm_service::daemon::apply_realtime`).
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct RealtimeConfig {
+    /// Lock all present and future memory.
+    pub lock_memory: bool,
+    /// SCHED_FIFO priority, 1..=99, or `None`: leave the scheduling as is.
+    pub fifo_priority: Option<u8>,
+    /// CPUs to run on (sorted, distinct, each < 1024); empty: any.
+    pub cpu_affinity: Vec<u32>,
+}
+
+/// Largest CPU number accepted (`CPU_SETSIZE` − 1).
+pub const MAX_CPU: u32 = 1023;
 
 const SHIPPED: &str = include_str!("../../../config/service.toml");
 
@@ -182,6 +214,7 @@ fn unreachable_shipped() -> ServiceConfig {
         path_tolerance: 0.0,
         limit_tolerance: 0.0,
         max_future: 0.0,
+        realtime: RealtimeConfig::default(),
     }
 }
 
@@ -312,6 +345,7 @@ impl ServiceConfig {
         )?;
         let ip = &r.inputs;
         let dt = 1.0 / crate_hz;
+        let realtime = realtime(&r.realtime)?;
         Ok(ServiceConfig {
             model: r.model.clone(),
             period: 1.0 / rate,
@@ -369,8 +403,46 @@ impl ServiceConfig {
                 0.1,
                 "must be in 0..=0.1 s",
             )?,
+            realtime,
         })
     }
+}
+
+fn realtime(r: &RawRealtime) -> Result<RealtimeConfig, ConfigError> {
+    let fifo_priority = match u8::try_from(r.fifo_priority) {
+        Ok(0) => None,
+        Ok(p) if p <= 99 => Some(p),
+        _ => {
+            return Err(ConfigError::Invalid {
+                field: "realtime.fifo_priority",
+                value: f64::from(r.fifo_priority),
+                why: "must be in 0..=99 (0: leave the scheduling as started)",
+            });
+        }
+    };
+    let mut cpus = r.cpu_affinity.clone();
+    cpus.sort_unstable();
+    for (i, &c) in cpus.iter().enumerate() {
+        if c > MAX_CPU {
+            return Err(ConfigError::Invalid {
+                field: "realtime.cpu_affinity",
+                value: f64::from(c),
+                why: "CPU numbers must be in 0..=1023",
+            });
+        }
+        if i > 0 && cpus[i - 1] == c {
+            return Err(ConfigError::Invalid {
+                field: "realtime.cpu_affinity",
+                value: f64::from(c),
+                why: "lists a CPU twice",
+            });
+        }
+    }
+    Ok(RealtimeConfig {
+        lock_memory: r.lock_memory,
+        fifo_priority,
+        cpu_affinity: cpus,
+    })
 }
 
 #[cfg(test)]
@@ -406,6 +478,21 @@ mod tests {
                 "controller_rate_hz = 1000.0",
                 "controller_rate_hz = 100.0",
                 "check.controller_rate_hz",
+            ),
+            (
+                "fifo_priority = 0",
+                "fifo_priority = 100",
+                "realtime.fifo_priority",
+            ),
+            (
+                "cpu_affinity = []",
+                "cpu_affinity = [1, 1]",
+                "realtime.cpu_affinity",
+            ),
+            (
+                "cpu_affinity = []",
+                "cpu_affinity = [4096]",
+                "realtime.cpu_affinity",
             ),
         ];
         for (from, to, field) in cases {

@@ -38,6 +38,12 @@ pub struct CycleWorkspace {
     pub last_robot_seq: Option<u64>,
     /// Last accepted human sequence number.
     pub last_human_seq: Option<u64>,
+    /// Stamp of the last accepted robot state, ns.
+    pub last_robot_stamp: u64,
+    /// Stamp of the last accepted human sample, ns.
+    pub last_human_stamp: u64,
+    /// Publisher restarts seen (sequence number back, stamp newer).
+    pub sessions: u64,
     /// Sequence number of the last command.
     pub command_seq: u64,
     /// Diagnostics of the last check.
@@ -53,6 +59,9 @@ impl CycleWorkspace {
             t_prev: cfg.search.t_wc,
             last_robot_seq: None,
             last_human_seq: None,
+            last_robot_stamp: 0,
+            last_human_stamp: 0,
+            sessions: 0,
             command_seq: 0,
             report: CycleReport::default(),
         }
@@ -81,6 +90,24 @@ pub fn cycle(
         min_clearance: f64::MAX,
         ..Default::default()
     };
+    // A publisher that restarted counts from 1 again, with newer stamps:
+    // a new session, not a reordering (a replayed or reordered sample has
+    // a stamp no newer than the last accepted one).
+    let restarted = |last: Option<u64>, last_stamp: u64, seq: u64, stamp: u64| {
+        last.is_some_and(|s| seq < s) && stamp > last_stamp
+    };
+    if let Some(r) = inp.robot
+        && restarted(ws.last_robot_seq, ws.last_robot_stamp, r.seq, r.stamp_ns)
+    {
+        ws.last_robot_seq = None;
+        ws.sessions += 1;
+    }
+    if let Some(h) = inp.human
+        && restarted(ws.last_human_seq, ws.last_human_stamp, h.seq, h.stamp_ns)
+    {
+        ws.last_human_seq = None;
+        ws.sessions += 1;
+    }
     let v = match validate_inputs(model, cfg, inp, ws.last_robot_seq, ws.last_human_seq) {
         Ok(v) => v,
         Err(e) => {
@@ -91,6 +118,8 @@ pub fn cycle(
     };
     ws.last_robot_seq = Some(v.robot.seq);
     ws.last_human_seq = Some(v.human.seq);
+    ws.last_robot_stamp = v.robot.stamp_ns;
+    ws.last_human_stamp = v.human.stamp_ns;
     cmd.path_id = v.path.id;
 
     // 2. Predict the path state at t* on the law the robot would follow.

@@ -200,6 +200,35 @@ fn every_bad_input_is_a_typed_stop() {
     older.robot.seq -= 1;
     let cmd = run(&model, &cfg, &mut ws, &older, t0);
     assert_eq!(cmd.reason, Reason::OutOfOrder as u32);
+    // A restarted controller counts from 1 again with a newer stamp: a new
+    // session, accepted; its replayed old sample is still out of order.
+    let mut restarted = good;
+    restarted.robot.seq = 1;
+    restarted.robot.stamp_ns += 1;
+    let cmd = run(&model, &cfg, &mut ws, &restarted, t0);
+    assert_eq!(cmd.action, Action::Continue as u32, "{:?}", ws.report);
+    assert_eq!(ws.sessions, 1);
+    let cmd = run(&model, &cfg, &mut ws, &good, t0);
+    assert_eq!(
+        cmd.action,
+        Action::Continue as u32,
+        "seq 1 -> good.seq is forward"
+    );
+    let mut replay = good;
+    replay.robot.seq = 1;
+    let cmd = run(&model, &cfg, &mut ws, &replay, t0);
+    assert_eq!(
+        cmd.reason,
+        Reason::OutOfOrder as u32,
+        "older stamp: a replay"
+    );
+    // The same for a restarted tracker.
+    let mut tracker = good;
+    tracker.human.seq = 0;
+    tracker.human.stamp_ns += 1;
+    let cmd = run(&model, &cfg, &mut ws, &tracker, t0);
+    assert_eq!(cmd.action, Action::Continue as u32, "{:?}", ws.report);
+    assert_eq!(ws.sessions, 2);
     // Missing human.
     let inp = CycleInputs {
         now_ns: (t0 * 1e9) as u64,

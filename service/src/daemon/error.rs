@@ -20,6 +20,18 @@ pub enum DaemonError {
     /// another message layout, a second service instance, …).
     #[error("{0}")]
     Port(#[from] ssm_client::ports::PortError),
+    /// Another safety service already publishes the commands on these
+    /// services (one command publisher per controller, by contract).
+    #[error(
+        "another ssm service is already running on `{service}` ({pids}): \
+         stop it first (systemctl stop ssm) or give this one another --prefix"
+    )]
+    AlreadyRunning {
+        /// The command service.
+        service: String,
+        /// The other instance's process id(s).
+        pids: String,
+    },
     /// The monotonic clock could not be read.
     #[error("CLOCK_MONOTONIC: {0}")]
     Clock(std::io::Error),

@@ -30,13 +30,17 @@
 
 pub mod clock;
 mod error;
+pub mod notify;
 pub mod ports;
+mod realtime;
 mod stats;
 
 pub use clock::{Wake, monotonic_ns, set_timer_slack_ns, sleep_until};
 pub use error::DaemonError;
+pub use notify::{Notifier, WatchdogGate};
 pub use ports::{Input, Output, Ports, open_latest};
-pub use stats::{Latency, Percentiles, ServeReport, Stats, write_report};
+pub use realtime::{RealtimeStatus, apply_realtime};
+pub use stats::{Latency, Percentiles, ServeReport, Stats, resident_kib, write_report};
 
 use crate::config::ServiceConfig;
 use crate::cycle::{CycleInputs, CycleWorkspace, cycle};
@@ -121,19 +125,28 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
             "removed resources of dead iceoryx2 nodes"
         );
     }
-    let ports = Ports::open(&node, &opts.prefix)?;
+    let ports = Ports::open(&node, &opts.prefix).map_err(|e| ports::explain(&node, opts, e))?;
     if let Err(e) = set_timer_slack_ns(1) {
         tracing::warn!(error = %e, "cannot reduce the timer slack; wake-ups may be up to 50 µs late");
     }
     let mut stats = Stats::new()?;
     let mut ws = CycleWorkspace::new(cfg);
     let (mut robot, mut path, mut human) = (None, None, None);
+    stats.realtime = apply_realtime(&cfg.realtime);
+    stats.rss_kib[0] = resident_kib();
+    let mut notifier = Notifier::from_env(monotonic_ns().map_err(DaemonError::Clock)?);
+    let names = ssm_shm_types::services::service_name(&opts.prefix, "ssm/*");
     tracing::info!(
-        prefix = %opts.prefix,
+        services = %names,
         rate_hz = 1.0 / cfg.period,
         max_cycles = ?opts.max_cycles,
+        watchdog = ?notifier.watchdog(),
         "ssm serve: running"
     );
+    notifier.ready(&format!(
+        "serving {names} at {:.0} Hz; waiting for inputs",
+        1.0 / cfg.period
+    ));
 
     let clock = |r: std::io::Result<u64>| r.map_err(DaemonError::Clock);
     let mut deadline = clock(monotonic_ns())?.saturating_add(period_ns);
@@ -187,9 +200,13 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
         let t1 = clock(monotonic_ns())?;
         let compute = t1.saturating_sub(t0);
         stats.cycle.record(compute);
-        if compute.saturating_add(late) > period_ns {
+        let met = compute.saturating_add(late) <= period_ns;
+        if !met {
             stats.deadline_misses += 1;
         }
+        stats.sessions = ws.sessions;
+        notifier.on_check(t1, met);
+        stats.watchdog_pings = notifier.pings;
         deadline = deadline.saturating_add(period_ns);
         if t1 >= deadline.saturating_add(period_ns) {
             // Fell more than a whole period behind: skip the ticks that
@@ -201,11 +218,17 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
         }
         if t1 >= next_log {
             next_log = next_log.saturating_add(log_every_ns).max(t1);
+            if stats.rss_kib[1] == 0 {
+                stats.rss_kib[1] = resident_kib();
+            }
             summary(&stats, logged, last_reason, "ssm serve");
+            notifier.status(&status_line(&stats, last_reason));
             logged = (stats.cycles, stats.stops);
         }
         terminated = termination_requested(&node);
     }
+    stats.rss_kib[2] = resident_kib();
+    notifier.stopping(&format!("stopping; {}", status_line(&stats, last_reason)));
     summary(
         &stats,
         (0, 0),
@@ -221,6 +244,20 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
         Some(dir) => write_report(dir, &stats),
         None => Ok(stats.report()),
     }
+}
+
+/// The `STATUS=` line for systemd (`systemctl status ssm`).
+fn status_line(stats: &Stats, last: Reason) -> String {
+    let c = stats.cycle.summary();
+    format!(
+        "{} checks, {} stops, last {}, {} deadline misses, check p99 {:.0} µs max {:.0} µs",
+        stats.cycles,
+        stats.stops,
+        last.name(),
+        stats.deadline_misses,
+        c.p99,
+        c.max
+    )
 }
 
 /// One summary line: totals, and checks/stops since `since`.
@@ -239,6 +276,8 @@ fn summary(stats: &Stats, since: (u64, u64), last: Reason, what: &'static str) {
         age_p99_us = a.p99,
         jitter_p99_us = j.p99,
         jitter_max_us = j.max,
+        sessions = stats.sessions,
+        rss_kib = resident_kib(),
         "{what}"
     );
 }

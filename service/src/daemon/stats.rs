@@ -113,6 +113,27 @@ pub struct Stats {
     pub input_age: Latency,
     /// Start of a check after its tick (lateness of the wake-up).
     pub jitter: Latency,
+    /// `WATCHDOG=1` sent to systemd.
+    pub watchdog_pings: u64,
+    /// Publisher restarts seen (controller or tracker came back).
+    pub sessions: u64,
+    /// Resident memory after setup, at the first summary line and at the
+    /// end, KiB (0: unknown).
+    pub rss_kib: [u64; 3],
+    /// The real-time settings in force.
+    pub realtime: super::RealtimeStatus,
+}
+
+/// Resident memory of this process, KiB (`VmRSS` of `/proc/self/status`),
+/// 0 if unknown.
+pub fn resident_kib() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|t| {
+            let line = t.lines().find(|l| l.starts_with("VmRSS:"))?;
+            line.split_whitespace().nth(1)?.parse::<u64>().ok()
+        })
+        .unwrap_or(0)
 }
 
 impl Stats {
@@ -133,6 +154,10 @@ impl Stats {
             cycle: Latency::new()?,
             input_age: Latency::new()?,
             jitter: Latency::new()?,
+            watchdog_pings: 0,
+            sessions: 0,
+            rss_kib: [0; 3],
+            realtime: super::RealtimeStatus::default(),
         })
     }
 
@@ -164,6 +189,12 @@ impl Stats {
                 .collect(),
             send_errors: self.send_errors,
             receive_errors: self.receive_errors,
+            watchdog_pings: self.watchdog_pings,
+            sessions: self.sessions,
+            rss_kib_setup: self.rss_kib[0],
+            rss_kib_warm: self.rss_kib[1],
+            rss_kib_end: self.rss_kib[2],
+            realtime: self.realtime.clone(),
         }
     }
 }
@@ -191,6 +222,18 @@ pub struct ServeReport {
     pub send_errors: u64,
     /// Failed receives.
     pub receive_errors: u64,
+    /// `WATCHDOG=1` sent to systemd (0 when not started with a watchdog).
+    pub watchdog_pings: u64,
+    /// Publisher restarts seen (sequence numbers from 1 again, newer stamps).
+    pub sessions: u64,
+    /// Resident memory after setup, KiB.
+    pub rss_kib_setup: u64,
+    /// Resident memory at the first summary line (warmed up), KiB.
+    pub rss_kib_warm: u64,
+    /// Resident memory at the end, KiB.
+    pub rss_kib_end: u64,
+    /// Real-time settings in force, and what was refused.
+    pub realtime: super::RealtimeStatus,
 }
 
 /// Write `service.json` and `service_latency.png` (the compute-time
