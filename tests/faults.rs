@@ -135,20 +135,22 @@ fn service_killed_mid_motion_controller_stops_and_a_new_service_takes_over() {
     // SIGKILL: no goodbye, no cleanup, no more commands.
     svc.kill9();
     let killed = monotonic_ns().unwrap();
-    let stopping = w
-        .robot
-        .until(Duration::from_secs(2), |r| r.mode != RobotMode::Following as u32);
+    let stopping = w.robot.until(Duration::from_secs(2), |r| {
+        r.mode != RobotMode::Following as u32
+    });
     let stopping = stopping.unwrap_or_else(|| panic!("kept following:\n{}", ctl.log()));
     assert_eq!(stopping.mode, RobotMode::Stopping as u32);
     // Within its watchdog (4 check periods = 20 ms) plus scheduling slack.
     assert!(stopping.stamp_ns - killed < 500_000_000);
     // The own stop takes at most t_wc = 0.5 s; then at rest.
-    let rest = w
-        .robot
-        .until(Duration::from_secs(3), |r| r.mode == RobotMode::Stopped as u32);
+    let rest = w.robot.until(Duration::from_secs(3), |r| {
+        r.mode == RobotMode::Stopped as u32
+    });
     assert!(rest.is_some(), "not at rest:\n{}", ctl.log());
     assert!(
-        w.command.until(Duration::from_millis(300), |_| true).is_none(),
+        w.command
+            .until(Duration::from_millis(300), |_| true)
+            .is_none(),
         "commands from a dead service?"
     );
 
@@ -158,7 +160,8 @@ fn service_killed_mid_motion_controller_stops_and_a_new_service_takes_over() {
     let first = w
         .command
         .until(Duration::from_secs(20), |c| c.stamp_ns > killed);
-    let first = first.unwrap_or_else(|| panic!("no commands from the new service:\n{}", svc2.log()));
+    let first =
+        first.unwrap_or_else(|| panic!("no commands from the new service:\n{}", svc2.log()));
     assert!(first.seq < 1000, "a fresh service counts from 1: {first:?}");
     // The robot restarts on continue.
     w.moving(Duration::from_secs(20), "no restart", &[&svc2, &ctl]);
@@ -191,31 +194,50 @@ fn controller_and_tracker_die_and_come_back_while_the_service_runs() {
     });
     assert!(stale.is_some(), "{:?}\n{}", w.command.latest, svc.log());
     std::thread::sleep(Duration::from_millis(500));
-    assert!(svc.alive(), "the service died with its controller:\n{}", svc.log());
+    assert!(
+        svc.alive(),
+        "the service died with its controller:\n{}",
+        svc.log()
+    );
     let before = w.command.latest.unwrap();
-    assert!(w.command.until(Duration::from_secs(1), |c| c.seq > before.seq).is_some());
+    assert!(
+        w.command
+            .until(Duration::from_secs(1), |c| c.seq > before.seq)
+            .is_some()
+    );
 
     // It comes back (sequence numbers from 1 again): picked up.
     let back = monotonic_ns().unwrap();
     let ctl2 = controller(&dir, "controller2", &prefix);
-    w.moving(Duration::from_secs(30), "new controller not followed", &[&svc, &ctl2]);
+    w.moving(
+        Duration::from_secs(30),
+        "new controller not followed",
+        &[&svc, &ctl2],
+    );
     let answered = w.command.latest.unwrap();
     let state = w.robot.latest.unwrap();
     assert!(answered.stamp_ns > back && state.stamp_ns > back);
 
     // The tracker dies: stop, with the reason.
     trk.kill9();
-    let stop = w.command.until(Duration::from_secs(2), |c| c.action == Action::Stop as u32);
+    let stop = w
+        .command
+        .until(Duration::from_secs(2), |c| c.action == Action::Stop as u32);
     let stop = stop.unwrap_or_else(|| panic!("no stop without a tracker:\n{}", svc.log()));
     assert_eq!(stop.reason, Reason::StaleInput as u32, "{stop:?}");
     assert!(
         w.robot
-            .until(Duration::from_secs(3), |r| r.mode != RobotMode::Following as u32)
+            .until(Duration::from_secs(3), |r| r.mode
+                != RobotMode::Following as u32)
             .is_some()
     );
     // A new tracker (sequence numbers from 1 again): the robot goes on.
     let _trk2 = tracker(&dir, "tracker2", &prefix);
-    w.moving(Duration::from_secs(30), "no restart with a new tracker", &[&svc, &ctl2]);
+    w.moving(
+        Duration::from_secs(30),
+        "no restart with a new tracker",
+        &[&svc, &ctl2],
+    );
 
     assert!(svc.terminate().success(), "{}", svc.log());
     let rep = read_json(&report.join("service.json"));

@@ -63,8 +63,26 @@ pub struct ControllerCore {
     t_wc: f64,
     watchdog_timeout: f64,
     last_command: f64,
-    /// Stops engaged by the watchdog or a late command.
+    /// Own stops because no command arrived in time (the watchdog).
     pub watchdog_stops: u32,
+    /// Own stops on a stop command without a usable plan (no plan, a plan
+    /// for another path id, or one that arrived after its `t*`).
+    pub unplanned_stops: u32,
+    /// Why the last own stop was taken.
+    pub last_own_stop: Option<OwnStop>,
+}
+
+/// Why the controller stopped on its own (with `t_wc`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OwnStop {
+    /// No command within the watchdog timeout.
+    Watchdog,
+    /// A stop command without a plan; its reason (wire value).
+    NoPlan(u32),
+    /// A stop plan for a path id other than the one published.
+    OtherPath,
+    /// A stop plan whose `t*` had passed on arrival.
+    Late,
 }
 
 impl ControllerCore {
@@ -83,6 +101,8 @@ impl ControllerCore {
             watchdog_timeout,
             last_command: t,
             watchdog_stops: 0,
+            unplanned_stops: 0,
+            last_own_stop: None,
         }
     }
 
@@ -108,7 +128,7 @@ impl ControllerCore {
         self.published_id
     }
 
-    fn own_stop(&mut self, t: f64) {
+    fn own_stop(&mut self, t: f64, why: OwnStop) {
         if self.pending.is_none() && matches!(self.phase, Phase::Nominal | Phase::Restart) {
             let s = self.law.eval(t);
             self.pending = Some(StopPlan::new(
@@ -118,14 +138,18 @@ impl ControllerCore {
                 s.gamma_ddot,
                 self.t_wc,
             ));
-            self.watchdog_stops += 1;
+            match why {
+                OwnStop::Watchdog => self.watchdog_stops += 1,
+                _ => self.unplanned_stops += 1,
+            }
+            self.last_own_stop = Some(why);
         }
     }
 
     /// Advance to time `t` (call once per controller period).
     pub fn tick(&mut self, t: f64) -> Tick {
         if t - self.last_command > self.watchdog_timeout {
-            self.own_stop(t);
+            self.own_stop(t, OwnStop::Watchdog);
         }
         let mut engaged = None;
         if matches!(self.phase, Phase::Nominal | Phase::Restart)
@@ -166,14 +190,19 @@ impl ControllerCore {
         let stop = cmd.action == Action::Stop as u32;
         match self.phase {
             Phase::Nominal | Phase::Restart if stop && self.pending.is_none() => {
-                if cmd.plan_valid == 1
-                    && cmd.path_id == self.published_id
-                    && cmd.plan.t_star >= t - 1e-9
-                {
-                    self.pending = Some(cmd.plan);
+                let why = if cmd.plan_valid != 1 {
+                    Some(OwnStop::NoPlan(cmd.reason))
+                } else if cmd.path_id != self.published_id {
+                    Some(OwnStop::OtherPath)
+                } else if cmd.plan.t_star < t - 1e-9 {
+                    Some(OwnStop::Late)
                 } else {
-                    // No usable plan, or it arrived after its t*: own stop now.
-                    self.own_stop(t);
+                    None
+                };
+                match why {
+                    None => self.pending = Some(cmd.plan),
+                    // No usable plan: own stop now.
+                    Some(why) => self.own_stop(t, why),
                 }
             }
             Phase::Rest if !stop && cmd.path_id == self.published_id => {
@@ -244,6 +273,21 @@ mod tests {
         let plan = StopPlan::new(0.5, s.gamma, s.gamma_dot, s.gamma_ddot, 0.1);
         late.on_command(&stop_cmd(plan, 1), 0.6); // after its t*
         assert_eq!(late.tick(0.6).engaged.map(|p| p.t_s), Some(0.3));
-        assert_eq!(late.watchdog_stops, 1);
+        assert_eq!((late.watchdog_stops, late.unplanned_stops), (0, 1));
+        assert_eq!(late.last_own_stop, Some(OwnStop::Late));
+
+        let mut other = ControllerCore::new(law, 2, 0.0, 0.3, 1.0);
+        let plan = StopPlan::new(0.7, s.gamma, s.gamma_dot, s.gamma_ddot, 0.1);
+        other.on_command(&stop_cmd(plan, 1), 0.6); // for path 1, following 2
+        assert_eq!(other.last_own_stop, Some(OwnStop::OtherPath));
+        let mut none = ControllerCore::new(law, 1, 0.0, 0.3, 1.0);
+        let no_plan = SafetyCommand {
+            action: Action::Stop as u32,
+            reason: 4,
+            ..Default::default()
+        };
+        none.on_command(&no_plan, 0.6);
+        assert_eq!(none.last_own_stop, Some(OwnStop::NoPlan(4)));
+        assert_eq!(none.tick(0.6).engaged.map(|p| p.t_s), Some(0.3));
     }
 }

@@ -149,11 +149,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
     println!();
     println!(
-        "  task:        finished {}  in {:.2} s (10 s without stops), {} stops ({} by the watchdog)",
+        "  task:        finished {}  in {:.2} s (10 s without stops), {} stops ({} by the watchdog, {} without a usable plan)",
         ctl["finished"],
         f(&ctl["task_time_s"]),
         ctl["stops"],
-        ctl["watchdog_stops"]
+        ctl["watchdog_stops"],
+        ctl["unplanned_stops"]
     );
     println!(
         "  service:     {} checks, {} deadline misses, {} stop commands",

@@ -5,13 +5,13 @@
 
 use anyhow::Context;
 use iceoryx2::prelude::*;
-use ssm_client::controller::{ControllerCore, Phase};
+use ssm_client::controller::{ControllerCore, OwnStop, Phase};
 use ssm_client::ports::{ControllerPorts, RoundTrip};
 use ssm_service::daemon::{monotonic_ns, sleep_until};
 use ssm_service::scenario::reference_task;
 use ssm_service::sim::choose_restart;
 use ssm_service::stop::{VerifyWorkspace, joint_state};
-use ssm_shm_types::{CONTRACT_VERSION, PathMessage, RobotState, SafetyCommand};
+use ssm_shm_types::{CONTRACT_VERSION, PathMessage, Reason, RobotState, SafetyCommand};
 use std::path::PathBuf;
 
 /// Arguments.
@@ -59,26 +59,68 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
     let mut rtt = RoundTrip::new()?;
     let mut latest: Option<SafetyCommand> = None;
-    let mut last_seq = 0u64;
+    let mut last_seq: u64;
 
-    // Wait for the service to answer (up to 10 s) before starting the task.
+    // Before moving: stand at the start of the path (path id 0, a law that
+    // holds γ = 0 for now) and wait (up to 10 s) until the service answers
+    // one of these states with continue, so the task starts on a service
+    // that has all inputs (else its first command is a stale-input stop).
+    let mut task = reference_task(&model, args.seed, monotonic_ns()? as f64 * 1e-9 + 1e3)
+        .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
     let t_wait = monotonic_ns()?;
-    while latest.is_none() && monotonic_ns()? - t_wait < 10_000_000_000 {
-        let _ = ports.command.update(&mut latest);
-        sleep_until(monotonic_ns()? + dt_ns)?;
-    }
-    if latest.is_none() {
-        anyhow::bail!(
-            "no command from the safety service within 10 s (is `ssm serve --prefix {}` running?)",
-            args.prefix
-        );
+    let mut seq = 0u64;
+    loop {
+        let now_ns = monotonic_ns()?;
+        if now_ns - t_wait > 10_000_000_000 {
+            anyhow::bail!(
+                "no continue from the safety service within 10 s (is `ssm serve --prefix {}` \
+                 running, and the tracker?); last command: {latest:?}",
+                args.prefix
+            );
+        }
+        if ports.command.update(&mut latest).is_ok()
+            && let Some(cmd) = latest
+            && cmd.state_seq > 0
+            && cmd.state_seq <= seq
+            && cmd.action == ssm_shm_types::Action::Continue as u32
+        {
+            last_seq = cmd.seq;
+            break;
+        }
+        if seq.is_multiple_of(100) {
+            let _ = ports.path.send(PathMessage {
+                version: CONTRACT_VERSION,
+                reserved: 0,
+                id: 0,
+                stamp_ns: now_ns,
+                path: task.path,
+                timing: task.timing,
+            });
+        }
+        seq += 1;
+        let js = joint_state(&task.path, &task.timing.eval(now_ns as f64 * 1e-9));
+        let _ = ports.state.send(RobotState {
+            version: CONTRACT_VERSION,
+            mode: Phase::Nominal.mode() as u32,
+            seq,
+            stamp_ns: now_ns,
+            path_id: 0,
+            q: js.q,
+            qd: js.qd,
+            gamma: 0.0,
+            gamma_dot: 0.0,
+            gamma_ddot: 0.0,
+        });
+        sleep_until(now_ns + dt_ns)?;
     }
     let start = monotonic_ns()? as f64 * 1e-9 + 0.2;
-    let mut task =
-        reference_task(&model, args.seed, start).map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+    task.timing =
+        ssm_shm_types::TimingLaw::linear(start, start + (task.timing.end() - task.timing.start()))
+            .map_err(|e| anyhow::anyhow!("timing: {e}"))?;
     let rate = 1.0 / (task.timing.end() - task.timing.start());
     let mut task_times: Vec<f64> = Vec::new();
-    let mut watchdog_stops = 0u32;
+    let (mut watchdog_stops, mut unplanned_stops) = (0u32, 0u32);
+    let mut own_stops_seen = (0u32, 0u32);
     let mut ctl = ControllerCore::new(
         task.timing,
         1,
@@ -88,7 +130,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     let mut vws = VerifyWorkspace::new();
     let per_check = (cfg.period / cfg.controller_dt).round().max(1.0) as u64;
-    let (mut stops, mut task_time, mut seq, mut tick) = (0u32, None::<f64>, 0u64, 0u64);
+    let (mut stops, mut task_time, mut tick) = (0u32, None::<f64>, 0u64);
     let mut published_id = 0u64;
     let t_end = monotonic_ns()? + (args.seconds * 1e9) as u64;
     let mut deadline = monotonic_ns()?;
@@ -111,6 +153,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let tk = ctl.tick(t);
         if tk.engaged.is_some() {
             stops += 1;
+        }
+        if (ctl.watchdog_stops, ctl.unplanned_stops) != own_stops_seen {
+            own_stops_seen = (ctl.watchdog_stops, ctl.unplanned_stops);
+            let why = match ctl.last_own_stop {
+                Some(OwnStop::Watchdog) => format!(
+                    "no command for {:.0} ms (watchdog)",
+                    args.watchdog_periods * cfg.period * 1e3
+                ),
+                Some(OwnStop::NoPlan(r)) => format!(
+                    "stop command without a plan (reason {})",
+                    Reason::ALL.get(r as usize).map_or("?", |r| r.name())
+                ),
+                Some(OwnStop::OtherPath) => "stop plan for another path id".to_owned(),
+                Some(OwnStop::Late) => "stop plan arrived after its t*".to_owned(),
+                None => "?".to_owned(),
+            };
+            tracing::warn!(gamma = tk.point.gamma, "own stop with t_wc: {why}");
         }
         if tk.finished {
             task_times.push(t - task.timing.start());
@@ -138,6 +197,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 leg_duration: task.leg_duration,
             };
             watchdog_stops += ctl.watchdog_stops;
+            unplanned_stops += ctl.unplanned_stops;
+            own_stops_seen = (0, 0);
             let (_, id) = ctl.published();
             ctl = ControllerCore::new(
                 task.timing,
@@ -205,6 +266,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "finished": task_time.is_some(),
         "stops": stops,
         "watchdog_stops": watchdog_stops + ctl.watchdog_stops,
+        "unplanned_stops": unplanned_stops + ctl.unplanned_stops,
         "tasks_finished": task_times.len(),
         "task_times_s": task_times,
         "states_published": seq,
