@@ -4,6 +4,12 @@
 //! from its `t*`), rest, restart on *continue*, and stop on its own with
 //! `t_wc` when commands stop arriving (watchdog) or arrive after their `t*`.
 //!
+//! Watchdog deadline: a command's verified plan covers the robot until its
+//! `t*` (a stop engaged then is what the check verified), so without a
+//! newer command by the last plan's `t*` the controller stops on its own;
+//! after a command without a plan (at rest, bad input), by the receive
+//! time plus the watchdog timeout.
+//!
 //! Policy (our choice): a stop command while following schedules its plan
 //! and a later *continue* does not cancel it; commands are ignored while
 //! stopping; at rest the caller publishes a restart law (see
@@ -62,7 +68,7 @@ pub struct ControllerCore {
     published_id: u64,
     t_wc: f64,
     watchdog_timeout: f64,
-    last_command: f64,
+    deadline: f64,
     /// Own stops because no command arrived in time (the watchdog).
     pub watchdog_stops: u32,
     /// Own stops on a stop command without a usable plan (no plan, a plan
@@ -87,7 +93,8 @@ pub enum OwnStop {
 
 impl ControllerCore {
     /// Start following `law` (published with `id`) at time `t`; stop on
-    /// one's own with `t_wc` if no command arrives for `watchdog_timeout` s.
+    /// one's own with `t_wc` if no command arrives by the last plan's `t*`
+    /// (or for `watchdog_timeout` s after a command without a plan).
     pub fn new(law: TimingLaw, id: u64, t: f64, t_wc: f64, watchdog_timeout: f64) -> Self {
         Self {
             phase: Phase::Nominal,
@@ -99,7 +106,7 @@ impl ControllerCore {
             published_id: id,
             t_wc,
             watchdog_timeout,
-            last_command: t,
+            deadline: t + watchdog_timeout,
             watchdog_stops: 0,
             unplanned_stops: 0,
             last_own_stop: None,
@@ -148,7 +155,7 @@ impl ControllerCore {
 
     /// Advance to time `t` (call once per controller period).
     pub fn tick(&mut self, t: f64) -> Tick {
-        if t - self.last_command > self.watchdog_timeout {
+        if t > self.deadline {
             self.own_stop(t, OwnStop::Watchdog);
         }
         let mut engaged = None;
@@ -186,7 +193,11 @@ impl ControllerCore {
 
     /// Handle a command received at time `t`.
     pub fn on_command(&mut self, cmd: &SafetyCommand, t: f64) {
-        self.last_command = t;
+        self.deadline = if cmd.plan_valid == 1 && cmd.plan.t_star.is_finite() {
+            cmd.plan.t_star
+        } else {
+            t + self.watchdog_timeout
+        };
         let stop = cmd.action == Action::Stop as u32;
         match self.phase {
             Phase::Nominal | Phase::Restart if stop && self.pending.is_none() => {
@@ -267,6 +278,27 @@ mod tests {
         assert_eq!(tk.phase, Phase::Stop);
         assert_eq!(tk.engaged.map(|p| p.t_s), Some(0.3));
         assert_eq!(sut.watchdog_stops, 1);
+
+        // A continue with a verified plan covers the robot until its t*
+        // (10 ms ahead), even with a 1 s timeout; a newer one extends it.
+        let mut cover = ControllerCore::new(law, 1, 0.0, 0.3, 1.0);
+        let cont = |t_star: f64| {
+            let s = law.eval(t_star);
+            SafetyCommand {
+                action: Action::Continue as u32,
+                plan_valid: 1,
+                path_id: 1,
+                plan: StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, 0.1),
+                ..Default::default()
+            }
+        };
+        cover.on_command(&cont(0.110), 0.100);
+        assert!(cover.tick(0.105).engaged.is_none());
+        cover.on_command(&cont(0.115), 0.105);
+        assert!(cover.tick(0.112).engaged.is_none(), "extended to 0.115");
+        let tk = cover.tick(0.116);
+        assert_eq!(tk.engaged.map(|p| p.t_s), Some(0.3));
+        assert_eq!(cover.last_own_stop, Some(OwnStop::Watchdog));
 
         let mut late = ControllerCore::new(law, 1, 0.0, 0.3, 1.0);
         let s = law.eval(0.5);

@@ -24,6 +24,10 @@ pub struct Args {
     /// Service settings.
     #[arg(long, default_value = "config/service.toml")]
     config: PathBuf,
+    /// Safety checks per second, instead of the settings' `check.rate_hz`
+    /// (e.g. 1000 for the soak run).
+    #[arg(long)]
+    rate_hz: Option<f64>,
     /// Scenario seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
@@ -75,6 +79,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .payload_max
         .map(|p| vec!["--payload-max".into(), p.to_string()])
         .unwrap_or_default();
+    let rate: Vec<String> = args
+        .rate_hz
+        .map(|r| vec!["--rate-hz".into(), r.to_string()])
+        .unwrap_or_default();
+    // Fail here, with the field named, rather than in a child.
+    super::load_config_rate(&args.config, args.rate_hz)?;
     let spawn = |name: &str, extra: &[String]| -> anyhow::Result<Child> {
         Command::new(&exe)
             .arg(name)
@@ -94,7 +104,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 config.clone(),
                 "--report".into(),
                 report.clone(),
-            ],
+            ]
+            .into_iter()
+            .chain(rate.iter().cloned())
+            .collect::<Vec<_>>(),
         )?,
     ));
     let seconds = args.seconds.unwrap_or(60.0);
@@ -116,6 +129,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         args.seed.to_string(),
     ];
     ctl_args.extend(payload);
+    ctl_args.extend(rate);
     if args.seconds.is_some() {
         ctl_args.push("--repeat".into());
     }
@@ -176,6 +190,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         p(&ctl["round_trip_us"])
     );
     println!("  reasons:     {}", svc["reasons"]);
+    println!(
+        "  memory:      service resident {} KiB after setup, {} KiB at the first summary, {} KiB at the end",
+        svc["rss_kib_setup"], svc["rss_kib_warm"], svc["rss_kib_end"]
+    );
     println!(
         "  reports:     {}/service.json, service_latency.png, controller.json",
         args.report.display()

@@ -23,6 +23,9 @@ pub struct Args {
     /// Service settings (rates, t_wc, the model).
     #[arg(long, default_value = "config/service.toml")]
     config: PathBuf,
+    /// Safety checks per second, instead of the settings' `check.rate_hz`.
+    #[arg(long)]
+    rate_hz: Option<f64>,
     /// Payload mass bound in kg for the restart checks (default: the model file's).
     #[arg(long)]
     payload_max: Option<f64>,
@@ -46,7 +49,7 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let cfg = super::load_config(&args.config)?;
+    let cfg = super::load_config_rate(&args.config, args.rate_hz)?;
     let model_path = super::model_path(&args.config, &cfg);
     let model = super::load_model(&model_path, args.payload_max)?;
     let node = NodeBuilder::new()
@@ -150,7 +153,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             rtt.answered(cmd.state_seq, now_ns);
             ctl.on_command(&cmd, t);
         }
-        let tk = ctl.tick(t);
+        let mut tk = ctl.tick(t);
         if tk.engaged.is_some() {
             stops += 1;
         }
@@ -207,6 +210,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 cfg.search.t_wc,
                 args.watchdog_periods * cfg.period,
             );
+            // This tick's state is on the new path (its start), not γ = 1
+            // of the old one.
+            tk = ctl.tick(t);
         }
         if ctl.phase() == Phase::Rest
             && tick % per_check == 0

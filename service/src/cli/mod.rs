@@ -29,6 +29,25 @@ pub fn load_config(path: &Path) -> anyhow::Result<ssm_service::config::ServiceCo
         .with_context(|| format!("loading {}", path.display()))
 }
 
+/// Load the service settings with `check.rate_hz` replaced by `rate_hz`
+/// (if given), validated as if written in the file.
+pub fn load_config_rate(
+    path: &Path,
+    rate_hz: Option<f64>,
+) -> anyhow::Result<ssm_service::config::ServiceConfig> {
+    let Some(rate) = rate_hz else {
+        return load_config(path);
+    };
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut raw: ssm_service::config::RawServiceConfig = toml::from_str(&text)
+        .map_err(|e| ssm_service::config::ConfigError::Format(e.to_string()))
+        .with_context(|| format!("loading {}", path.display()))?;
+    raw.check.rate_hz = rate;
+    ssm_service::config::ServiceConfig::from_raw(&raw)
+        .with_context(|| format!("{} with --rate-hz {rate}", path.display()))
+}
+
 /// The model file the settings name, relative to the settings' folder.
 pub fn model_path(config: &Path, cfg: &ssm_service::config::ServiceConfig) -> std::path::PathBuf {
     config

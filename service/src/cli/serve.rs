@@ -13,6 +13,9 @@ pub struct Args {
     /// to this file's folder.
     #[arg(long, default_value = "config/service.toml")]
     config: PathBuf,
+    /// Safety checks per second, instead of the settings' `check.rate_hz`.
+    #[arg(long)]
+    rate_hz: Option<f64>,
     /// Write `service.json` and `service_latency.png` into this folder at exit.
     #[arg(long)]
     report: Option<PathBuf>,
@@ -29,7 +32,7 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let cfg = super::load_config(&args.config)?;
+    let cfg = super::load_config_rate(&args.config, args.rate_hz)?;
     let model_path = super::model_path(&args.config, &cfg);
     let model = load_model(&model_path, None)?;
     let log_every = Duration::try_from_secs_f64(args.log_every)
