@@ -133,8 +133,14 @@ fn service_killed_mid_motion_controller_stops_and_a_new_service_takes_over() {
     w.moving(Duration::from_secs(30), "never moving", &[&svc, &ctl]);
 
     // SIGKILL: no goodbye, no cleanup, no more commands.
+    let killed_pid = svc.pid();
     svc.kill9();
     let killed = monotonic_ns().unwrap();
+    assert_eq!(
+        common::dead_nodes_of(killed_pid),
+        1,
+        "the killed service's node should show as dead until cleaned up"
+    );
     let stopping = w.robot.until(Duration::from_secs(2), |r| {
         r.mode != RobotMode::Following as u32
     });
@@ -163,6 +169,9 @@ fn service_killed_mid_motion_controller_stops_and_a_new_service_takes_over() {
     let first =
         first.unwrap_or_else(|| panic!("no commands from the new service:\n{}", svc2.log()));
     assert!(first.seq < 1000, "a fresh service counts from 1: {first:?}");
+    // The killed service's node is gone (cleaned up), not left as dead.
+    let dead = common::dead_nodes_of(killed_pid);
+    assert_eq!(dead, 0, "dead node of pid {killed_pid} left behind");
     // The robot restarts on continue.
     w.moving(Duration::from_secs(20), "no restart", &[&svc2, &ctl]);
     assert!(svc2.terminate().success(), "{}", svc2.log());

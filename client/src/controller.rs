@@ -8,7 +8,8 @@
 //! `t*` (a stop engaged then is what the check verified), so without a
 //! newer command by the last plan's `t*` the controller stops on its own;
 //! after a command without a plan (at rest, bad input), by the receive
-//! time plus the watchdog timeout.
+//! time plus the watchdog timeout; a plan for another path id (answering a
+//! state sent before a path switch) does not move the deadline.
 //!
 //! Policy (our choice): a stop command while following schedules its plan
 //! and a later *continue* does not cancel it; commands are ignored while
@@ -193,11 +194,14 @@ impl ControllerCore {
 
     /// Handle a command received at time `t`.
     pub fn on_command(&mut self, cmd: &SafetyCommand, t: f64) {
-        self.deadline = if cmd.plan_valid == 1 && cmd.plan.t_star.is_finite() {
-            cmd.plan.t_star
-        } else {
-            t + self.watchdog_timeout
-        };
+        if cmd.plan_valid != 1 {
+            self.deadline = t + self.watchdog_timeout;
+        } else if cmd.path_id == self.published_id && cmd.plan.t_star.is_finite() {
+            self.deadline = cmd.plan.t_star;
+        }
+        // A plan for another path (the previous one, answering a state
+        // sent before the switch) covers nothing of the new one: the
+        // deadline stays.
         let stop = cmd.action == Action::Stop as u32;
         match self.phase {
             Phase::Nominal | Phase::Restart if stop && self.pending.is_none() => {
@@ -296,6 +300,9 @@ mod tests {
         assert!(cover.tick(0.105).engaged.is_none());
         cover.on_command(&cont(0.115), 0.105);
         assert!(cover.tick(0.112).engaged.is_none(), "extended to 0.115");
+        let mut other_path = cont(0.130);
+        other_path.path_id = 7;
+        cover.on_command(&other_path, 0.113);
         let tk = cover.tick(0.116);
         assert_eq!(tk.engaged.map(|p| p.t_s), Some(0.3));
         assert_eq!(cover.last_own_stop, Some(OwnStop::Watchdog));

@@ -199,3 +199,22 @@ pub fn read_json(path: &Path) -> serde_json::Value {
     let t = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     serde_json::from_str(&t).unwrap()
 }
+
+/// Number of iceoryx2 nodes of process `pid` that are dead (their process
+/// is gone, their resources still there).
+pub fn dead_nodes_of(pid: libc::pid_t) -> usize {
+    use iceoryx2::node::{NodeState, NodeView};
+    let mut n = 0;
+    Node::<ipc::Service>::list(iceoryx2::config::Config::global_config(), |s| {
+        if let NodeState::Dead(d) = &s
+            && d.details()
+                .as_ref()
+                .is_some_and(|x| x.process_id().value() == pid)
+        {
+            n += 1;
+        }
+        CallbackProgression::Continue
+    })
+    .unwrap();
+    n
+}

@@ -38,7 +38,8 @@ pub struct Args {
     /// Write `controller.json` here.
     #[arg(long)]
     report: Option<PathBuf>,
-    /// Watchdog: stop on one's own after this many check periods without a command.
+    /// Own stop this many check periods (at least a reaction time) after a
+    /// command without a plan (a plan covers until its t*).
     #[arg(long, default_value_t = 4.0)]
     watchdog_periods: f64,
     /// After the task ends, run it backwards to the start and so on until
@@ -60,6 +61,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let ports = ControllerPorts::open(&node, &args.prefix)?;
     let dt_ns = (cfg.controller_dt * 1e9) as u64;
 
+    // After a command without a plan; at least a reaction time (a check's
+    // plan covers that much, so a shorter timeout only adds own stops).
+    let watchdog_timeout = (args.watchdog_periods * cfg.period).max(cfg.reaction_time);
     let mut rtt = RoundTrip::new()?;
     let mut latest: Option<SafetyCommand> = None;
     let mut last_seq: u64;
@@ -129,7 +133,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         1,
         start - 0.2,
         cfg.search.t_wc,
-        args.watchdog_periods * cfg.period,
+        watchdog_timeout,
     );
     let mut vws = VerifyWorkspace::new();
     let per_check = (cfg.period / cfg.controller_dt).round().max(1.0) as u64;
@@ -160,10 +164,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         if (ctl.watchdog_stops, ctl.unplanned_stops) != own_stops_seen {
             own_stops_seen = (ctl.watchdog_stops, ctl.unplanned_stops);
             let why = match ctl.last_own_stop {
-                Some(OwnStop::Watchdog) => format!(
-                    "no command for {:.0} ms (watchdog)",
-                    args.watchdog_periods * cfg.period * 1e3
-                ),
+                Some(OwnStop::Watchdog) => "no command by the last plan's t* (watchdog)".to_owned(),
                 Some(OwnStop::NoPlan(r)) => format!(
                     "stop command without a plan (reason {})",
                     Reason::ALL.get(r as usize).map_or("?", |r| r.name())
@@ -203,13 +204,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             unplanned_stops += ctl.unplanned_stops;
             own_stops_seen = (0, 0);
             let (_, id) = ctl.published();
-            ctl = ControllerCore::new(
-                task.timing,
-                id + 1,
-                t,
-                cfg.search.t_wc,
-                args.watchdog_periods * cfg.period,
-            );
+            ctl = ControllerCore::new(task.timing, id + 1, t, cfg.search.t_wc, watchdog_timeout);
             // This tick's state is on the new path (its start), not γ = 1
             // of the old one.
             tk = ctl.tick(t);

@@ -43,10 +43,10 @@ pub use realtime::{RealtimeStatus, apply_realtime};
 pub use stats::{Latency, Percentiles, ServeReport, Stats, resident_kib, write_report};
 
 use crate::config::ServiceConfig;
-use crate::cycle::{CycleInputs, CycleWorkspace, cycle};
+use crate::cycle::{CycleInputs, CycleWorkspace, InputError, cycle};
 use crate::model::RobotModel;
 use iceoryx2::prelude::*;
-use ssm_shm_types::Reason;
+use ssm_shm_types::{PathMessage, Reason, RobotState};
 use std::path::PathBuf;
 use std::time::Duration;
 
@@ -131,7 +131,8 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
     }
     let mut stats = Stats::new()?;
     let mut ws = CycleWorkspace::new(cfg);
-    let (mut robot, mut path, mut human) = (None, None, None);
+    let (mut robot, mut human) = (None, None);
+    let mut paths = PathPair::default();
     stats.realtime = apply_realtime(&cfg.realtime);
     stats.rss_kib[0] = resident_kib();
     let mut notifier = Notifier::from_env(monotonic_ns().map_err(DaemonError::Clock)?);
@@ -153,6 +154,7 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
     let mut next_log = deadline.saturating_add(log_every_ns);
     let mut logged = (0u64, 0u64); // cycles, stops at the last summary
     let mut last_reason = Reason::StaleInput;
+    let mut next_input_warning = 0u64;
     let mut terminated = termination_requested(&node);
     while !terminated && opts.max_cycles.is_none_or(|m| stats.cycles < m) {
         match sleep_until(deadline).map_err(DaemonError::Clock)? {
@@ -168,7 +170,7 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
 
         for fresh in [
             ports.robot.update(&mut robot),
-            ports.path.update(&mut path),
+            paths.update(&ports.path),
             ports.human.update(&mut human),
         ] {
             if fresh.is_err() {
@@ -185,7 +187,7 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
             &CycleInputs {
                 now_ns: t0,
                 robot: robot.as_ref(),
-                path: path.as_ref(),
+                path: paths.for_robot(robot.as_ref()),
                 human: human.as_ref(),
             },
         );
@@ -195,6 +197,15 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
         stats.count(&cmd);
         if let Some(r) = Reason::ALL.get(cmd.reason as usize) {
             last_reason = *r;
+        }
+        if let Some(e) = ws.report.input_error
+            && !matches!(e, InputError::Missing(_) | InputError::Stale(_))
+            && t0 >= next_input_warning
+        {
+            // Rare rejections are worth a line (at most one per summary
+            // interval); missing/stale inputs show in the summary counts.
+            next_input_warning = t0.saturating_add(log_every_ns);
+            tracing::warn!(error = %e, state_seq = cmd.state_seq, "input rejected: stop");
         }
 
         let t1 = clock(monotonic_ns())?;
@@ -243,6 +254,44 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
     match &opts.report_dir {
         Some(dir) => write_report(dir, &stats),
         None => Ok(stats.report()),
+    }
+}
+
+/// The newest path message and the one before it (of another id).
+///
+/// The controller publishes a new path before the states that follow it,
+/// and the daemon reads the robot state before the path; so a state read
+/// in the same check as a newer path may still refer to the previous one,
+/// which is kept for exactly that case (not an unknown path).
+#[derive(Default)]
+struct PathPair {
+    newest: Option<PathMessage>,
+    previous: Option<PathMessage>,
+}
+
+impl PathPair {
+    fn update(&mut self, input: &Input<PathMessage>) -> Result<bool, iceoryx2::port::ReceiveError> {
+        let mut latest = None;
+        let fresh = input.update(&mut latest)?;
+        if let Some(p) = latest {
+            if self.newest.is_some_and(|n| n.id != p.id) {
+                self.previous = self.newest;
+            }
+            self.newest = Some(p);
+        }
+        Ok(fresh)
+    }
+
+    /// The path the robot state refers to, else the newest.
+    fn for_robot(&self, robot: Option<&RobotState>) -> Option<&PathMessage> {
+        match (robot, &self.previous) {
+            (Some(r), Some(prev))
+                if self.newest.is_some_and(|n| n.id != r.path_id) && prev.id == r.path_id =>
+            {
+                Some(prev)
+            }
+            _ => self.newest.as_ref(),
+        }
     }
 }
 
