@@ -69,7 +69,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut last_seq: u64;
 
     // Before moving: stand at the start of the path (path id 0, a law that
-    // holds γ = 0 for now) and wait (up to 10 s) until the service answers
+    // holds γ = 0 for now) and wait (up to 10 s, or --seconds) until the service answers
     // one of these states with continue, so the task starts on a service
     // that has all inputs (else its first command is a stale-input stop).
     let mut task = reference_task(&model, args.seed, monotonic_ns()? as f64 * 1e-9 + 1e3)
@@ -78,10 +78,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut seq = 0u64;
     loop {
         let now_ns = monotonic_ns()?;
-        if now_ns - t_wait > 10_000_000_000 {
+        if (now_ns - t_wait) as f64 * 1e-9 > args.seconds.min(10.0) {
             anyhow::bail!(
-                "no continue from the safety service within 10 s (is `ssm serve --prefix {}` \
+                "no continue from the safety service within {} s (is `ssm serve --prefix {}` \
                  running, and the tracker?); last command: {latest:?}",
+                args.seconds.min(10.0),
                 args.prefix
             );
         }
