@@ -24,7 +24,7 @@ use proptest::test_runner::{TestCaseError, TestRunner};
 use ssm_service::config::{ConfigError, ServiceConfig};
 use ssm_service::model::{ModelError, RobotModel};
 use ssm_shm_types::DOF;
-use std::cell::{Cell, RefCell};
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::ops::Range;
 use std::time::Instant;
@@ -57,11 +57,6 @@ fn config() -> ProptestConfig {
 thread_local! {
     /// Outcomes seen by the current property and how often.
     static OUTCOMES: RefCell<BTreeMap<String, u64>> = const { RefCell::new(BTreeMap::new()) };
-    /// Cases that hit known bug D (docs/fuzzing.md, "Findings"): counted
-    /// and let through so that the property keeps guarding everything
-    /// else; remove the tolerance when the bug is fixed (the ignored
-    /// `known_bug_d_*` test is the reproducer).
-    static KNOWN_D: Cell<u64> = const { Cell::new(0) };
 }
 
 fn count(outcome: String) {
@@ -76,16 +71,14 @@ fn run_property<S: Strategy>(
     test: impl Fn(S::Value) -> Result<(), TestCaseError>,
 ) {
     OUTCOMES.with(|o| o.borrow_mut().clear());
-    KNOWN_D.with(|k| k.set(0));
     let cfg = config();
     let mut runner = TestRunner::new(cfg.clone());
     let start = Instant::now();
     let result = runner.run(&strategy, test);
     eprintln!(
-        "fuzz_config::{name}: {} cases, {:.1} s, known bug D hits {}",
+        "fuzz_config::{name}: {} cases, {:.1} s",
         cfg.cases,
-        start.elapsed().as_secs_f64(),
-        KNOWN_D.with(Cell::get)
+        start.elapsed().as_secs_f64()
     );
     if std::env::var_os("SSM_FUZZ_OUTCOMES").is_some() {
         OUTCOMES.with(|o| {
@@ -854,12 +847,6 @@ fn check_edit(file: File, edit: &Edit) -> Result<(), TestCaseError> {
     let e = apply_edit(file, edit);
     let l = load(file, &e.text);
     count(format!("{file:?} {}", label(&l)));
-    if let Loaded::Model(m) = &l
-        && known_bug_huge_model_value(&e, m)
-    {
-        KNOWN_D.with(|k| k.set(k.get() + 1));
-        return Ok(());
-    }
     check_loaded(&l).map_err(|err| TestCaseError::fail(format!("{}: {err}", e.what)))?;
     let accepted = matches!(l, Loaded::Service(_) | Loaded::Model(_));
     if e.must_fail {
@@ -903,36 +890,19 @@ fn check_edit(file: File, edit: &Edit) -> Result<(), TestCaseError> {
     Ok(())
 }
 
-/// KNOWN BUG D: the model loader checks only that a number is finite
-/// (and its sign); a huge finite value (a centre of mass of 1e154 m, a
-/// friction coefficient of 1.8e308) is accepted although the uncertainty
-/// box or the barycentric parameters derived from it overflow to ±∞.
-/// True if the edit wrote such a value and the model's box is not finite.
-fn known_bug_huge_model_value(e: &Edited, m: &RobotModel) -> bool {
-    let huge = e
-        .new
-        .as_deref()
-        .and_then(|t| t.parse::<f64>().ok())
-        .is_some_and(|x| x.is_finite() && x.abs() >= 1e100);
-    huge && check_model(m).is_err()
-}
-
-/// Bug D reproducer: a centre of mass of 1e154 m loads; the barycentric
-/// box (`m c²` terms) is infinite. (In the check such a model only ever
-/// gives the unverified fallback `t_wc`: it fails safe, but it is a model
-/// nobody can have meant.)
+/// Finding D (first big run, docs/fuzzing.md): a centre of mass of
+/// 1e154 m loaded and the barycentric box (`m c²` terms) was infinite.
+/// (In the check such a model only ever gave the unverified fallback
+/// `t_wc`: it failed safe, but it is a model nobody can have meant.) Now
+/// every number of a model file is within ±1e6 and the error names it.
 #[test]
-#[ignore = "known bug D: fails until the fix (docs/fuzzing.md)"]
-fn known_bug_d_huge_finite_model_value_overflows_the_uncertainty_box() {
+fn finding_d_huge_finite_model_value_overflows_the_uncertainty_box() {
     let text = PANDA.replacen("com = [0.003875,", "com = [1e154,", 1);
     assert!(text != PANDA);
     // Found: Ok, with bary.intervals[0][4] = [1.8e308, inf].
     let sut = RobotModel::from_toml_str(&text);
-    assert!(
-        sut.is_err(),
-        "accepted: {:?}",
-        sut.map(|m| m.bary.intervals[0])
-    );
+    let e = sut.map(|m| m.bary.intervals[0]).unwrap_err();
+    assert!(e.to_string().contains("joints[0].link.com[0]"), "{e}");
 }
 
 #[test]

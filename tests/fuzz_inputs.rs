@@ -22,9 +22,8 @@
 //! `validate_inputs`; an accepted input set meets the documented rules
 //! (written here again, not taken from `validate_inputs`); an accepted
 //! command holds finite numbers (a NaN radius would read as "no danger").
-//! Cases that hit one of the known bugs found by these properties are
-//! counted, printed (`--nocapture`) and let through; the ignored
-//! `known_bug_*` tests reproduce them (docs/fuzzing.md, "Findings").
+//! The findings of the first big run (docs/fuzzing.md, "Findings") are
+//! fixed; their reproducers are the `finding_*` regression tests.
 //!
 //! Cases per property: `SSM_FUZZ_CASES` (default 512; see docs/fuzzing.md
 //! for the big run). `PROPTEST_RNG_SEED` fixes the seed. No failure files
@@ -45,7 +44,7 @@ use ssm_shm_types::{
     MAX_PATH_SEGMENTS, MAX_TIMING_SEGMENTS, POLY_COEFFS, PathMessage, Reason, RobotMode,
     RobotState, SafetyCommand, TimingLaw,
 };
-use std::cell::{Cell, RefCell};
+use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::sync::LazyLock;
 use std::time::Instant;
@@ -69,58 +68,28 @@ fn config() -> ProptestConfig {
     }
 }
 
-/// Cases that hit a known bug (docs/fuzzing.md, "Findings"). They are
-/// counted and let through so that the properties keep guarding
-/// everything else; remove the tolerance when the bug is fixed (the
-/// `known_bug_*` tests below, ignored, are the reproducers).
-#[derive(Debug, Default, Clone, Copy)]
-struct KnownHits {
-    /// Bug A: an accepted timing law whose values overflow.
-    overflowing_law: u64,
-    /// Bug B: a rejected restart sample cleared the ordering state.
-    cleared_order: u64,
-}
-
 thread_local! {
-    static KNOWN: Cell<KnownHits> = const {
-        Cell::new(KnownHits {
-            overflowing_law: 0,
-            cleared_order: 0,
-        })
-    };
     /// Outcomes seen by the current property: the input error (or
     /// "accepted: <reason>") and how often.
     static OUTCOMES: RefCell<BTreeMap<String, u64>> = const { RefCell::new(BTreeMap::new()) };
 }
 
-fn record(f: impl FnOnce(&mut KnownHits)) {
-    KNOWN.with(|k| {
-        let mut h = k.get();
-        f(&mut h);
-        k.set(h);
-    });
-}
-
-/// Run one property with [`config`]; print its case count, time and
-/// known-bug hits (`--nocapture` shows them).
+/// Run one property with [`config`]; print its case count and time
+/// (`--nocapture` shows them).
 fn run_property<S: Strategy>(
     name: &str,
     strategy: S,
     test: impl Fn(S::Value) -> Result<(), TestCaseError>,
 ) {
-    KNOWN.with(|k| k.set(KnownHits::default()));
     OUTCOMES.with(|o| o.borrow_mut().clear());
     let cfg = config();
     let mut runner = TestRunner::new(cfg.clone());
     let start = Instant::now();
     let result = runner.run(&strategy, test);
-    let hits = KNOWN.with(|k| k.get());
     eprintln!(
-        "fuzz_inputs::{name}: {} cases, {:.1} s, known bug A hits {}, known bug B hits {}",
+        "fuzz_inputs::{name}: {} cases, {:.1} s",
         cfg.cases,
-        start.elapsed().as_secs_f64(),
-        hits.overflowing_law,
-        hits.cleared_order
+        start.elapsed().as_secs_f64()
     );
     if std::env::var_os("SSM_FUZZ_OUTCOMES").is_some() {
         OUTCOMES.with(|o| {
@@ -335,11 +304,13 @@ fn acceptable(fx: &Fixture, inp: &CycleInputs<'_>, before: &CycleWorkspace) -> R
     if !(r.gamma >= -1e-9 && r.gamma <= 1.0 + 1e-9 && r.gamma_dot >= -1e-9) {
         return Err("gamma or gamma_dot out of range".into());
     }
-    // Ordering: a sequence number below the last accepted one is a
-    // reordering or a replay unless the stamp is newer than the last
-    // accepted one (a publisher restarted: a new session).
+    // Ordering: a stamp older than the last accepted one is a reordering;
+    // a sequence number below the last accepted one is a reordering or a
+    // replay unless the stamp is newer (a publisher restarted: a new
+    // session).
     let back = |last: Option<u64>, last_stamp: u64, seq: u64, stamp: u64| {
-        last.is_some_and(|l| seq < l) && stamp <= last_stamp
+        last.is_some()
+            && (stamp < last_stamp || (last.is_some_and(|l| seq < l) && stamp <= last_stamp))
     };
     if back(
         before.last_robot_seq,
@@ -352,7 +323,7 @@ fn acceptable(fx: &Fixture, inp: &CycleInputs<'_>, before: &CycleWorkspace) -> R
         h.seq,
         h.stamp_ns,
     ) {
-        return Err("sequence number went back".into());
+        return Err("stamp or sequence number went back".into());
     }
     if !age_ok(r.stamp_ns, cfg.max_robot_age) || !age_ok(h.stamp_ns, cfg.max_human_age) {
         return Err("stale or future stamp".into());
@@ -386,23 +357,13 @@ fn acceptable(fx: &Fixture, inp: &CycleInputs<'_>, before: &CycleWorkspace) -> R
     Ok(())
 }
 
-/// The last accepted sequence numbers the check compares with: none for a
-/// channel whose publisher restarted (sequence number below the last
-/// accepted one, stamp newer than the last accepted one; see
-/// `CycleWorkspace::sessions`).
-fn effective_last(ws: &CycleWorkspace, inp: &CycleInputs<'_>) -> (Option<u64>, Option<u64>) {
-    let restarted = |last: Option<u64>, last_stamp: u64, seq: u64, stamp: u64| {
-        last.is_some_and(|l| seq < l) && stamp > last_stamp
-    };
-    let r = match inp.robot {
-        Some(m) if restarted(ws.last_robot_seq, ws.last_robot_stamp, m.seq, m.stamp_ns) => None,
-        _ => ws.last_robot_seq,
-    };
-    let h = match inp.human {
-        Some(m) if restarted(ws.last_human_seq, ws.last_human_stamp, m.seq, m.stamp_ns) => None,
-        _ => ws.last_human_seq,
-    };
-    (r, h)
+/// The last accepted `(sequence number, stamp)` of each channel, as the
+/// check keeps them.
+fn last_accepted(ws: &CycleWorkspace) -> (Accepted, Accepted) {
+    (
+        ws.last_robot_seq.map(|s| (s, ws.last_robot_stamp)),
+        ws.last_human_seq.map(|s| (s, ws.last_human_stamp)),
+    )
 }
 
 /// Run one check on `inp` with `ws` and verify what holds for every input:
@@ -416,7 +377,7 @@ fn run_checked(
     inp: &CycleInputs<'_>,
 ) -> Result<(SafetyCommand, CycleReport), TestCaseError> {
     let before = ws.clone();
-    let (last_r, last_h) = effective_last(ws, inp);
+    let (last_r, last_h) = last_accepted(ws);
     let validated = validate_inputs(&fx.model, &fx.cfg, inp, last_r, last_h);
     let cmd = cycle(&fx.model, &fx.cfg, ws, inp);
     let report = ws.report;
@@ -449,6 +410,9 @@ fn run_checked(
             prop_assert_eq!(report.input_error, Some(e));
             prop_assert_eq!(ws.last_robot_stamp, before.last_robot_stamp);
             prop_assert_eq!(ws.last_human_stamp, before.last_human_stamp);
+            prop_assert_eq!(ws.last_robot_seq, before.last_robot_seq);
+            prop_assert_eq!(ws.last_human_seq, before.last_human_seq);
+            prop_assert_eq!(ws.sessions, before.sessions);
             prop_assert_eq!(ws.t_prev.to_bits(), before.t_prev.to_bits());
             // The error is typed and says which input.
             prop_assert!(!e.to_string().is_empty());
@@ -480,45 +444,10 @@ fn run_checked(
                 "{:?}",
                 cmd
             );
-            if !numbers_finite(&cmd) && known_bug_overflowing_law(fx, inp) {
-                record(|h| h.overflowing_law += 1);
-            } else {
-                check_accepted_numbers(fx, &cmd)?;
-            }
+            check_accepted_numbers(fx, &cmd)?;
         }
     }
     Ok((cmd, report))
-}
-
-fn numbers_finite(cmd: &SafetyCommand) -> bool {
-    let p = &cmd.plan;
-    [p.t_star, p.gamma, p.gamma_dot, p.gamma_ddot, p.t_s]
-        .iter()
-        .chain(&cmd.radii)
-        .all(|x| x.is_finite())
-        && !cmd.min_clearance.is_nan()
-}
-
-/// KNOWN BUG A: `validate_inputs` accepts a timing law with finite
-/// coefficients whose values overflow (e.g. `γ̈` coefficient 1e308:
-/// `γ̇ = ∞` at the robot's stamp, so the on-law tolerance
-/// `1e-6 + 1e-3 |γ̇|` is infinite), and the check then continues with NaN
-/// radii (`f64::min` skips NaN: no danger is ever seen). True if the law
-/// is not finite at the robot's stamp or over `[t0, t* + t_wc]`.
-fn known_bug_overflowing_law(fx: &Fixture, inp: &CycleInputs<'_>) -> bool {
-    let (Some(r), Some(p)) = (inp.robot, inp.path) else {
-        return false;
-    };
-    let now = ns_to_s(inp.now_ns);
-    let end = now + fx.cfg.reaction_time + fx.cfg.search.t_wc;
-    let n = ((end - now) / fx.cfg.controller_dt).ceil() as usize;
-    let grid = (0..=n).map(|k| now + k as f64 * fx.cfg.controller_dt);
-    [ns_to_s(r.stamp_ns), end].into_iter().chain(grid).any(|t| {
-        let e = p.timing.eval(t);
-        ![e.gamma, e.gamma_dot, e.gamma_ddot, e.gamma_dddot]
-            .iter()
-            .all(|x| x.is_finite())
-    })
 }
 
 /// An accepted command carries finite numbers: a NaN radius or clearance
@@ -1203,6 +1132,11 @@ fn expect(
                 Pass
             }
         }
+        // Primed, the last accepted stamp is the baseline's: an older stamp
+        // is a reordering, whatever its age.
+        RobotStamp if last.0.is_some() && r.stamp_ns < b.robot.stamp_ns => {
+            Reject(Reason::OutOfOrder)
+        }
         RobotStamp => match age(r.stamp_ns, cfg.max_robot_age) {
             Some(reason) => Reject(reason),
             None if following && !on_law(r, &p.timing) => invalid,
@@ -1344,6 +1278,9 @@ fn expect(
             } else {
                 Pass
             }
+        }
+        HumanStamp if last.1.is_some() && h.stamp_ns < b.human.stamp_ns => {
+            Reject(Reason::OutOfOrder)
         }
         HumanStamp => match age(h.stamp_ns, cfg.max_human_age) {
             Some(reason) => Reject(reason),
@@ -1499,8 +1436,21 @@ fn oracle_examples() {
         one(Field::RobotSeq, nan, HostileInt::Delta(-1)),
         Expect::Reject(Reason::OutOfOrder)
     );
+    // 6 ms older than the last accepted stamp: a reordering; with nothing
+    // accepted yet, just stale.
     assert_eq!(
         one(Field::RobotStamp, nan, HostileInt::Delta(-6_000_000)),
+        Expect::Reject(Reason::OutOfOrder)
+    );
+    let m = Mutation {
+        field: Field::RobotStamp,
+        float: nan,
+        int: HostileInt::Delta(-6_000_000),
+    };
+    let (mut s, mut now) = (b.inputs, b.now_ns);
+    apply(&m, &mut s, &mut now);
+    assert_eq!(
+        expect(fx, m.field, b, &s, now, (None, None)),
         Expect::Reject(Reason::StaleInput)
     );
     assert_eq!(
@@ -1626,11 +1576,12 @@ fn step() -> impl Strategy<Value = Step> {
 /// The last accepted sample of a channel: sequence number and stamp.
 type Accepted = Option<(u64, u64)>;
 
-/// The ordering rule: a sequence number below the last accepted one is a
-/// reordering or a replay, unless the stamp is newer than the last
-/// accepted one (a restarted publisher).
+/// The ordering rule: a stamp older than the last accepted one is a
+/// reordering; a sequence number below the last accepted one is a
+/// reordering or a replay, unless the stamp is newer (a restarted
+/// publisher).
 fn went_back(accepted: Accepted, seq: u64, stamp: u64) -> bool {
-    accepted.is_some_and(|(s, t)| seq < s && stamp <= t)
+    accepted.is_some_and(|(s, t)| stamp < t || (seq < s && stamp <= t))
 }
 
 /// The independent rule for these message kinds, in the documented order
@@ -1705,11 +1656,6 @@ fn check_sequence(task: usize, t_start: f64, steps: &[Step]) -> Result<(), TestC
     let mut robots = Sent::<RobotState>::default();
     let mut humans = Sent::<HumanState>::default();
     let mut accepted: (Accepted, Accepted) = (None, None);
-    // KNOWN BUG B: a restart sample (sequence number back, stamp newer)
-    // that is then rejected for another reason still clears the check's
-    // last accepted sequence number; until the next accepted check, an
-    // older sample is not seen as out of order.
-    let mut cleared = false;
     let mut t = t_start;
     let stale_r = fx.cfg.max_robot_age + 0.002;
     let stale_h = fx.cfg.max_human_age + 0.002;
@@ -1778,27 +1724,6 @@ fn check_sequence(task: usize, t_start: f64, steps: &[Step]) -> Result<(), TestC
         };
         let want = sequence_verdict(fx, &inp, accepted);
         let (cmd, report) = run_checked(fx, &mut ws, &inp)?;
-        let matches = match want {
-            Some(reason) => cmd.action == Action::Stop as u32 && cmd.reason == reason as u32,
-            None => report.input_error.is_none(),
-        };
-        if !matches && cleared && want == Some(Reason::OutOfOrder) {
-            record(|h| h.cleared_order += 1);
-            return Ok(());
-        }
-        if want.is_some() {
-            let restart = |acc: Accepted, seq: u64, stamp: u64| {
-                acc.is_some_and(|(s, t)| seq < s && stamp > t)
-            };
-            cleared |= inp
-                .robot
-                .is_some_and(|r| restart(accepted.0, r.seq, r.stamp_ns))
-                || inp
-                    .human
-                    .is_some_and(|h| restart(accepted.1, h.seq, h.stamp_ns));
-        } else {
-            cleared = false;
-        }
         match want {
             Some(reason) => {
                 prop_assert_eq!(cmd.action, Action::Stop as u32, "step {}: {:?}", n, cmd);
@@ -1874,9 +1799,8 @@ fn reason_classes() {
 }
 
 // ---------------------------------------------------------------------------
-// Reproducers of the findings (docs/fuzzing.md). They fail on the code as
-// found and are ignored so that the suite stays green; run them with
-// `cargo test -p ssm-service --test fuzz_inputs known_bug -- --ignored`.
+// Reproducers of the findings of the first big run (docs/fuzzing.md); they
+// failed on the code as found (commit bb4d4d7) and guard the fixes.
 
 /// A human capsule at the robot's hand.
 fn human_at_hand(fx: &Fixture, s: &mut ScenarioInputs) {
@@ -1894,8 +1818,7 @@ fn human_at_hand(fx: &Fixture, s: &mut ScenarioInputs) {
 /// accepted, and the check continues with NaN safety zones even with a
 /// human at the hand.
 #[test]
-#[ignore = "known bug A: fails until the fix (docs/fuzzing.md)"]
-fn known_bug_a_overflowing_timing_law_continues_with_a_human_at_the_hand() {
+fn finding_a_overflowing_timing_law_continues_with_a_human_at_the_hand() {
     let fx = &*FIXTURE;
     let b = &fx.baselines[0]; // reference task, t0 = 100.9 s, moving
     let mut s = b.inputs;
@@ -1908,8 +1831,10 @@ fn known_bug_a_overflowing_timing_law_continues_with_a_human_at_the_hand() {
     s.path.timing.coeffs[0][2] = 1e308;
     let cmd = run_fresh(&fx.model, &fx.cfg, &s, b.now_ns);
     // Found: action Continue (0), reason verification_fallback, radii NaN,
-    // min_clearance f64::MAX.
+    // min_clearance f64::MAX. Now: the law is rejected (a term beyond
+    // MAX_TERM over its segment).
     assert_eq!(cmd.action, Action::Stop as u32, "{cmd:?}");
+    assert_eq!(cmd.reason, Reason::InvalidInput as u32, "{cmd:?}");
 }
 
 /// Bug B: a restarted controller's first sample (sequence number back,
@@ -1917,8 +1842,7 @@ fn known_bug_a_overflowing_timing_law_continues_with_a_human_at_the_hand() {
 /// sample) still clears the last accepted sequence number; the next
 /// replayed older sample is then accepted.
 #[test]
-#[ignore = "known bug B: fails until the fix (docs/fuzzing.md)"]
-fn known_bug_b_rejected_restart_sample_lets_a_replay_through() {
+fn finding_b_rejected_restart_sample_lets_a_replay_through() {
     let fx = &*FIXTURE;
     let task = &fx.tasks[0];
     let at = |t: f64, seq: u64| scenario_inputs(task, &far_human(), t, seq, PATH_ID);
@@ -1962,8 +1886,7 @@ fn known_bug_b_rejected_restart_sample_lets_a_replay_through() {
 /// workspace's rule says a reordered sample "has a stamp no newer than
 /// the last accepted one".
 #[test]
-#[ignore = "finding C: fails until ordering also compares stamps (docs/fuzzing.md)"]
-fn known_bug_c_old_session_straggler_is_accepted_after_a_restart() {
+fn finding_c_old_session_straggler_is_accepted_after_a_restart() {
     let fx = &*FIXTURE;
     let task = &fx.tasks[0];
     let at = |t: f64, seq: u64| scenario_inputs(task, &far_human(), t, seq, PATH_ID);

@@ -37,7 +37,7 @@ pub use messages::{
     Action, CONTRACT_VERSION, Capsule, FLAG_FALLBACK, HumanState, MAX_HUMAN_CAPSULES, PathMessage,
     Reason, RobotMode, RobotState, SafetyCommand,
 };
-pub use path::{JointPath, MAX_PATH_SEGMENTS, PathError, PathPoint};
+pub use path::{JointPath, MAX_PATH_SEGMENTS, MAX_TERM, MIN_SEGMENT, PathError, PathPoint};
 pub use poly::POLY_COEFFS;
 pub use stop::StopPlan;
 pub use timing::{MAX_TIMING_SEGMENTS, TimingLaw, TimingPoint};

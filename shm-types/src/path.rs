@@ -40,6 +40,34 @@ pub enum PathError {
     },
     /// A timing law must not run backwards along the path.
     Decreasing,
+    /// A segment shorter than [`MIN_SEGMENT`], or a polynomial term larger
+    /// than [`MAX_TERM`] over its segment: evaluating it could overflow.
+    OutOfBounds {
+        /// Index of the segment.
+        segment: usize,
+    },
+}
+
+/// Shortest segment of a path (in γ) or a timing law (in s).
+pub const MIN_SEGMENT: f64 = 1e-9;
+
+/// Largest magnitude of one polynomial term `c_k h^k` over its segment.
+/// With [`MIN_SEGMENT`] this keeps every value and derivative up to the
+/// third finite (≤ 6·10¹² / 10⁻²⁷): no overflow, no NaN, whatever the
+/// coefficients.
+pub const MAX_TERM: f64 = 1e12;
+
+/// Every term `c_k h^k` of a segment of length `h` within [`MAX_TERM`]
+/// (false for NaN as well).
+pub(crate) fn terms_bounded(c: &[f64], h: f64) -> bool {
+    let mut hk = 1.0;
+    for &ck in c {
+        if !(ck.abs() * hk <= MAX_TERM) {
+            return false;
+        }
+        hk *= h;
+    }
+    true
 }
 
 impl core::fmt::Display for PathError {
@@ -59,6 +87,10 @@ impl core::fmt::Display for PathError {
                 )
             }
             PathError::Decreasing => write!(f, "the timing law runs backwards (negative rate)"),
+            PathError::OutOfBounds { segment } => write!(
+                f,
+                "segment {segment} is shorter than {MIN_SEGMENT:e} or has a term beyond {MAX_TERM:e}"
+            ),
         }
     }
 }
@@ -176,6 +208,14 @@ impl JointPath {
         }
         if b[0] != 0.0 || b[n] != 1.0 || b.windows(2).any(|w| w[1] <= w[0]) {
             return Err(PathError::BadBreaks);
+        }
+        for k in 0..n {
+            // The local variable runs over [0, 1].
+            if b[k + 1] - b[k] < MIN_SEGMENT
+                || self.coeffs[k].iter().any(|c| !terms_bounded(c, 1.0))
+            {
+                return Err(PathError::OutOfBounds { segment: k });
+            }
         }
         for k in 1..n {
             let (h0, h1) = (b[k] - b[k - 1], b[k + 1] - b[k]);

@@ -99,6 +99,13 @@ impl TimingLaw {
             return Err(PathError::BadBreaks);
         }
         for k in 0..n {
+            // The local variable is time since the segment's start, s.
+            let h = b[k + 1] - b[k];
+            if h < crate::path::MIN_SEGMENT || !crate::path::terms_bounded(&self.coeffs[k], h) {
+                return Err(PathError::OutOfBounds { segment: k });
+            }
+        }
+        for k in 0..n {
             let h = b[k + 1] - b[k];
             for m in 0..=8 {
                 let v = eval3(&self.coeffs[k], h * m as f64 / 8.0)[1];
@@ -167,6 +174,7 @@ impl TimingLaw {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::{MAX_TERM, MIN_SEGMENT};
 
     #[test]
     fn linear_law_holds_its_ends_outside() {
@@ -199,5 +207,24 @@ mod tests {
         );
         let back = TimingLaw::new(&[0.0, 1.0], &[[0.0, -0.1, 0.0, 0.0, 0.0, 0.0]]);
         assert_eq!(back.unwrap_err(), PathError::Decreasing);
+    }
+
+    #[test]
+    fn a_law_that_could_overflow_is_rejected() {
+        // Finite coefficients whose terms overflow over the segment (the
+        // fuzzer's finding A: γ̇ = +∞ at a stamp inside it).
+        let mut sut = TimingLaw::linear(100.0, 110.0).unwrap();
+        sut.coeffs[0][2] = 1e308;
+        assert_eq!(sut.validate(), Err(PathError::OutOfBounds { segment: 0 }));
+        sut.coeffs[0][2] = 1e11; // 1e11 · (10 s)² > 1e12
+        assert_eq!(sut.validate(), Err(PathError::OutOfBounds { segment: 0 }));
+        let short = TimingLaw::new(&[0.0, 1e-10], &[[0.0, 0.0, 0.0, 0.0, 0.0, 0.0]]);
+        assert_eq!(short.unwrap_err(), PathError::OutOfBounds { segment: 0 });
+        // The largest legal terms keep every derivative finite.
+        let h = MIN_SEGMENT;
+        let c: [f64; 6] = core::array::from_fn(|k| 0.5 * MAX_TERM / h.powi(k as i32));
+        let edge = TimingLaw::new(&[0.0, h], &[c]).unwrap();
+        let p = edge.eval(h * 0.999);
+        assert!(p.gamma.is_finite() && p.gamma_dot.is_finite() && p.gamma_ddot.is_finite());
     }
 }

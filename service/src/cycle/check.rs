@@ -90,25 +90,12 @@ pub fn cycle(
         min_clearance: f64::MAX,
         ..Default::default()
     };
-    // A publisher that restarted counts from 1 again, with newer stamps:
-    // a new session, not a reordering (a replayed or reordered sample has
-    // a stamp no newer than the last accepted one).
-    let restarted = |last: Option<u64>, last_stamp: u64, seq: u64, stamp: u64| {
-        last.is_some_and(|s| seq < s) && stamp > last_stamp
-    };
-    if let Some(r) = inp.robot
-        && restarted(ws.last_robot_seq, ws.last_robot_stamp, r.seq, r.stamp_ns)
-    {
-        ws.last_robot_seq = None;
-        ws.sessions += 1;
-    }
-    if let Some(h) = inp.human
-        && restarted(ws.last_human_seq, ws.last_human_stamp, h.seq, h.stamp_ns)
-    {
-        ws.last_human_seq = None;
-        ws.sessions += 1;
-    }
-    let v = match validate_inputs(model, cfg, inp, ws.last_robot_seq, ws.last_human_seq) {
+    // The ordering state changes only when the inputs are accepted (a
+    // rejected sample, e.g. a restart with another input missing, must
+    // not let a replay through later).
+    let last_robot = ws.last_robot_seq.map(|s| (s, ws.last_robot_stamp));
+    let last_human = ws.last_human_seq.map(|s| (s, ws.last_human_stamp));
+    let v = match validate_inputs(model, cfg, inp, last_robot, last_human) {
         Ok(v) => v,
         Err(e) => {
             cmd.reason = e.reason() as u32;
@@ -120,6 +107,7 @@ pub fn cycle(
     ws.last_human_seq = Some(v.human.seq);
     ws.last_robot_stamp = v.robot.stamp_ns;
     ws.last_human_stamp = v.human.stamp_ns;
+    ws.sessions += u64::from(v.robot_restarted) + u64::from(v.human_restarted);
     cmd.path_id = v.path.id;
 
     // 2. Predict the path state at t* on the law the robot would follow.
@@ -210,6 +198,23 @@ pub fn cycle(
     } else {
         f64::MAX
     };
+
+    // Defence in depth: validation bounds every input so that nothing can
+    // overflow; should a number still come out NaN or infinite, that is
+    // no verified answer: stop (the controller stops with t_wc).
+    let p = &cmd.plan;
+    if !(cmd.radii.iter().all(|r| r.is_finite())
+        && [p.t_star, p.gamma, p.gamma_dot, p.gamma_ddot, p.t_s]
+            .iter()
+            .all(|x| x.is_finite()))
+    {
+        let e = InputError::NotComputable;
+        cmd.action = Action::Stop as u32;
+        cmd.reason = e.reason() as u32;
+        cmd.plan_valid = 0;
+        ws.report.input_error = Some(e);
+        return cmd;
+    }
 
     // 5. Decision: danger only while the robot moves (a robot at rest is compliant).
     let danger = moving && min_clearance < 0.0;

@@ -45,8 +45,9 @@ pub enum InputError {
     /// Stamped in the future beyond the allowed clock skew.
     #[error("{0:?} sample is stamped in the future")]
     FromFuture(Source),
-    /// Sequence number went back.
-    #[error("{0:?} sequence number went back")]
+    /// Stamp went back, or sequence number went back without a newer
+    /// stamp (a replayed or reordered sample).
+    #[error("{0:?} sample is out of order (stamp or sequence number went back)")]
     OutOfOrder(Source),
     /// Another contract version.
     #[error("{0:?} sample has another contract version")]
@@ -72,6 +73,10 @@ pub enum InputError {
     /// The robot is not where its path and timing law say.
     #[error("robot state is off its path or timing law")]
     OffPath,
+    /// The inputs passed every check, yet the safety check's numbers came
+    /// out NaN or infinite (not expected: validation bounds every input).
+    #[error("the inputs make the safety check's numbers non-finite")]
+    NotComputable,
 }
 
 impl InputError {
@@ -98,6 +103,38 @@ pub struct Validated<'a> {
     pub path: &'a PathMessage,
     /// Human sample (count ≤ capacity, all finite).
     pub human: &'a HumanState,
+    /// The robot state starts a new session (its publisher restarted).
+    pub robot_restarted: bool,
+    /// The human sample starts a new session.
+    pub human_restarted: bool,
+}
+
+/// Where a sample stands against the last accepted one of its channel,
+/// `last = (seq, stamp_ns)`:
+///
+/// * stamp older than the last → out of order (whatever the number);
+/// * number lower, stamp newer → a new session: the publisher restarted
+///   and counts from 1 again (`Ok(true)`);
+/// * number lower, same stamp → out of order;
+/// * otherwise in order (`Ok(false)`; the same sample again is in order,
+///   and its age decides).
+pub fn order(
+    last: Option<(u64, u64)>,
+    seq: u64,
+    stamp_ns: u64,
+    src: Source,
+) -> Result<bool, InputError> {
+    match last {
+        Some((_, last_stamp)) if stamp_ns < last_stamp => Err(InputError::OutOfOrder(src)),
+        Some((last_seq, last_stamp)) if seq < last_seq => {
+            if stamp_ns > last_stamp {
+                Ok(true)
+            } else {
+                Err(InputError::OutOfOrder(src))
+            }
+        }
+        _ => Ok(false),
+    }
 }
 
 fn age_check(
@@ -118,13 +155,14 @@ fn age_check(
 }
 
 /// Validate the inputs against the model, the settings and the last
-/// accepted sequence numbers.
+/// accepted `(sequence number, stamp)` of the robot and human channels
+/// (see [`order`]).
 pub fn validate_inputs<'a>(
     model: &RobotModel,
     cfg: &ServiceConfig,
     inp: &CycleInputs<'a>,
-    last_robot_seq: Option<u64>,
-    last_human_seq: Option<u64>,
+    last_robot: Option<(u64, u64)>,
+    last_human: Option<(u64, u64)>,
 ) -> Result<Validated<'a>, InputError> {
     let now = ns_to_s(inp.now_ns);
     let robot = inp.robot.ok_or(InputError::Missing(Source::Robot))?;
@@ -145,9 +183,7 @@ pub fn validate_inputs<'a>(
     {
         return Err(InputError::NotFinite(Source::Robot));
     }
-    if last_robot_seq.is_some_and(|s| robot.seq < s) {
-        return Err(InputError::OutOfOrder(Source::Robot));
-    }
+    let robot_restarted = order(last_robot, robot.seq, robot.stamp_ns, Source::Robot)?;
     age_check(
         now,
         robot.stamp_ns,
@@ -193,9 +229,7 @@ pub fn validate_inputs<'a>(
     if human.version != CONTRACT_VERSION {
         return Err(InputError::WrongVersion(Source::Human));
     }
-    if last_human_seq.is_some_and(|s| human.seq < s) {
-        return Err(InputError::OutOfOrder(Source::Human));
-    }
+    let human_restarted = order(last_human, human.seq, human.stamp_ns, Source::Human)?;
     age_check(
         now,
         human.stamp_ns,
@@ -221,5 +255,7 @@ pub fn validate_inputs<'a>(
         mode,
         path,
         human,
+        robot_restarted,
+        human_restarted,
     })
 }

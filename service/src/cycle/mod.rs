@@ -20,7 +20,7 @@ mod check;
 mod inputs;
 
 pub use check::{CycleReport, CycleWorkspace, cycle};
-pub use inputs::{CycleInputs, InputError, Source, Validated, validate_inputs};
+pub use inputs::{CycleInputs, InputError, Source, Validated, order, validate_inputs};
 
 /// Nanoseconds of the monotonic clock to seconds.
 #[inline]

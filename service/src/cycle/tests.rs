@@ -208,22 +208,28 @@ fn every_bad_input_is_a_typed_stop() {
     let cmd = run(&model, &cfg, &mut ws, &restarted, t0);
     assert_eq!(cmd.action, Action::Continue as u32, "{:?}", ws.report);
     assert_eq!(ws.sessions, 1);
+    let mut next = restarted;
+    next.robot.seq = 2;
+    next.robot.stamp_ns += 1;
+    let cmd = run(&model, &cfg, &mut ws, &next, t0);
+    assert_eq!(cmd.action, Action::Continue as u32, "seq 1 -> 2 is forward");
+    // The old session's sample (higher seq, older stamp): out of order.
     let cmd = run(&model, &cfg, &mut ws, &good, t0);
     assert_eq!(
-        cmd.action,
-        Action::Continue as u32,
-        "seq 1 -> good.seq is forward"
+        cmd.reason,
+        Reason::OutOfOrder as u32,
+        "older stamp: a straggler"
     );
-    let mut replay = good;
+    let mut replay = next;
     replay.robot.seq = 1;
     let cmd = run(&model, &cfg, &mut ws, &replay, t0);
     assert_eq!(
         cmd.reason,
         Reason::OutOfOrder as u32,
-        "older stamp: a replay"
+        "lower seq, same stamp: a replay"
     );
     // The same for a restarted tracker.
-    let mut tracker = good;
+    let mut tracker = next;
     tracker.human.seq = 0;
     tracker.human.stamp_ns += 1;
     let cmd = run(&model, &cfg, &mut ws, &tracker, t0);

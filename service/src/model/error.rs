@@ -7,6 +7,9 @@ use core::fmt;
 pub enum Problem {
     /// A number is NaN or infinite.
     NotFinite,
+    /// A number beyond [`MAX_MAGNITUDE`](super::MAX_MAGNITUDE) in magnitude
+    /// (no arm has it; the uncertainty box would overflow).
+    TooLarge(f64),
     /// A quantity that must be ≥ 0 (or > 0) is not.
     Negative(f64),
     /// A quantity that must be strictly positive is zero or negative.
@@ -51,6 +54,11 @@ impl fmt::Display for Problem {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Problem::NotFinite => write!(f, "is NaN or infinite; give a finite number"),
+            Problem::TooLarge(v) => write!(
+                f,
+                "is {v}; values beyond ±{:e} (SI units) are not a robot",
+                super::MAX_MAGNITUDE
+            ),
             Problem::Negative(v) => write!(f, "is {v}, must not be negative"),
             Problem::NotPositive(v) => write!(f, "is {v}, must be strictly positive"),
             Problem::OutOfOrder { lo, hi } => {

@@ -18,3 +18,4 @@ pub use robot_model::{
     PayloadBound, RobotModel, SslSpec,
 };
 pub use sampling::{ParamSample, sample_params};
+pub use validate::MAX_MAGNITUDE;

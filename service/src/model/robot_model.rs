@@ -198,6 +198,12 @@ impl RobotModel {
                 super::Problem::NotFinite,
             ));
         }
+        if mass_max.abs() > super::MAX_MAGNITUDE {
+            return Err(super::ModelError::invalid(
+                "payload.mass_max",
+                super::Problem::TooLarge(mass_max),
+            ));
+        }
         if mass_max < 0.0 {
             return Err(super::ModelError::invalid(
                 "payload.mass_max",

@@ -13,11 +13,18 @@ use ssm_shm_types::{DOF, NUM_SSL};
 
 type Result<T> = core::result::Result<T, ModelError>;
 
+/// Largest magnitude of any number in a model file (SI units: kg, m,
+/// kg m², N m, rad/s, …). Far beyond any arm, far below overflow: the
+/// uncertainty box and every product the enclosures form stay finite.
+pub const MAX_MAGNITUDE: f64 = 1e6;
+
 fn finite(field: &str, x: f64) -> Result<f64> {
-    if x.is_finite() {
-        Ok(x)
-    } else {
+    if !x.is_finite() {
         Err(ModelError::invalid(field, Problem::NotFinite))
+    } else if x.abs() > MAX_MAGNITUDE {
+        Err(ModelError::invalid(field, Problem::TooLarge(x)))
+    } else {
+        Ok(x)
     }
 }
 
