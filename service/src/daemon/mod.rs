@@ -330,3 +330,30 @@ fn summary(stats: &Stats, since: (u64, u64), last: Reason, what: &'static str) {
         "{what}"
     );
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_state_sent_before_a_path_switch_gets_the_previous_path() {
+        let msg = |id| PathMessage {
+            id,
+            ..Default::default()
+        };
+        let state = |path_id| RobotState {
+            path_id,
+            ..Default::default()
+        };
+        let pair = PathPair {
+            newest: Some(msg(8)),
+            previous: Some(msg(7)),
+        };
+        assert_eq!(pair.for_robot(Some(&state(7))).map(|p| p.id), Some(7));
+        assert_eq!(pair.for_robot(Some(&state(8))).map(|p| p.id), Some(8));
+        // An unknown id gets the newest (and the check says unknown_path).
+        assert_eq!(pair.for_robot(Some(&state(3))).map(|p| p.id), Some(8));
+        assert_eq!(pair.for_robot(None).map(|p| p.id), Some(8));
+        assert!(PathPair::default().for_robot(Some(&state(1))).is_none());
+    }
+}
