@@ -12,6 +12,8 @@
 //!    a new tracker lets the robot go on.
 //! 3. A second service on the same services is refused with a clear
 //!    error naming the running one; the first one is unaffected.
+//! 4. A real-time setting the OS refuses (a CPU that is not there) is a
+//!    warning naming the setting, and the service commands anyway.
 //!
 //! The tests run one after the other (a 2-core CI machine; each runs
 //! three processes with 1 kHz loops). Timeouts are functional only.
@@ -283,4 +285,55 @@ fn a_second_service_on_the_same_services_is_refused_clearly() {
     let seq = w.latest.unwrap().seq;
     assert!(w.until(Duration::from_secs(2), |c| c.seq > seq).is_some());
     assert!(first.terminate().success());
+}
+
+#[test]
+fn refused_real_time_settings_are_a_warning_and_the_service_runs() {
+    let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
+    let prefix = unique_prefix("fault_rt");
+    let dir = scratch(&prefix);
+    // The shipped settings with a CPU that is not there (and the model by
+    // absolute path, the copy lives elsewhere).
+    let shipped = std::fs::read_to_string(shipped_config()).unwrap();
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/panda.toml");
+    let text = shipped
+        .replacen("model = \"panda.toml\"", &format!("model = \"{model}\""), 1)
+        .replacen("cpu_affinity = []", "cpu_affinity = [1023]", 1)
+        // Memory locking may be refused too on a machine without
+        // privilege; only the affinity is under test here.
+        .replacen("lock_memory = true", "lock_memory = false", 1);
+    assert_ne!(text, shipped);
+    let config = dir.join("service.toml");
+    std::fs::write(&config, text).unwrap();
+    let node = node("ssm_faults_rt");
+    let report = dir.join("report");
+    let mut svc = Proc::start(
+        &dir,
+        "serve",
+        &[
+            "serve",
+            "--config",
+            config.to_str().unwrap(),
+            "--prefix",
+            &prefix,
+            "--report",
+            report.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let mut w = Watch::<SafetyCommand>::new(&node, &prefix, services::COMMAND, 1);
+    assert!(
+        w.until(Duration::from_secs(20), |_| true).is_some(),
+        "{}",
+        svc.log()
+    );
+    let log = svc.log();
+    assert!(
+        log.contains("realtime.cpu_affinity") && log.contains("the service runs on"),
+        "{log}"
+    );
+    assert!(svc.terminate().success());
+    let rep = read_json(&report.join("service.json"));
+    let warnings = rep["realtime"]["warnings"].as_array().unwrap();
+    assert_eq!(warnings.len(), 1, "{rep}");
 }
