@@ -9,7 +9,8 @@
 //!    up to 50 µs to every wake-up);
 //! 2. drain the three input subscribers, keeping the newest sample of
 //!    each (buffer 1 and safe overflow: there is at most one);
-//! 3. run [`cycle`] with `now_ns` = the clock at the start of the check;
+//! 3. run [`cycle`] with `now_ns` = the clock read right after the inputs
+//!    (so every sample used was stamped at or before it);
 //! 4. publish exactly one [`SafetyCommand`], also when inputs are missing
 //!    (a stop, never silence);
 //! 5. record compute time, robot-state age and start lateness in
@@ -177,15 +178,20 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
                 stats.receive_errors += 1;
             }
         }
+        // The check's time is read after the inputs (timing contract: every
+        // sample it uses was stamped at or before it). Read before them, a
+        // sample published while this thread was preempted in between
+        // would look stamped in the future.
+        let t_check = clock(monotonic_ns())?;
         if let Some(r) = &robot {
-            stats.input_age.record(t0.saturating_sub(r.stamp_ns));
+            stats.input_age.record(t_check.saturating_sub(r.stamp_ns));
         }
         let cmd = cycle(
             &opts.model,
             cfg,
             &mut ws,
             &CycleInputs {
-                now_ns: t0,
+                now_ns: t_check,
                 robot: robot.as_ref(),
                 path: paths.for_robot(robot.as_ref()),
                 human: human.as_ref(),
