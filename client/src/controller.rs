@@ -171,7 +171,16 @@ impl ControllerCore {
         }
         let point = match self.phase {
             Phase::Nominal | Phase::Restart => self.law.eval(t),
-            Phase::Stop => self.plan.eval(t),
+            // A stop engaged just before the end of the path would carry γ
+            // past 1, where the path ends (and holds its last point): the
+            // robot is at the end, at rest.
+            Phase::Stop => match self.plan.eval(t) {
+                p if p.gamma >= 1.0 => TimingPoint {
+                    gamma: 1.0,
+                    ..Default::default()
+                },
+                p => p,
+            },
             Phase::Rest => TimingPoint {
                 gamma: self.rest_gamma,
                 ..Default::default()
@@ -182,8 +191,9 @@ impl ControllerCore {
             self.phase = Phase::Rest;
             self.rest_gamma = point.gamma;
         }
-        let finished =
-            matches!(phase, Phase::Nominal | Phase::Restart) && point.gamma >= 1.0 - 1e-12;
+        // The task is done when γ reaches 1, also by a stop that ended there.
+        let finished = point.gamma >= 1.0 - 1e-12
+            && (matches!(phase, Phase::Nominal | Phase::Restart) || self.phase == Phase::Rest);
         Tick {
             point,
             phase,
@@ -271,6 +281,26 @@ mod tests {
         );
         assert_eq!(sut.phase(), Phase::Restart);
         assert_eq!(sut.watchdog_stops, 0);
+    }
+
+    #[test]
+    fn a_stop_past_the_end_of_the_path_rests_at_the_end_and_finishes() {
+        let law = TimingLaw::linear(0.0, 10.0).unwrap();
+        let mut sut = ControllerCore::new(law, 1, 9.9, 0.5, 1.0);
+        let s = law.eval(9.99);
+        // γ* = 0.999 at 0.1/s, 30 ms: the stop would end at γ ≈ 1.0005.
+        let plan = StopPlan::new(9.99, s.gamma, s.gamma_dot, s.gamma_ddot, 0.03);
+        assert!(plan.gamma + plan.distance() > 1.0);
+        sut.on_command(&stop_cmd(plan, 1), 9.98);
+        let mut last = None;
+        for k in 0..60 {
+            let tk = sut.tick(9.99 + k as f64 * 0.001);
+            assert!(tk.point.gamma <= 1.0 && tk.point.gamma_dot >= 0.0, "{tk:?}");
+            last = Some(tk);
+        }
+        assert_eq!(sut.phase(), Phase::Rest);
+        assert_eq!(sut.rest_gamma(), 1.0);
+        assert!(last.is_some_and(|t| t.finished));
     }
 
     #[test]
