@@ -19,15 +19,16 @@
 //! `PROPTEST_RNG_SEED` fixes the seed. No failure files are written.
 #![allow(clippy::unwrap_used, clippy::panic)] // test code
 
+mod common;
+
+use common::fuzz::{count, run_property};
 use proptest::prelude::*;
-use proptest::test_runner::{TestCaseError, TestRunner};
+use proptest::test_runner::TestCaseError;
 use ssm_service::config::{ConfigError, ServiceConfig};
 use ssm_service::model::{ModelError, RobotModel};
 use ssm_shm_types::DOF;
-use std::cell::RefCell;
 use std::collections::BTreeMap;
 use std::ops::Range;
-use std::time::Instant;
 
 const SERVICE: &str = include_str!(concat!(
     env!("CARGO_MANIFEST_DIR"),
@@ -37,60 +38,6 @@ const PANDA: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../config
 
 // ---------------------------------------------------------------------------
 // Configuration
-
-/// Cases per property: `SSM_FUZZ_CASES`, else `default`.
-fn cases(default: u32) -> u32 {
-    std::env::var("SSM_FUZZ_CASES")
-        .ok()
-        .and_then(|s| s.trim().parse().ok())
-        .unwrap_or(default)
-}
-
-fn config() -> ProptestConfig {
-    ProptestConfig {
-        cases: cases(512),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
-}
-
-thread_local! {
-    /// Outcomes seen by the current property and how often.
-    static OUTCOMES: RefCell<BTreeMap<String, u64>> = const { RefCell::new(BTreeMap::new()) };
-}
-
-fn count(outcome: String) {
-    OUTCOMES.with(|o| *o.borrow_mut().entry(outcome).or_default() += 1);
-}
-
-/// Run one property with [`config`]; print its case count and time
-/// (`--nocapture`), and with `SSM_FUZZ_OUTCOMES` set, the outcomes.
-fn run_property<S: Strategy>(
-    name: &str,
-    strategy: S,
-    test: impl Fn(S::Value) -> Result<(), TestCaseError>,
-) {
-    OUTCOMES.with(|o| o.borrow_mut().clear());
-    let cfg = config();
-    let mut runner = TestRunner::new(cfg.clone());
-    let start = Instant::now();
-    let result = runner.run(&strategy, test);
-    eprintln!(
-        "fuzz_config::{name}: {} cases, {:.1} s",
-        cfg.cases,
-        start.elapsed().as_secs_f64()
-    );
-    if std::env::var_os("SSM_FUZZ_OUTCOMES").is_some() {
-        OUTCOMES.with(|o| {
-            for (k, n) in o.borrow().iter() {
-                eprintln!("    {n:>9}  {k}");
-            }
-        });
-    }
-    if let Err(e) = result {
-        panic!("{name}: {e}");
-    }
-}
 
 // ---------------------------------------------------------------------------
 // The two files and their loaders

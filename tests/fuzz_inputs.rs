@@ -30,8 +30,11 @@
 //! are written.
 #![allow(clippy::unwrap_used, clippy::panic)] // test code
 
+mod common;
+
+use common::fuzz::{count, run_property};
 use proptest::prelude::*;
-use proptest::test_runner::{TestCaseError, TestRunner};
+use proptest::test_runner::TestCaseError;
 use ssm_client::scenario::{HumanModel, Task};
 use ssm_service::RobotModel;
 use ssm_service::config::ServiceConfig;
@@ -44,64 +47,10 @@ use ssm_shm_types::{
     MAX_PATH_SEGMENTS, MAX_TIMING_SEGMENTS, POLY_COEFFS, PathMessage, Reason, RobotMode,
     RobotState, SafetyCommand, TimingLaw,
 };
-use std::cell::RefCell;
-use std::collections::BTreeMap;
 use std::sync::LazyLock;
-use std::time::Instant;
 
 // ---------------------------------------------------------------------------
 // Configuration
-
-/// Cases per property: `SSM_FUZZ_CASES`, else `default`.
-fn cases(default: u32) -> u32 {
-    std::env::var("SSM_FUZZ_CASES")
-        .ok()
-        .and_then(|s| s.trim().parse().ok())
-        .unwrap_or(default)
-}
-
-fn config() -> ProptestConfig {
-    ProptestConfig {
-        cases: cases(512),
-        failure_persistence: None,
-        ..ProptestConfig::default()
-    }
-}
-
-thread_local! {
-    /// Outcomes seen by the current property: the input error (or
-    /// "accepted: <reason>") and how often.
-    static OUTCOMES: RefCell<BTreeMap<String, u64>> = const { RefCell::new(BTreeMap::new()) };
-}
-
-/// Run one property with [`config`]; print its case count and time
-/// (`--nocapture` shows them).
-fn run_property<S: Strategy>(
-    name: &str,
-    strategy: S,
-    test: impl Fn(S::Value) -> Result<(), TestCaseError>,
-) {
-    OUTCOMES.with(|o| o.borrow_mut().clear());
-    let cfg = config();
-    let mut runner = TestRunner::new(cfg.clone());
-    let start = Instant::now();
-    let result = runner.run(&strategy, test);
-    eprintln!(
-        "fuzz_inputs::{name}: {} cases, {:.1} s",
-        cfg.cases,
-        start.elapsed().as_secs_f64()
-    );
-    if std::env::var_os("SSM_FUZZ_OUTCOMES").is_some() {
-        OUTCOMES.with(|o| {
-            for (k, n) in o.borrow().iter() {
-                eprintln!("    {n:>9}  {k}");
-            }
-        });
-    }
-    if let Err(e) = result {
-        panic!("{name}: {e}");
-    }
-}
 
 // ---------------------------------------------------------------------------
 // Fixture: model, settings and valid input sets (baselines)
@@ -389,7 +338,7 @@ fn run_checked(
         },
         Ok(_) => format!("accepted: {}", reason_name(cmd.reason)),
     };
-    OUTCOMES.with(|o| *o.borrow_mut().entry(outcome).or_default() += 1);
+    count(outcome);
     prop_assert_eq!(cmd.version, CONTRACT_VERSION);
     prop_assert_eq!(cmd.seq, before.command_seq + 1);
     prop_assert_eq!(cmd.stamp_ns, inp.now_ns);

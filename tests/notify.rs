@@ -39,6 +39,16 @@ fn collect(sock: &UnixDatagram, limit: Duration, stop: impl Fn(&str) -> bool) ->
     out
 }
 
+/// The socket systemd would listen on (`NOTIFY_SOCKET`), in `dir`, with
+/// a short receive timeout for [`collect`].
+fn fake_notify_socket(dir: &std::path::Path) -> (UnixDatagram, std::path::PathBuf) {
+    let path = dir.join("notify.sock");
+    let sock = UnixDatagram::bind(&path).unwrap();
+    sock.set_read_timeout(Some(Duration::from_millis(20)))
+        .unwrap();
+    (sock, path)
+}
+
 fn is(m: &Msg, line: &str) -> bool {
     m.text.lines().any(|l| l == line)
 }
@@ -47,10 +57,7 @@ fn is(m: &Msg, line: &str) -> bool {
 fn serve_speaks_the_notify_protocol_and_withholds_the_watchdog_when_stuck() {
     let prefix = unique_prefix("notify");
     let dir = scratch(&prefix);
-    let sock_path = dir.join("notify.sock");
-    let sock = UnixDatagram::bind(&sock_path).unwrap();
-    sock.set_read_timeout(Some(Duration::from_millis(20)))
-        .unwrap();
+    let (sock, sock_path) = fake_notify_socket(&dir);
     let report = dir.join("report");
     let mut serve = Proc::start(
         &dir,
@@ -132,10 +139,7 @@ fn serve_speaks_the_notify_protocol_and_withholds_the_watchdog_when_stuck() {
 fn without_a_watchdog_there_are_no_pings_but_ready_and_stopping() {
     let prefix = unique_prefix("notify_nowd");
     let dir = scratch(&prefix);
-    let sock_path = dir.join("notify.sock");
-    let sock = UnixDatagram::bind(&sock_path).unwrap();
-    sock.set_read_timeout(Some(Duration::from_millis(20)))
-        .unwrap();
+    let (sock, sock_path) = fake_notify_socket(&dir);
     let mut serve = Proc::start(
         &dir,
         "serve",

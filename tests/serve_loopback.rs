@@ -10,98 +10,23 @@
 //! Timeouts are functional only (conditions within seconds), no latency.
 #![allow(clippy::unwrap_used, clippy::panic)] // test code
 
+mod common;
+
+use common::{Proc, channel, node, read_json, scratch, shipped_config, unique_prefix};
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use ssm_client::scenario::HumanModel;
 use ssm_service::RobotModel;
-use ssm_service::daemon::{monotonic_ns, open_latest};
+use ssm_service::daemon::monotonic_ns;
 use ssm_service::scenario::{reference_task, scenario_inputs};
 use ssm_shm_types::services::{self, MAX_INPUT_PUBLISHERS, service_name};
 use ssm_shm_types::{Action, HumanState, PathMessage, Reason, RobotState, SafetyCommand};
 use std::fmt::Debug;
-use std::path::PathBuf;
-use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
-static COUNTER: AtomicU32 = AtomicU32::new(0);
-
-/// The child process, terminated on drop (also when an assert fails).
-struct Daemon {
-    child: Child,
-    report: PathBuf,
-    log: PathBuf,
-}
-
-impl Daemon {
-    fn start(prefix: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("ssm_serve_loopback_{prefix}"));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let log = dir.join("serve.log");
-        let report = dir.join("report");
-        let config = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/service.toml");
-        let child = Command::new(env!("CARGO_BIN_EXE_ssm"))
-            .args(["serve", "--config", config, "--prefix", prefix])
-            .args(["--cycles", "6000", "--log-every", "1", "--report"])
-            .arg(&report)
-            .stdin(Stdio::null())
-            .stdout(Stdio::null())
-            .stderr(std::fs::File::create(&log).unwrap())
-            .spawn()
-            .unwrap();
-        Self { child, report, log }
-    }
-
-    /// SIGTERM, then wait (up to 10 s) for a clean exit.
-    #[allow(unsafe_code)]
-    fn terminate(&mut self) -> std::process::ExitStatus {
-        let pid = libc::pid_t::try_from(self.child.id()).unwrap();
-        // SAFETY: sending a signal to our own child process.
-        assert_eq!(unsafe { libc::kill(pid, libc::SIGTERM) }, 0);
-        let until = Instant::now() + Duration::from_secs(10);
-        loop {
-            if let Some(status) = self.child.try_wait().unwrap() {
-                return status;
-            }
-            assert!(Instant::now() < until, "ssm serve ignored SIGTERM");
-            std::thread::sleep(Duration::from_millis(10));
-        }
-    }
-
-    fn log(&self) -> String {
-        std::fs::read_to_string(&self.log).unwrap_or_default()
-    }
-}
-
-impl Drop for Daemon {
-    fn drop(&mut self) {
-        if matches!(self.child.try_wait(), Ok(None)) {
-            let _ = self.child.kill();
-            let _ = self.child.wait();
-        }
-    }
-}
-
-/// Open a channel, retrying while the daemon creates the same service.
-fn channel<T: Debug + ZeroCopySend>(
-    node: &Node<ipc::Service>,
-    name: &str,
-    max_publishers: usize,
-) -> ssm_service::daemon::ports::Channel<T> {
-    let until = Instant::now() + Duration::from_secs(5);
-    loop {
-        match open_latest::<T>(node, name, max_publishers) {
-            Ok(c) => return c,
-            Err(e) if Instant::now() < until => {
-                eprintln!("retrying {name}: {e}");
-                std::thread::sleep(Duration::from_millis(20));
-            }
-            Err(e) => panic!("{name}: {e}"),
-        }
-    }
-}
+/// How long to retry opening a channel the daemon is creating.
+const SETUP: Duration = Duration::from_secs(5);
 
 fn publisher<T: Debug + ZeroCopySend>(
     node: &Node<ipc::Service>,
@@ -111,7 +36,8 @@ fn publisher<T: Debug + ZeroCopySend>(
     ssm_service::daemon::ports::Channel<T>,
     Publisher<ipc::Service, T, ()>,
 ) {
-    let c = channel::<T>(node, &service_name(prefix, base), MAX_INPUT_PUBLISHERS);
+    let name = service_name(prefix, base);
+    let c = channel::<T>(node, &name, MAX_INPUT_PUBLISHERS, SETUP);
     let p = c.publisher_builder().create().unwrap();
     (c, p)
 }
@@ -137,18 +63,30 @@ fn wait_for(
 
 #[test]
 fn serve_answers_over_shared_memory() {
-    let prefix = format!(
-        "ssmtest_{}_{}",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
+    let prefix = unique_prefix("ssmtest");
+    let dir = scratch(&prefix);
+    let report = dir.join("report");
+    let mut daemon = Proc::start(
+        &dir,
+        "serve",
+        &[
+            "serve",
+            "--config",
+            shipped_config(),
+            "--prefix",
+            &prefix,
+            "--cycles",
+            "6000",
+            "--log-every",
+            "1",
+            "--report",
+            report.to_str().unwrap(),
+        ],
+        &[],
     );
-    let mut daemon = Daemon::start(&prefix);
-    let node = NodeBuilder::new()
-        .name(&NodeName::new("ssm_serve_loopback").unwrap())
-        .signal_handling_mode(SignalHandlingMode::Disabled)
-        .create::<ipc::Service>()
-        .unwrap();
-    let cmd_channel = channel::<SafetyCommand>(&node, &service_name(&prefix, services::COMMAND), 1);
+    let node = node("ssm_serve_loopback");
+    let name = service_name(&prefix, services::COMMAND);
+    let cmd_channel = channel::<SafetyCommand>(&node, &name, 1, SETUP);
     let commands = cmd_channel.subscriber_builder().create().unwrap();
 
     // (a) No input: a stop for stale input at every check, never silence.
@@ -240,9 +178,7 @@ fn serve_answers_over_shared_memory() {
     // SIGTERM: clean exit and a report.
     let status = daemon.terminate();
     assert!(status.success(), "{status:?}\n{}", daemon.log());
-    let text = std::fs::read_to_string(daemon.report.join("service.json"))
-        .unwrap_or_else(|e| panic!("no service.json ({e}):\n{}", daemon.log()));
-    let v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    let v = read_json(&report.join("service.json"));
     assert!(v["cycles"].as_u64().unwrap() >= 20, "{v}");
     assert!(v["reasons"]["stale_input"].as_u64().unwrap() >= 20, "{v}");
     assert!(v["reasons"]["invalid_input"].as_u64().unwrap() >= 1, "{v}");
@@ -251,8 +187,6 @@ fn serve_answers_over_shared_memory() {
             assert!(v[k][p].is_number(), "{k}.{p}: {v}");
         }
     }
-    assert!(daemon.report.join("service_latency.png").exists());
-    if let Some(dir) = daemon.report.parent() {
-        let _ = std::fs::remove_dir_all(dir);
-    }
+    assert!(report.join("service_latency.png").exists());
+    let _ = std::fs::remove_dir_all(&dir);
 }

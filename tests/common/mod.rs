@@ -4,6 +4,8 @@
 //! Timeouts are functional (conditions within seconds), never latency.
 #![allow(dead_code, unsafe_code, clippy::unwrap_used, clippy::panic)] // test code
 
+pub mod fuzz;
+
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use ssm_service::daemon::open_latest;
@@ -135,6 +137,27 @@ pub fn node(name: &str) -> Node<ipc::Service> {
         .unwrap()
 }
 
+/// Open the channel `name` with the ssm settings, retrying (up to
+/// `limit`) while a peer process is creating the same service.
+pub fn channel<T: Debug + ZeroCopySend>(
+    node: &Node<ipc::Service>,
+    name: &str,
+    max_publishers: usize,
+    limit: Duration,
+) -> ssm_service::daemon::ports::Channel<T> {
+    let until = Instant::now() + limit;
+    loop {
+        match open_latest::<T>(node, name, max_publishers) {
+            Ok(c) => return c,
+            Err(e) if Instant::now() < until => {
+                eprintln!("retrying {name}: {e}");
+                std::thread::sleep(Duration::from_millis(20));
+            }
+            Err(e) => panic!("{name}: {e}"),
+        }
+    }
+}
+
 /// A subscriber on `prefix` + `base` (retrying while a peer creates it),
 /// with its channel (keep both alive).
 pub struct Watch<T: Debug + ZeroCopySend + Copy + 'static> {
@@ -148,17 +171,7 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Watch<T> {
     /// Subscribe.
     pub fn new(node: &Node<ipc::Service>, prefix: &str, base: &str, max_publishers: usize) -> Self {
         let name = service_name(prefix, base);
-        let until = Instant::now() + Duration::from_secs(10);
-        let channel = loop {
-            match open_latest::<T>(node, &name, max_publishers) {
-                Ok(c) => break c,
-                Err(e) if Instant::now() < until => {
-                    eprintln!("retrying {name}: {e}");
-                    std::thread::sleep(Duration::from_millis(20));
-                }
-                Err(e) => panic!("{name}: {e}"),
-            }
-        };
+        let channel = channel::<T>(node, &name, max_publishers, Duration::from_secs(10));
         let sub = channel.subscriber_builder().create().unwrap();
         Self {
             _channel: channel,
