@@ -11,7 +11,10 @@ use ssm_service::daemon::{monotonic_ns, sleep_until};
 use ssm_service::scenario::reference_task;
 use ssm_service::sim::choose_restart;
 use ssm_service::stop::{VerifyWorkspace, joint_state};
-use ssm_shm_types::{CONTRACT_VERSION, PathMessage, Reason, RobotState, SafetyCommand};
+use ssm_shm_types::{
+    CONTRACT_VERSION, JointPath, PathMessage, Reason, RobotState, SafetyCommand, TimingLaw,
+    TimingPoint,
+};
 use std::path::PathBuf;
 
 /// Arguments.
@@ -46,6 +49,42 @@ pub struct Args {
     /// `--seconds` (default: exit when the task ends).
     #[arg(long)]
     repeat: bool,
+}
+
+/// The path message of path `id` with `law`.
+fn path_message(id: u64, stamp_ns: u64, path: &JointPath, law: &TimingLaw) -> PathMessage {
+    PathMessage {
+        version: CONTRACT_VERSION,
+        reserved: 0,
+        id,
+        stamp_ns,
+        path: *path,
+        timing: *law,
+    }
+}
+
+/// The robot state at `point` of `path` (path `id`), in `phase`.
+fn robot_state(
+    phase: Phase,
+    seq: u64,
+    stamp_ns: u64,
+    id: u64,
+    path: &JointPath,
+    point: &TimingPoint,
+) -> RobotState {
+    let js = joint_state(path, point);
+    RobotState {
+        version: CONTRACT_VERSION,
+        mode: phase.mode() as u32,
+        seq,
+        stamp_ns,
+        path_id: id,
+        q: js.q,
+        qd: js.qd,
+        gamma: point.gamma,
+        gamma_dot: point.gamma_dot,
+        gamma_ddot: point.gamma_ddot,
+    }
 }
 
 /// Run the subcommand.
@@ -96,29 +135,20 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             break;
         }
         if seq.is_multiple_of(100) {
-            let _ = ports.path.send(PathMessage {
-                version: CONTRACT_VERSION,
-                reserved: 0,
-                id: 0,
-                stamp_ns: now_ns,
-                path: task.path,
-                timing: task.timing,
-            });
+            let _ = ports
+                .path
+                .send(path_message(0, now_ns, &task.path, &task.timing));
         }
         seq += 1;
-        let js = joint_state(&task.path, &task.timing.eval(now_ns as f64 * 1e-9));
-        let _ = ports.state.send(RobotState {
-            version: CONTRACT_VERSION,
-            mode: Phase::Nominal.mode() as u32,
+        let at_start = task.timing.eval(now_ns as f64 * 1e-9); // γ = 0, at rest
+        let _ = ports.state.send(robot_state(
+            Phase::Nominal,
             seq,
-            stamp_ns: now_ns,
-            path_id: 0,
-            q: js.q,
-            qd: js.qd,
-            gamma: 0.0,
-            gamma_dot: 0.0,
-            gamma_ddot: 0.0,
-        });
+            now_ns,
+            0,
+            &task.path,
+            &at_start,
+        ));
         sleep_until(now_ns + dt_ns)?;
     }
     let start = monotonic_ns()? as f64 * 1e-9 + 0.2;
@@ -225,33 +255,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ctl.publish(l);
         }
         let (law, id) = ctl.published();
-        if id != published_id || tick % 100 == 0 {
-            let pm = PathMessage {
-                version: CONTRACT_VERSION,
-                reserved: 0,
-                id,
-                stamp_ns: now_ns,
-                path: task.path,
-                timing: *law,
-            };
-            if ports.path.send(pm) {
-                published_id = id;
-            }
+        if (id != published_id || tick % 100 == 0)
+            && ports.path.send(path_message(id, now_ns, &task.path, law))
+        {
+            published_id = id;
         }
-        let js = joint_state(&task.path, &tk.point);
         seq += 1;
-        let st = RobotState {
-            version: CONTRACT_VERSION,
-            mode: ctl.phase().mode() as u32,
-            seq,
-            stamp_ns: now_ns,
-            path_id: id,
-            q: js.q,
-            qd: js.qd,
-            gamma: tk.point.gamma,
-            gamma_dot: tk.point.gamma_dot,
-            gamma_ddot: tk.point.gamma_ddot,
-        };
+        let st = robot_state(ctl.phase(), seq, now_ns, id, &task.path, &tk.point);
         if ports.state.send(st) {
             rtt.sent(seq, now_ns);
         }
