@@ -142,6 +142,7 @@ static FIXTURE: LazyLock<Fixture> = LazyLock::new(|| {
         path: linear.path,
         timing: three_segment_law(100.0, 0.4, 9.2),
         leg_duration: linear.leg_duration,
+        brake: linear.brake,
     };
     let tasks = vec![linear, smooth];
     let points: [(usize, f64, RobotMode); 11] = [

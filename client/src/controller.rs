@@ -67,6 +67,9 @@ pub struct ControllerCore {
     pending: Option<StopPlan>,
     published: TimingLaw,
     published_id: u64,
+    /// The published law is the hold law of [`Phase::Rest`], not one to
+    /// restart on.
+    published_hold: bool,
     t_wc: f64,
     watchdog_timeout: f64,
     deadline: f64,
@@ -105,6 +108,7 @@ impl ControllerCore {
             pending: None,
             published: law,
             published_id: id,
+            published_hold: false,
             t_wc,
             watchdog_timeout,
             deadline: t + watchdog_timeout,
@@ -132,20 +136,31 @@ impl ControllerCore {
     /// Publish a new law (at rest: the restart law); returns its id.
     pub fn publish(&mut self, law: TimingLaw) -> u64 {
         self.published = law;
+        self.published_hold = false;
         self.published_id += 1;
         self.published_id
     }
 
+    /// The stop a controller takes on its own at `t` on `law`: from the
+    /// law's state at `t`, `t_wc` long, or shorter where that would
+    /// reverse or run past the end of the path
+    /// ([`StopPlan::longest_time`]). The service recognises a robot state
+    /// on such a stop (contract: `docs/contract.md`).
+    pub fn own_stop_plan(law: &TimingLaw, t: f64, t_wc: f64) -> StopPlan {
+        let s = law.eval(t);
+        let t_s = StopPlan::longest_time(s.gamma, s.gamma_dot, s.gamma_ddot, t_wc);
+        StopPlan::new(t, s.gamma, s.gamma_dot, s.gamma_ddot, t_s)
+    }
+
     fn own_stop(&mut self, t: f64, why: OwnStop) {
         if self.pending.is_none() && matches!(self.phase, Phase::Nominal | Phase::Restart) {
-            let s = self.law.eval(t);
-            self.pending = Some(StopPlan::new(
-                t,
-                s.gamma,
-                s.gamma_dot,
-                s.gamma_ddot,
-                self.t_wc,
-            ));
+            let plan = Self::own_stop_plan(&self.law, t, self.t_wc);
+            // At rest already (or at the end): nothing to stop.
+            self.pending = Some(if plan.t_s > 0.0 {
+                plan
+            } else {
+                StopPlan::new(t, plan.gamma, 0.0, 0.0, 1e-3)
+            });
             match why {
                 OwnStop::Watchdog => self.watchdog_stops += 1,
                 _ => self.unplanned_stops += 1,
@@ -190,6 +205,13 @@ impl ControllerCore {
         if self.phase == Phase::Stop && t >= self.plan.t_star + self.plan.t_s {
             self.phase = Phase::Rest;
             self.rest_gamma = point.gamma;
+            // At rest the published law must hold where the robot stands
+            // (the service checks it); the caller replaces it by a restart
+            // law with `publish`.
+            if let Ok(hold) = TimingLaw::hold(t, point.gamma) {
+                self.publish(hold);
+                self.published_hold = true;
+            }
         }
         // The task is done when γ reaches 1, also by a stop that ended there.
         let finished = point.gamma >= 1.0 - 1e-12
@@ -230,7 +252,7 @@ impl ControllerCore {
                     Some(why) => self.own_stop(t, why),
                 }
             }
-            Phase::Rest if !stop && cmd.path_id == self.published_id => {
+            Phase::Rest if !stop && cmd.path_id == self.published_id && !self.published_hold => {
                 self.law = self.published;
                 self.phase = Phase::Restart;
             }
@@ -242,6 +264,11 @@ impl ControllerCore {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Rate 0.1/s from `t0` (to rest by `t0 + 10.05`).
+    fn cruise(t0: f64) -> TimingLaw {
+        TimingLaw::to_rest(t0, t0 + 9.95, t0 + 10.05).unwrap()
+    }
 
     fn stop_cmd(plan: StopPlan, id: u64) -> SafetyCommand {
         SafetyCommand {
@@ -255,7 +282,7 @@ mod tests {
 
     #[test]
     fn executes_the_commanded_plan_exactly_then_rests_then_restarts_on_continue() {
-        let law = TimingLaw::linear(0.0, 10.0).unwrap();
+        let law = cruise(0.0);
         let mut sut = ControllerCore::new(law, 1, 1.0, 0.5, 0.05);
         let s = law.eval(1.01);
         let plan = StopPlan::new(1.01, s.gamma, s.gamma_dot, s.gamma_ddot, 0.1);
@@ -271,7 +298,21 @@ mod tests {
         }
         assert_eq!(sut.phase(), Phase::Rest);
         assert!((sut.rest_gamma() - (plan.gamma + plan.distance())).abs() < 1e-12);
-        let id = sut.publish(TimingLaw::linear(2.0, 12.0).unwrap());
+        // At rest it publishes a law that holds where it stands, and a
+        // continue for that law is not a restart.
+        let (hold, hold_id) = sut.published();
+        let h = hold.eval(1.25);
+        assert_eq!((h.gamma, h.gamma_dot), (sut.rest_gamma(), 0.0));
+        assert_eq!(hold_id, 2);
+        sut.on_command(
+            &SafetyCommand {
+                path_id: hold_id,
+                ..Default::default()
+            },
+            1.25,
+        );
+        assert_eq!(sut.phase(), Phase::Rest);
+        let id = sut.publish(cruise(2.0));
         sut.on_command(
             &SafetyCommand {
                 path_id: id,
@@ -285,7 +326,14 @@ mod tests {
 
     #[test]
     fn a_stop_past_the_end_of_the_path_rests_at_the_end_and_finishes() {
-        let law = TimingLaw::linear(0.0, 10.0).unwrap();
+        // A constant rate to the very end (a law the service rejects; the
+        // controller still never leaves the path).
+        let mut law = TimingLaw {
+            n_segments: 1,
+            ..Default::default()
+        };
+        law.breaks[1] = 10.0;
+        law.coeffs[0][1] = 0.1;
         let mut sut = ControllerCore::new(law, 1, 9.9, 0.5, 1.0);
         let s = law.eval(9.99);
         // γ* = 0.999 at 0.1/s, 30 ms: the stop would end at γ ≈ 1.0005.
@@ -305,7 +353,7 @@ mod tests {
 
     #[test]
     fn silence_or_a_late_plan_makes_it_stop_on_its_own_with_t_wc() {
-        let law = TimingLaw::linear(0.0, 10.0).unwrap();
+        let law = cruise(0.0);
         let mut sut = ControllerCore::new(law, 1, 0.0, 0.3, 0.02);
         sut.tick(0.01);
         let tk = sut.tick(0.03); // 30 ms without a command > 20 ms timeout

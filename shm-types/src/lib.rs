@@ -14,7 +14,7 @@
 //! use ssm_shm_types::{JointPath, StopPlan, TimingLaw, DOF};
 //! let w = [[0.0; DOF], [0.5; DOF]];
 //! let path = JointPath::rest_to_rest(&w).unwrap();
-//! let law = TimingLaw::linear(10.0, 12.0).unwrap();
+//! let law = TimingLaw::to_rest(10.0, 11.8, 12.2).unwrap();
 //! let now = law.eval(11.0);
 //! let plan = StopPlan::new(11.0, now.gamma, now.gamma_dot, now.gamma_ddot, 0.2);
 //! let end = plan.eval(11.2); // t* + t_s: at rest
@@ -40,7 +40,7 @@ pub use messages::{
 pub use path::{JointPath, MAX_PATH_SEGMENTS, MAX_TERM, MIN_SEGMENT, PathError, PathPoint};
 pub use poly::POLY_COEFFS;
 pub use stop::StopPlan;
-pub use timing::{MAX_TIMING_SEGMENTS, TimingLaw, TimingPoint};
+pub use timing::{GAMMA_ROUNDING, MAX_TIMING_SEGMENTS, TimingLaw, TimingPoint};
 
 /// Number of actuated joints of the monitored arm (the Franka Emika Panda).
 ///

@@ -46,6 +46,11 @@ pub enum PathError {
         /// Index of the segment.
         segment: usize,
     },
+    /// A timing law leaves `[0, 1]` (the path ends at 1).
+    OutsidePath,
+    /// A timing law does not end at rest (`γ̇ = γ̈ = 0` at its last break):
+    /// a robot following it would have to stop in no time where it ends.
+    NotAtRestAtEnd,
 }
 
 /// Shortest segment of a path (in γ) or a timing law (in s).
@@ -90,6 +95,13 @@ impl core::fmt::Display for PathError {
             PathError::OutOfBounds { segment } => write!(
                 f,
                 "segment {segment} is shorter than {MIN_SEGMENT:e} or has a term beyond {MAX_TERM:e}"
+            ),
+            PathError::OutsidePath => {
+                write!(f, "the timing law leaves the path (γ outside [0, 1])")
+            }
+            PathError::NotAtRestAtEnd => write!(
+                f,
+                "the timing law does not end at rest (γ̇ and γ̈ must vanish at its last break)"
             ),
         }
     }
@@ -182,6 +194,47 @@ impl JointPath {
                 let (a, d) = (waypoints[k][j], waypoints[k + 1][j] - waypoints[k][j]);
                 p.coeffs[k][j] = [a, 0.0, 0.0, 10.0 * d, -15.0 * d, 6.0 * d];
             }
+        }
+        p.validate()?;
+        Ok(p)
+    }
+
+    /// [`Self::rest_to_rest`] over `[0, hold_from]`, then one segment that
+    /// holds the last waypoint over `[hold_from, 1]` (`q′ = q″ = 0`: the
+    /// path stays C²). A timing law must end at rest; over the hold it can
+    /// brake `γ` while the arm already stands at its last waypoint, so each
+    /// leg stays exactly the rest-to-rest quintic in time.
+    pub fn rest_to_rest_with_hold(
+        waypoints: &[[f64; DOF]],
+        hold_from: f64,
+    ) -> Result<Self, PathError> {
+        let n = waypoints.len().saturating_sub(1);
+        if n == 0 || n + 1 > MAX_PATH_SEGMENTS {
+            return Err(PathError::SegmentCount {
+                found: n + 1,
+                max: MAX_PATH_SEGMENTS,
+            });
+        }
+        if !(hold_from > 0.0 && hold_from < 1.0) {
+            return Err(PathError::BadBreaks);
+        }
+        let mut p = JointPath {
+            n_segments: (n + 1) as u32,
+            ..Default::default()
+        };
+        for k in 0..=n {
+            p.breaks[k] = hold_from * k as f64 / n as f64;
+        }
+        p.breaks[n] = hold_from;
+        p.breaks[n + 1] = 1.0;
+        for k in 0..n {
+            for j in 0..DOF {
+                let (a, d) = (waypoints[k][j], waypoints[k + 1][j] - waypoints[k][j]);
+                p.coeffs[k][j] = [a, 0.0, 0.0, 10.0 * d, -15.0 * d, 6.0 * d];
+            }
+        }
+        for j in 0..DOF {
+            p.coeffs[n][j] = [waypoints[n][j], 0.0, 0.0, 0.0, 0.0, 0.0];
         }
         p.validate()?;
         Ok(p)
@@ -294,6 +347,27 @@ mod tests {
                 assert!(p.dq[j].abs() < 1e-9 && p.ddq[j].abs() < 1e-9);
             }
         }
+    }
+
+    #[test]
+    fn a_hold_at_the_end_keeps_the_legs_and_stands_still() {
+        let w = waypoints();
+        let sut = JointPath::rest_to_rest_with_hold(&w, 0.99).unwrap();
+        let plain = JointPath::rest_to_rest(&w).unwrap();
+        for n in 0..=100 {
+            let g = n as f64 / 100.0;
+            let (a, b) = (sut.eval(0.99 * g), plain.eval(g));
+            for j in 0..DOF {
+                assert!((a.q[j] - b.q[j]).abs() < 1e-12);
+            }
+        }
+        for g in [0.99, 0.995, 1.0] {
+            let p = sut.eval(g);
+            for j in 0..DOF {
+                assert!((p.q[j] - w[3][j]).abs() < 1e-12 && p.dq[j] == 0.0 && p.ddq[j] == 0.0);
+            }
+        }
+        assert!(JointPath::rest_to_rest_with_hold(&w, 1.0).is_err());
     }
 
     #[test]

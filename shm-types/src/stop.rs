@@ -67,6 +67,47 @@ impl StopPlan {
         }
     }
 
+    /// Largest stop time whose stop ends on the path, `γ + 2v₀T/5 + a₀T²/20
+    /// ≤ 1` (`∞` if every stop that does not reverse ends on it), for a
+    /// stop starting at `gamma` with `γ̇ = v₀ ≥ 0`, `γ̈ = a₀`. Slightly
+    /// shortened so that the end computed by [`Self::eval`] stays ≤ 1.
+    pub fn max_time_on_path(gamma: f64, gamma_dot: f64, gamma_ddot: f64) -> f64 {
+        let (v0, a0) = (gamma_dot.max(0.0), gamma_ddot);
+        let rest = 1.0 - gamma;
+        if !(rest > 0.0) {
+            return 0.0;
+        }
+        // d(T) = 0.4 v₀ T + a₀ T²/20 is increasing up to the reversal
+        // bound; its root d(T) = rest in the stable form 2R/(b + √(b² + 4cR)).
+        let b = 0.4 * v0;
+        let disc = b * b + a0 * rest / 5.0;
+        if disc < 0.0 {
+            return f64::INFINITY;
+        }
+        let den = b + disc.sqrt();
+        if !(den > 0.0) {
+            return f64::INFINITY;
+        }
+        let mut t = 2.0 * rest / den * (1.0 - 1e-9);
+        // Guard the last rounding: the evaluated end must be on the path.
+        for _ in 0..8 {
+            let p = StopPlan::new(0.0, gamma, gamma_dot, gamma_ddot, t);
+            if p.eval(t).gamma <= 1.0 {
+                break;
+            }
+            t *= 1.0 - 1e-6;
+        }
+        t
+    }
+
+    /// The longest stop that neither reverses nor leaves the path, at most
+    /// `t_max`: what a controller stopping on its own with `t_wc` uses.
+    pub fn longest_time(gamma: f64, gamma_dot: f64, gamma_ddot: f64, t_max: f64) -> f64 {
+        t_max
+            .min(Self::max_no_reversal_time(gamma_dot, gamma_ddot))
+            .min(Self::max_time_on_path(gamma, gamma_dot, gamma_ddot))
+    }
+
     /// `γ_s` and derivatives at `t`. Before `t*` the plan's start state is
     /// returned (the caller follows its nominal law there); after
     /// `t* + t_s` the robot rests at the final `γ`.
@@ -200,6 +241,36 @@ mod tests {
                 "T = {t}"
             );
         }
+    }
+
+    /// Issue 10, item 4: a stop engaged 0.6 ms before the end of the path
+    /// (γ* = 0.998, γ̇* = 3.33/s) ran to γ = 1.0007 with t_s = 2 ms.
+    #[test]
+    fn the_longest_stop_on_the_path_ends_within_it() {
+        let t = StopPlan::max_time_on_path(0.998, 3.33, 0.0);
+        assert!(t < 0.002 && t > 0.0014, "{t}");
+        let end = StopPlan::new(0.0, 0.998, 3.33, 0.0, t).eval(t).gamma;
+        assert!(end <= 1.0 && end > 1.0 - 1e-6, "{end}");
+        for (g, v, a) in [
+            (0.5, 0.1, 0.0),
+            (0.999, 0.1, 2.0),
+            (0.9999, 0.01, -0.5),
+            (0.3, 0.0, 0.0),
+            (1.0, 0.1, 0.0),
+            (0.99999999, 1.0, 10.0),
+        ] {
+            let t = StopPlan::longest_time(g, v, a, 0.5);
+            assert!((0.0..=0.5).contains(&t));
+            if t > 0.0 {
+                let p = StopPlan::new(0.0, g, v, a, t);
+                assert!(p.eval(t).gamma <= 1.0, "{g} {v} {a}: {t}");
+                assert!(!p.reverses() || t == 0.0, "{g} {v} {a}: {t}");
+            }
+        }
+        // Far from the end the bound does not bind.
+        assert_eq!(StopPlan::longest_time(0.2, 0.1, 0.0, 0.5), 0.5);
+        // Decelerating so that it never reaches the end before reversing.
+        assert_eq!(StopPlan::max_time_on_path(0.5, 0.1, -10.0), f64::INFINITY);
     }
 
     #[test]

@@ -4,28 +4,33 @@
 //! The law holds `γ₀` until `t_start`, then ramps the rate with the cubic
 //! smooth step `γ̇ = v (3u² − 2u³)`, `u = (t − t_start)/T_ramp` (so `γ̈` is
 //! zero at both ends of the ramp: the law is C²), reaching `γ₀ + vT/2`,
-//! then continues at the constant rate `v` until `γ = 1`. Close to the end
-//! of the path (`γ₀ + vT/2 ≥ 1`) it is instead one rest-to-rest quintic
-//! to `γ = 1` with peak rate `v`. The ramp duration is the caller's choice
+//! then continues at the constant rate `v` and brakes in `brake` s to rest
+//! at `γ = 1` (`γ̇ = v (1 − 3u² + 2u³)`, the nominal law's brake: a law
+//! must end at rest). Close to the end of the path (`γ₀ + vT/2 ≥ 1 −
+//! v·brake/2`) it is instead one rest-to-rest quintic to `γ = 1` with peak
+//! rate `v`. The ramp duration is the caller's choice
 //! (the simulator and the mock controller pick the shortest of a list of
 //! candidates whose robust torques are feasible).
 
 use ssm_shm_types::{PathError, TimingLaw};
 
 /// The restart law from rest at `gamma0`, ramp starting at `t_start`,
-/// nominal rate `rate` (1/s), ramp duration `ramp` (s).
+/// nominal rate `rate` (1/s), ramp duration `ramp` (s), final brake
+/// `brake` (s).
 pub fn restart_law(
     t_start: f64,
     gamma0: f64,
     rate: f64,
     ramp: f64,
+    brake: f64,
 ) -> Result<TimingLaw, PathError> {
-    if !(rate > 0.0 && ramp > 0.0 && gamma0.is_finite() && t_start.is_finite()) {
+    if !(rate > 0.0 && ramp > 0.0 && brake > 0.0 && gamma0.is_finite() && t_start.is_finite()) {
         return Err(PathError::NotFinite);
     }
     let gamma0 = gamma0.clamp(0.0, 1.0);
     let g1 = gamma0 + 0.5 * rate * ramp;
-    if g1 >= 1.0 {
+    let g_b = 1.0 - 0.5 * rate * brake;
+    if g1 >= g_b {
         let d = 1.0 - gamma0;
         let dur = (1.875 * d / rate).max(1e-3);
         let c = [
@@ -39,7 +44,7 @@ pub fn restart_law(
         return TimingLaw::new(&[t_start, t_start + dur], &[c]);
     }
     let t1 = t_start + ramp;
-    let t_end = t1 + (1.0 - g1) / rate;
+    let t_b = t1 + (g_b - g1) / rate;
     let ramp_c = [
         gamma0,
         0.0,
@@ -49,7 +54,16 @@ pub fn restart_law(
         0.0,
     ];
     let lin = [g1, rate, 0.0, 0.0, 0.0, 0.0];
-    TimingLaw::new(&[t_start, t1, t_end], &[ramp_c, lin])
+    let d = brake;
+    let brake_c = [
+        g_b,
+        rate,
+        0.0,
+        -rate / (d * d),
+        rate / (2.0 * d * d * d),
+        0.0,
+    ];
+    TimingLaw::new(&[t_start, t1, t_b, t_b + d], &[ramp_c, lin, brake_c])
 }
 
 #[cfg(test)]
@@ -58,7 +72,7 @@ mod tests {
 
     #[test]
     fn ramps_smoothly_to_the_nominal_rate_and_ends_at_the_path_end() {
-        let sut = restart_law(10.0, 0.3, 0.1, 0.5).unwrap();
+        let sut = restart_law(10.0, 0.3, 0.1, 0.5, 0.1).unwrap();
         assert_eq!(sut.eval(9.0).gamma, 0.3);
         assert_eq!(sut.eval(9.0).gamma_dot, 0.0);
         let mid = sut.eval(10.25);
@@ -67,6 +81,7 @@ mod tests {
         assert!((after.gamma_dot - 0.1).abs() < 1e-12 && after.gamma_ddot.abs() < 1e-12);
         assert!((sut.eval(10.5).gamma - 0.325).abs() < 1e-12);
         assert!((sut.eval(sut.end()).gamma - 1.0).abs() < 1e-12);
+        assert!(sut.validate().is_ok(), "ends at rest");
         // Never faster than the nominal rate, never backwards.
         for n in 0..1000 {
             let p = sut.eval(10.0 + n as f64 * 0.01);
@@ -76,13 +91,13 @@ mod tests {
 
     #[test]
     fn near_the_end_a_quintic_reaches_the_end_at_rest() {
-        let sut = restart_law(0.0, 0.99, 0.1, 0.5).unwrap();
+        let sut = restart_law(0.0, 0.99, 0.1, 0.5, 0.1).unwrap();
         let end = sut.eval(sut.end());
         assert!((end.gamma - 1.0).abs() < 1e-12);
         let peak = (0..100)
             .map(|n| sut.eval(sut.end() * n as f64 / 100.0).gamma_dot)
             .fold(0.0, f64::max);
         assert!(peak <= 0.1 + 1e-9);
-        assert!(restart_law(0.0, 0.5, 0.0, 0.5).is_err());
+        assert!(restart_law(0.0, 0.5, 0.0, 0.5, 0.1).is_err());
     }
 }

@@ -1,9 +1,12 @@
 //! The reference task: from a start pose through five random joint-space
 //! waypoints, each leg a rest-to-rest quintic of fixed duration (2 s).
 //!
-//! The path is [`JointPath::rest_to_rest`] (one segment per leg) and the
-//! timing law is linear in time, so each leg is exactly the quintic
-//! `q_k + Δ_k (10s³ − 15s⁴ + 6s⁵)`, `s = (t − t_k)/T`. A leg is redrawn
+//! The path is [`JointPath::rest_to_rest_with_hold`] (one segment per leg,
+//! then a short segment holding the last waypoint) and the timing law is
+//! linear in time over the legs, so each leg is exactly the quintic
+//! `q_k + Δ_k (10s³ − 15s⁴ + 6s⁵)`, `s = (t − t_k)/T`; over the hold the
+//! law brakes `γ` to rest in [`BRAKE_TIME`] (a law must end at rest) while
+//! the arm already stands at its last waypoint. A leg is redrawn
 //! until it is kinematically feasible (peak speed `1.875|Δ|/T`, peak
 //! acceleration `5.7735|Δ|/T²`, peak jerk `60|Δ|/T³` within the limits)
 //! and accepted by the caller's `accept` test (e.g. robust torques).
@@ -37,6 +40,10 @@ pub struct KinematicLimits {
     pub jerk_max: [f64; DOF],
 }
 
+/// How long the nominal law takes to brake `γ` to rest over the hold at
+/// the last waypoint, s (the arm is already at rest there).
+pub const BRAKE_TIME: f64 = 0.1;
+
 /// A task: waypoints, path and nominal timing law.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Task {
@@ -48,6 +55,54 @@ pub struct Task {
     pub timing: TimingLaw,
     /// Duration of one leg, s.
     pub leg_duration: f64,
+    /// Duration of the final brake of `γ` over the hold, s.
+    pub brake: f64,
+}
+
+impl Task {
+    /// The task through `waypoints` (start pose first), legs of
+    /// `leg_duration` s from `t0`, then [`BRAKE_TIME`] to rest.
+    pub fn new(waypoints: Vec<[f64; DOF]>, leg_duration: f64, t0: f64) -> Result<Self, PathError> {
+        let legs = waypoints.len().saturating_sub(1) as f64;
+        let t_brake = t0 + legs * leg_duration;
+        let t_end = t_brake + BRAKE_TIME;
+        let timing = TimingLaw::to_rest(t0, t_brake, t_end)?;
+        let hold = TimingLaw::brake_start(t0, t_brake, t_end);
+        let path = JointPath::rest_to_rest_with_hold(&waypoints, hold)?;
+        Ok(Self {
+            waypoints,
+            path,
+            timing,
+            leg_duration,
+            brake: BRAKE_TIME,
+        })
+    }
+
+    /// The same task started at `t0` instead.
+    pub fn retimed(&self, t0: f64) -> Result<Self, PathError> {
+        Self::new(self.waypoints.clone(), self.leg_duration, t0)
+    }
+
+    /// The same waypoints backwards (from the last to the start), from `t0`.
+    pub fn reversed(&self, t0: f64) -> Result<Self, PathError> {
+        let mut back = self.waypoints.clone();
+        back.reverse();
+        Self::new(back, self.leg_duration, t0)
+    }
+
+    /// Where the hold at the last waypoint starts (`γ`): the arm has
+    /// reached its last waypoint once `γ` is there.
+    pub fn hold_from(&self) -> f64 {
+        let n = self.path.n_segments as usize;
+        self.path.breaks[n.saturating_sub(1)]
+    }
+
+    /// The nominal path rate (1/s) over the legs.
+    pub fn rate(&self) -> f64 {
+        self.timing
+            .eval(0.5 * (self.timing.start() + self.timing.breaks[1]))
+            .gamma_dot
+    }
 }
 
 /// Why no task could be drawn.
@@ -110,14 +165,7 @@ pub fn random_task<R: Rng + ?Sized>(
         }
         waypoints.push(found.ok_or(TaskError::NoFeasibleLeg { leg })?);
     }
-    let path = JointPath::rest_to_rest(&waypoints).map_err(TaskError::Path)?;
-    let timing = TimingLaw::linear(t0, t0 + legs as f64 * leg_duration).map_err(TaskError::Path)?;
-    Ok(Task {
-        waypoints,
-        path,
-        timing,
-        leg_duration,
-    })
+    Task::new(waypoints, leg_duration, t0).map_err(TaskError::Path)
 }
 
 #[cfg(test)]
@@ -143,7 +191,8 @@ mod tests {
         let lim = panda();
         let task = random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, 1.0, 0.0, |_, _| true).unwrap();
         assert_eq!(task.waypoints.len(), 6);
-        assert_eq!(task.timing.end(), 10.0);
+        assert_eq!(task.timing.end(), 10.0 + BRAKE_TIME);
+        assert!(task.timing.validate().is_ok() && task.path.validate().is_ok());
         for k in 0..=5 {
             let g = task.timing.eval(2.0 * k as f64).gamma;
             let p = task.path.eval(g);

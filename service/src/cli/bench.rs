@@ -37,9 +37,10 @@ pub struct Args {
     /// Checks on which the time-optimal reference is computed (spread evenly).
     #[arg(long, default_value_t = 40)]
     reference_samples: usize,
-    /// Verify joint jerk limits too (default: the settings').
+    /// Limit set a stop is verified against: `all` or `torque` (default:
+    /// the settings' `stop_time.limits`).
     #[arg(long)]
-    jerk_limit: bool,
+    limits: Option<String>,
     /// Verify torque-rate limits too (default: the settings').
     #[arg(long)]
     torque_rate_limit: bool,
@@ -74,7 +75,9 @@ fn mean(v: &[f64]) -> f64 {
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut cfg = super::load_config(&args.config)?;
-    cfg.verify.check_jerk |= args.jerk_limit;
+    if let Some(l) = &args.limits {
+        cfg.verify.limits = super::parse_limits(l)?;
+    }
     cfg.verify.check_torque_rate |= args.torque_rate_limit;
     let model_path = match &args.model {
         Some(p) => p.clone(),
@@ -208,7 +211,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "setpoints_per_cycle": summary(setpoints.clone()),
         "verifications_per_cycle": summary(verifications.clone()),
         "payload_max_kg": model.payload.mass_max,
-        "jerk_limit": cfg.verify.check_jerk,
+        "limits": cfg.verify.limits.name(),
         "torque_rate_limit": cfg.verify.check_torque_rate,
     });
     println!("{out}");

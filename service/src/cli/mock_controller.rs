@@ -152,10 +152,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         sleep_until(now_ns + dt_ns)?;
     }
     let start = monotonic_ns()? as f64 * 1e-9 + 0.2;
-    task.timing =
-        ssm_shm_types::TimingLaw::linear(start, start + (task.timing.end() - task.timing.start()))
-            .map_err(|e| anyhow::anyhow!("timing: {e}"))?;
-    let rate = 1.0 / (task.timing.end() - task.timing.start());
+    task = task
+        .retimed(start)
+        .map_err(|e| anyhow::anyhow!("timing: {e}"))?;
+    let rate = task.rate();
     let mut task_times: Vec<f64> = Vec::new();
     let (mut watchdog_stops, mut unplanned_stops) = (0u32, 0u32);
     let mut own_stops_seen = (0u32, 0u32);
@@ -215,22 +215,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 break;
             }
             // The same waypoints backwards, from where the robot stands.
-            let mut back = task.waypoints.clone();
-            back.reverse();
-            let t1 = t + 0.2;
-            let path = ssm_shm_types::JointPath::rest_to_rest(&back)
+            task = task
+                .reversed(t + 0.2)
                 .map_err(|e| anyhow::anyhow!("path: {e}"))?;
-            let timing = ssm_shm_types::TimingLaw::linear(
-                t1,
-                t1 + (task.timing.end() - task.timing.start()),
-            )
-            .map_err(|e| anyhow::anyhow!("timing: {e}"))?;
-            task = ssm_client::scenario::Task {
-                waypoints: back,
-                path,
-                timing,
-                leg_duration: task.leg_duration,
-            };
             watchdog_stops += ctl.watchdog_stops;
             unplanned_stops += ctl.unplanned_stops;
             own_stops_seen = (0, 0);

@@ -55,3 +55,9 @@ pub fn model_path(config: &Path, cfg: &ssm_service::config::ServiceConfig) -> st
         .unwrap_or_else(|| Path::new("."))
         .join(&cfg.model)
 }
+
+/// A limit set named on the command line (`all` or `torque`).
+pub fn parse_limits(name: &str) -> anyhow::Result<ssm_service::stop::LimitSet> {
+    ssm_service::stop::LimitSet::parse(name)
+        .ok_or_else(|| anyhow::anyhow!("--limits {name}: must be `all` or `torque`"))
+}

@@ -1,6 +1,6 @@
 //! The service configuration, two-stage.
 
-use crate::stop::{SearchConfig, VerifyConfig};
+use crate::stop::{LimitSet, SearchConfig, VerifyConfig};
 use serde::Deserialize;
 
 /// The file as written.
@@ -57,7 +57,7 @@ pub struct RawZones {
 }
 
 /// `[stop_time]`.
-#[derive(Debug, Clone, Copy, Deserialize)]
+#[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawStopTime {
     /// Weight w0 of the stop time.
@@ -76,8 +76,9 @@ pub struct RawStopTime {
     pub max_verifications: u32,
     /// Utilisation the predictor aims at, in (0, 1].
     pub target_utilization: f64,
-    /// Also verify joint jerk limits.
-    pub check_jerk: bool,
+    /// `"all"` (position, speed, acceleration, jerk, robust torque) or
+    /// `"torque"` (robust torque only, as published).
+    pub limits: String,
     /// Also verify torque-rate limits.
     pub check_torque_rate: bool,
 }
@@ -93,11 +94,25 @@ pub struct RawInputs {
     /// Largest allowed distance between the reported joint positions and
     /// the path at the reported γ, rad (tracking error).
     pub path_tolerance: f64,
+    /// Largest allowed `|q̇ − q′(γ) γ̇|` (and `|q̇|` at rest), rad/s.
+    pub speed_tolerance: f64,
+    /// Allowed `|γ − γ_expected|` beyond the timing tolerance.
+    pub gamma_tolerance: f64,
+    /// Allowed `|γ̇ − γ̇_expected|` beyond the timing tolerance, 1/s.
+    pub rate_tolerance: f64,
+    /// How far in time a state may lie from its stamp on its law, s.
+    pub timing_tolerance: f64,
+    /// Allowed `|Δq|` beyond `q̇_max Δt` between accepted states, rad.
+    pub jump_tolerance: f64,
     /// Allowed excess over the joint limits, rad (or rad/s for speeds).
     pub limit_tolerance: f64,
     /// Allowed clock skew: samples stamped up to this far in the future
     /// are accepted, s.
     pub max_future: f64,
+    /// Largest human capsule radius accepted, m.
+    pub max_human_radius: f64,
+    /// Largest coordinate magnitude of a human capsule end accepted, m.
+    pub max_coordinate: f64,
 }
 
 /// A bad service configuration.
@@ -114,6 +129,16 @@ pub enum ConfigError {
     /// Not TOML, or unknown/missing field or wrong type (named).
     #[error("service config does not match the format: {0}")]
     Format(String),
+    /// A text value that is not one of the choices.
+    #[error("service config field `{field}` is \"{value}\": must be {allowed}")]
+    Choice {
+        /// Field path.
+        field: &'static str,
+        /// Value found.
+        value: String,
+        /// The choices.
+        allowed: &'static str,
+    },
     /// A value out of its range.
     #[error("service config field `{field}` is {value}: {why}")]
     Invalid {
@@ -151,10 +176,24 @@ pub struct ServiceConfig {
     pub max_human_age: f64,
     /// Path tracking tolerance, rad.
     pub path_tolerance: f64,
+    /// Speed tracking tolerance, rad/s.
+    pub speed_tolerance: f64,
+    /// γ tolerance.
+    pub gamma_tolerance: f64,
+    /// γ̇ tolerance, 1/s.
+    pub rate_tolerance: f64,
+    /// Timing tolerance, s.
+    pub timing_tolerance: f64,
+    /// Continuity tolerance, rad.
+    pub jump_tolerance: f64,
     /// Joint-limit tolerance.
     pub limit_tolerance: f64,
     /// Future tolerance, s.
     pub max_future: f64,
+    /// Largest human capsule radius, m.
+    pub max_human_radius: f64,
+    /// Largest human capsule coordinate, m.
+    pub max_coordinate: f64,
     /// Real-time settings of the daemon.
     pub realtime: RealtimeConfig,
 }
@@ -206,14 +245,21 @@ fn unreachable_shipped() -> ServiceConfig {
         },
         verify: VerifyConfig {
             dt: f64::NAN,
-            check_jerk: false,
+            limits: LimitSet::All,
             check_torque_rate: false,
         },
         max_robot_age: 0.0,
         max_human_age: 0.0,
         path_tolerance: 0.0,
+        speed_tolerance: 0.0,
+        gamma_tolerance: 0.0,
+        rate_tolerance: 0.0,
+        timing_tolerance: 0.0,
+        jump_tolerance: 0.0,
         limit_tolerance: 0.0,
         max_future: 0.0,
+        max_human_radius: 0.0,
+        max_coordinate: 0.0,
         realtime: RealtimeConfig::default(),
     }
 }
@@ -343,6 +389,11 @@ impl ServiceConfig {
             1.0,
             "must be in 0.5..=1",
         )?;
+        let limits = LimitSet::parse(&st.limits).ok_or_else(|| ConfigError::Choice {
+            field: "stop_time.limits",
+            value: st.limits.clone(),
+            allowed: "\"all\" or \"torque\"",
+        })?;
         let ip = &r.inputs;
         let dt = 1.0 / crate_hz;
         let realtime = realtime(&r.realtime)?;
@@ -365,7 +416,7 @@ impl ServiceConfig {
             },
             verify: VerifyConfig {
                 dt,
-                check_jerk: st.check_jerk,
+                limits,
                 check_torque_rate: st.check_torque_rate,
             },
             max_robot_age: range(
@@ -379,12 +430,47 @@ impl ServiceConfig {
                 "inputs.max_human_age",
                 ip.max_human_age,
                 1e-4,
-                1.0,
-                "must be in 0.0001..=1 s",
+                2.0,
+                "must be in 0.0001..=2 s",
             )?,
             path_tolerance: range(
                 "inputs.path_tolerance",
                 ip.path_tolerance,
+                0.0,
+                1.0,
+                "must be in 0..=1 rad",
+            )?,
+            speed_tolerance: range(
+                "inputs.speed_tolerance",
+                ip.speed_tolerance,
+                0.0,
+                10.0,
+                "must be in 0..=10 rad/s",
+            )?,
+            gamma_tolerance: range(
+                "inputs.gamma_tolerance",
+                ip.gamma_tolerance,
+                0.0,
+                0.1,
+                "must be in 0..=0.1",
+            )?,
+            rate_tolerance: range(
+                "inputs.rate_tolerance",
+                ip.rate_tolerance,
+                0.0,
+                10.0,
+                "must be in 0..=10 1/s",
+            )?,
+            timing_tolerance: range(
+                "inputs.timing_tolerance",
+                ip.timing_tolerance,
+                0.0,
+                0.1,
+                "must be in 0..=0.1 s",
+            )?,
+            jump_tolerance: range(
+                "inputs.jump_tolerance",
+                ip.jump_tolerance,
                 0.0,
                 1.0,
                 "must be in 0..=1 rad",
@@ -402,6 +488,20 @@ impl ServiceConfig {
                 0.0,
                 0.1,
                 "must be in 0..=0.1 s",
+            )?,
+            max_human_radius: range(
+                "inputs.max_human_radius",
+                ip.max_human_radius,
+                1e-3,
+                10.0,
+                "must be in 0.001..=10 m",
+            )?,
+            max_coordinate: range(
+                "inputs.max_coordinate",
+                ip.max_coordinate,
+                1e-3,
+                1e4,
+                "must be in 0.001..=10000 m",
             )?,
             realtime,
         })
@@ -455,7 +555,7 @@ mod tests {
         assert_eq!(sut, ServiceConfig::default());
         assert!((sut.period - 0.005).abs() < 1e-15);
         assert!((sut.controller_dt - 0.001).abs() < 1e-15);
-        assert!(!sut.verify.check_jerk);
+        assert_eq!(sut.verify.limits, LimitSet::All);
     }
 
     #[test]
@@ -493,6 +593,32 @@ mod tests {
                 "cpu_affinity = []",
                 "cpu_affinity = [4096]",
                 "realtime.cpu_affinity",
+            ),
+            ("limits = \"all\"", "limits = \"jerk\"", "stop_time.limits"),
+            (
+                "max_human_age = 0.5",
+                "max_human_age = 3.0",
+                "inputs.max_human_age",
+            ),
+            (
+                "speed_tolerance = 0.05",
+                "speed_tolerance = -1",
+                "inputs.speed_tolerance",
+            ),
+            (
+                "timing_tolerance = 0.001",
+                "timing_tolerance = nan",
+                "inputs.timing_tolerance",
+            ),
+            (
+                "jump_tolerance = 0.01",
+                "jump_tolerance = 2.0",
+                "inputs.jump_tolerance",
+            ),
+            (
+                "max_human_radius = 2.0",
+                "max_human_radius = 0.0",
+                "inputs.max_human_radius",
             ),
         ];
         for (from, to, field) in cases {

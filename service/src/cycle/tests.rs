@@ -108,12 +108,13 @@ fn a_robot_at_rest_is_compliant_even_with_a_human_close() {
         [0.1, -0.2, 0.0, -1.9, 0.0, 1.6, 0.8],
     ];
     let path = ssm_shm_types::JointPath::rest_to_rest(&w).unwrap();
-    let timing = ssm_shm_types::TimingLaw::linear(0.0, 2.0).unwrap();
+    let timing = ssm_shm_types::TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
     let task = ssm_client::scenario::Task {
         waypoints: w.to_vec(),
         path,
         timing,
         leg_duration: 2.0,
+        brake: 0.1,
     };
     let t0 = 50.0;
     let mut s = scenario_inputs(&task, &HumanModel::default(), t0, 1, 1);

@@ -62,7 +62,8 @@ pub struct Sample {
 #[derive(Debug, Clone, Default)]
 pub struct SimResult {
     /// Time to reach the last waypoint (stops and restarts included), s;
-    /// `None` if the run gave up.
+    /// `None` if the run gave up. (The law then brakes `γ` to rest over the
+    /// hold at that waypoint, [`Task::brake`], not counted.)
     pub task_time: Option<f64>,
     /// Stops engaged.
     pub stops: u32,
@@ -110,7 +111,7 @@ pub fn choose_restart(
     dt: f64,
 ) -> Option<TimingLaw> {
     RAMP_CANDIDATES.iter().find_map(|r| {
-        let law = restart_law(t_start, gamma, rate, *r).ok()?;
+        let law = restart_law(t_start, gamma, rate, *r, task.brake).ok()?;
         ramp_feasible(model, ws, task, &law, dt).then_some(law)
     })
 }
@@ -129,7 +130,7 @@ pub fn simulate(
     let dt = cfg.controller_dt;
     let per_check = (cfg.period / dt).round().max(1.0) as u64;
     let t0 = task.timing.start();
-    let rate = 1.0 / (task.timing.end() - t0);
+    let rate = task.rate();
     let mut res = SimResult::default();
     let mut ws = CycleWorkspace::new(cfg);
     let mut oracle_ws = VerifyWorkspace::new();
@@ -138,6 +139,7 @@ pub fn simulate(
     let mut ctl = ControllerCore::new(task.timing, 1, t0, cfg.search.t_wc, 3.0 * cfg.period);
     let mut seq = 0u64;
     let max_ticks = (opts.max_time / dt).ceil() as u64;
+    let mut reached = None;
     for tick in 0..=max_ticks {
         let t = t0 + tick as f64 * dt;
         let tk = ctl.tick(t);
@@ -158,8 +160,11 @@ pub fn simulate(
                 phase: tk.phase,
             });
         }
+        if reached.is_none() && tp.gamma >= task.hold_from() - 1e-12 {
+            reached = Some(t - t0);
+        }
         if tk.finished {
-            res.task_time = Some(t - t0);
+            res.task_time = reached.or(Some(t - t0));
             break;
         }
         if tick % per_check != 0 {

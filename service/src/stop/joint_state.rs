@@ -45,7 +45,7 @@ mod tests {
             [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
         ];
         let path = JointPath::rest_to_rest(&w).unwrap();
-        let law = TimingLaw::linear(0.0, 2.0).unwrap();
+        let law = TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
         let s0 = law.eval(0.7);
         let plan = StopPlan::new(0.7, s0.gamma, s0.gamma_dot, s0.gamma_ddot, 0.3);
         let h = 1e-6;

@@ -13,5 +13,6 @@ pub use search::{SearchConfig, SearchOutcome, StopTimeError, min_stop_time};
 pub use joint_state::{JointState, joint_state};
 
 pub use verify::{
-    Limit, Verification, VerifyConfig, VerifyWorkspace, Violation, torque_utilization, verify_stop,
+    Limit, LimitSet, Verification, VerifyConfig, VerifyWorkspace, Violation, torque_utilization,
+    verify_stop,
 };

@@ -249,13 +249,13 @@ mod tests {
         (
             model,
             JointPath::rest_to_rest(&w).unwrap(),
-            TimingLaw::linear(0.0, 2.0).unwrap(),
+            TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap(),
         )
     }
 
     const VCFG: VerifyConfig = VerifyConfig {
         dt: 0.001,
-        check_jerk: false,
+        limits: crate::stop::LimitSet::Torque,
         check_torque_rate: false,
     };
     const SCFG: SearchConfig = SearchConfig {
@@ -340,7 +340,7 @@ mod tests {
         let s = law.eval(0.9);
         let torque_only = min_stop_time(&model, &mut ws, &path, 0.9, &s, 0.5, 0.0, &VCFG, &SCFG);
         let jcfg = VerifyConfig {
-            check_jerk: true,
+            limits: crate::stop::LimitSet::All,
             check_torque_rate: true,
             ..VCFG
         };

@@ -452,7 +452,7 @@ mod tests {
     fn setup() -> (RobotModel, JointPath, Start) {
         let model = RobotModel::panda().expect("model");
         let path = JointPath::rest_to_rest(&W).expect("path");
-        let law = TimingLaw::linear(0.0, 2.0).expect("law");
+        let law = TimingLaw::to_rest(0.0, 1.95, 2.05).expect("law");
         let s = law.eval(T_STAR);
         let start = Start {
             t_star: T_STAR,
@@ -703,7 +703,7 @@ mod tests {
         let plan = StopPlan::new(s.t_star, s.gamma, s.gamma_dot, s.gamma_ddot, out.t_s);
         let vcfg = VerifyConfig {
             dt: 0.001,
-            check_jerk: false,
+            limits: crate::stop::LimitSet::Torque,
             check_torque_rate: false,
         };
         let v = verify_stop(

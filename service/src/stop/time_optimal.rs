@@ -1444,7 +1444,7 @@ mod tests {
         let w1 = [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3];
         let model = RobotModel::panda().unwrap();
         let path = JointPath::rest_to_rest(&[w0, w1]).unwrap();
-        let law = TimingLaw::linear(0.0, 2.0).unwrap();
+        let law = TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
         (model, path, law.eval(0.9))
     }
 
@@ -1452,7 +1452,7 @@ mod tests {
         let plan = StopPlan::new(0.9, s.gamma, s.gamma_dot, s.gamma_ddot, t);
         let cfg = VerifyConfig {
             dt: 0.001,
-            check_jerk: false,
+            limits: crate::stop::LimitSet::Torque,
             check_torque_rate: false,
         };
         verify_stop(

@@ -48,13 +48,42 @@ pub struct Violation {
     pub ratio: f64,
 }
 
+/// Which limits a stop is verified against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LimitSet {
+    /// Joint position range, speed, acceleration and jerk, and the robust
+    /// torque: a stop the robot's motion interface accepts (the default).
+    All,
+    /// The robust torque only: the method as published.
+    Torque,
+}
+
+impl LimitSet {
+    /// From its name (`"all"`, `"torque"`).
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "all" => Some(LimitSet::All),
+            "torque" => Some(LimitSet::Torque),
+            _ => None,
+        }
+    }
+
+    /// The name in the settings file and reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            LimitSet::All => "all",
+            LimitSet::Torque => "torque",
+        }
+    }
+}
+
 /// What to check.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VerifyConfig {
     /// Controller period, s (1 ms at 1 kHz).
     pub dt: f64,
-    /// Also check joint jerk limits.
-    pub check_jerk: bool,
+    /// Which limits.
+    pub limits: LimitSet,
     /// Also check torque-rate limits.
     pub check_torque_rate: bool,
 }
@@ -271,7 +300,7 @@ pub fn verify_stop(
                 best_u = (t - plan.t_star) / plan.t_s;
             }
             note(u, i, Limit::Torque, &mut out);
-            if cfg.check_jerk {
+            if cfg.limits == LimitSet::All {
                 note(
                     s.qddd[i].abs() / model.limits.jerk_max[i],
                     i,
@@ -318,11 +347,11 @@ mod tests {
             [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
         ];
         let path = JointPath::rest_to_rest(&w).unwrap();
-        let law = TimingLaw::linear(0.0, 2.0).unwrap();
+        let law = TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
         let mut ws = VerifyWorkspace::new();
         let cfg = VerifyConfig {
             dt: 0.001,
-            check_jerk: false,
+            limits: LimitSet::Torque,
             check_torque_rate: false,
         };
         for (t_star, t_s, t_ref) in [
