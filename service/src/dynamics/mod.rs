@@ -34,7 +34,9 @@ pub use lagrange::{LagrangeTerms, lagrange_inverse_dynamics, lagrange_terms, mas
 pub use motion::{Motion, body_motion};
 pub use regressor::{Regressor, regressor};
 pub use rnea::{interval_rnea, inverse_dynamics, inverse_dynamics_with, rnea_backward};
-pub use robust_bounds::{robust_bounds_from_regressor, robust_torque_bounds};
+pub use robust_bounds::{
+    robust_bounds_from_regressor, robust_bounds_over_box, robust_torque_bounds,
+};
 pub use sample_torque::sample_torque;
 pub use tightness::{RatioStats, TightnessReport, extremal_params, random_state, tightness_report};
 pub use workspace::DynamicsWorkspace;

@@ -5,33 +5,35 @@
 //! `ω̇ᵢ = Rᵀω̇ᵢ₋₁ + (Rᵀωᵢ₋₁) × q̇ᵢ ẑ + q̈ᵢ ẑ`,
 //! `v̇ᵢ = Rᵀ(ω̇ᵢ₋₁ × p + ωᵢ₋₁ × (ωᵢ₋₁ × p) + v̇ᵢ₋₁)`, with `v̇₀ = −g`
 //! (gravity enters as an upward acceleration of the base). The flange body
-//! is fixed to link 7. Kinematic quantities are exact reals (`f64`).
+//! is fixed to link 7. Kinematic quantities are exact reals (`f64`), or
+//! balls of them ([`MidRad`](crate::scalar::MidRad)) for a joint state
+//! over a time interval: one generic code path.
 
 use crate::kinematics::local_transform;
 use crate::model::{NUM_BODIES, RobotModel};
-use crate::scalar::{M3, V3};
+use crate::scalar::{M3, Real, V3};
 use ssm_shm_types::DOF;
 
 /// Motion of every body (links 1..=7, then the flange body), own frames.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Motion {
+pub struct Motion<T = f64> {
     /// Rotation of body `i` in its parent's frame.
-    pub rot: [M3<f64>; NUM_BODIES],
+    pub rot: [M3<T>; NUM_BODIES],
     /// Origin of body `i` in its parent's frame.
-    pub pos: [V3<f64>; NUM_BODIES],
+    pub pos: [V3<T>; NUM_BODIES],
     /// Angular velocity.
-    pub omega: [V3<f64>; NUM_BODIES],
+    pub omega: [V3<T>; NUM_BODIES],
     /// Angular acceleration.
-    pub omega_dot: [V3<f64>; NUM_BODIES],
+    pub omega_dot: [V3<T>; NUM_BODIES],
     /// Linear acceleration of the origin, gravity included.
-    pub acc: [V3<f64>; NUM_BODIES],
+    pub acc: [V3<T>; NUM_BODIES],
     /// Orientation of body `i` in the base frame.
-    pub world_rot: [M3<f64>; NUM_BODIES],
+    pub world_rot: [M3<T>; NUM_BODIES],
     /// Origin of body `i` in the base frame.
-    pub world_pos: [V3<f64>; NUM_BODIES],
+    pub world_pos: [V3<T>; NUM_BODIES],
 }
 
-impl Default for Motion {
+impl<T: Real> Default for Motion<T> {
     fn default() -> Self {
         Self {
             rot: [M3::identity(); NUM_BODIES],
@@ -46,24 +48,25 @@ impl Default for Motion {
 }
 
 /// Forward pass for the state `(q, q̇, q̈)`, written into `out`.
-pub fn body_motion(
+#[inline]
+pub fn body_motion<T: Real>(
     model: &RobotModel,
-    q: &[f64; DOF],
-    qd: &[f64; DOF],
-    qdd: &[f64; DOF],
-    out: &mut Motion,
+    q: &[T; DOF],
+    qd: &[T; DOF],
+    qdd: &[T; DOF],
+    out: &mut Motion<T>,
 ) {
-    let mut w_prev = V3::<f64>::zero();
-    let mut wd_prev = V3::<f64>::zero();
+    let mut w_prev = V3::<T>::zero();
+    let mut wd_prev = V3::<T>::zero();
     let g = model.gravity;
-    let mut a_prev = V3([-g[0], -g[1], -g[2]]);
-    let mut rw_prev = M3::<f64>::identity();
-    let mut pw_prev = V3::<f64>::zero();
+    let mut a_prev = V3::from_f64([-g[0], -g[1], -g[2]]);
+    let mut rw_prev = M3::<T>::identity();
+    let mut pw_prev = V3::<T>::zero();
     for i in 0..NUM_BODIES {
         let (qi, qdi, qddi) = if i < DOF {
             (q[i], qd[i], qdd[i])
         } else {
-            (0.0, 0.0, 0.0)
+            (T::zero(), T::zero(), T::zero())
         };
         let (r, p) = local_transform(&model.dh[i], qi);
         let w_in = r.tr_mul_v(&w_prev);

@@ -12,27 +12,27 @@
 
 use super::motion::Motion;
 use crate::model::{NUM_BARY, NUM_BODIES};
-use crate::scalar::V3;
+use crate::scalar::{Scalar, V3};
 use ssm_shm_types::DOF;
 
 /// `Y[i][j]`: the 10 coefficients of body `j`'s parameters in joint `i`'s
 /// torque (zero for `j < i`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Regressor {
+pub struct Regressor<T = f64> {
     /// Coefficients.
-    pub y: [[[f64; NUM_BARY]; NUM_BODIES]; DOF],
+    pub y: [[[T; NUM_BARY]; NUM_BODIES]; DOF],
 }
 
-impl Default for Regressor {
+impl<T: Scalar> Default for Regressor<T> {
     fn default() -> Self {
         Self {
-            y: [[[0.0; NUM_BARY]; NUM_BODIES]; DOF],
+            y: [[[T::zero(); NUM_BARY]; NUM_BODIES]; DOF],
         }
     }
 }
 
 #[inline]
-fn sym_outer(a: &V3<f64>, b: &V3<f64>) -> [f64; 6] {
+fn sym_outer<T: Scalar>(a: &V3<T>, b: &V3<T>) -> [T; 6] {
     let (a, b) = (&a.0, &b.0);
     [
         a[0] * b[0],
@@ -45,7 +45,8 @@ fn sym_outer(a: &V3<f64>, b: &V3<f64>) -> [f64; 6] {
 }
 
 /// Fill `out` with the regressor of the motion `m`.
-pub fn regressor(m: &Motion, out: &mut Regressor) {
+#[inline]
+pub fn regressor<T: Scalar>(m: &Motion<T>, out: &mut Regressor<T>) {
     for j in 0..NUM_BODIES {
         let (w, wd, a) = (&m.omega[j], &m.omega_dot[j], &m.acc[j]);
         let rj = &m.world_rot[j];
@@ -53,7 +54,7 @@ pub fn regressor(m: &Motion, out: &mut Regressor) {
         for i in 0..DOF {
             let row = &mut out.y[i][j];
             if j < i {
-                *row = [0.0; NUM_BARY];
+                *row = [T::zero(); NUM_BARY];
                 continue;
             }
             let zi = m.world_rot[i].col(2);

@@ -6,11 +6,13 @@
 mod joint_state;
 mod search;
 pub mod sqp;
+mod state_box;
 pub mod time_optimal;
 mod verify;
 pub use search::{SearchConfig, SearchOutcome, StopTimeError, min_stop_time};
 
 pub use joint_state::{JointState, joint_state};
+pub use state_box::{StateBox, path_box, stop_state_box, timing_box};
 
 pub use verify::{
     Limit, LimitSet, Verification, VerifyConfig, VerifyWorkspace, Violation, torque_utilization,

@@ -1,0 +1,236 @@
+//! The joint state over a time interval of a stop, as balls
+//! ([`MidRad`]): every `q, q̇, q̈, q⃛` the stop passes through between two
+//! instants lies inside.
+//!
+//! The stop law in `u = (t − t*)/T ∈ [u_a, u_b]` (shm-types `StopPlan`),
+//! with `w = 1 − u`, `b = a₀T + 3v₀`:
+//! `γ̇ = w³ (v₀ + b u)`, `γ̈ = [b w³ − 3 w² (v₀ + b u)] / T`,
+//! `γ⃛ = [6 w (v₀ + b u) − 6 b w²] / T²`,
+//! `γ = γ* + T [v₀ (u − 3u²/2 + u³ − u⁴/4) + b (u²/2 − u³ + 3u⁴/4 − u⁵/5)]`,
+//! each evaluated over the ball of `u`; the path's polynomials over the
+//! ball of `γ` (per segment it meets, joined); then the chain rule
+//! `q̇ = q′γ̇`, `q̈ = q″γ̇² + q′γ̈`, `q⃛ = q‴γ̇³ + 3q″γ̇γ̈ + q′γ⃛`.
+
+use crate::scalar::{MidRad, Scalar};
+use ssm_shm_types::{DOF, JointPath, MAX_PATH_SEGMENTS, POLY_COEFFS, StopPlan};
+
+/// Joint position and its first three time derivatives over an interval.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct StateBox {
+    /// Position, rad.
+    pub q: [MidRad; DOF],
+    /// Velocity, rad/s.
+    pub qd: [MidRad; DOF],
+    /// Acceleration, rad/s².
+    pub qdd: [MidRad; DOF],
+    /// Jerk, rad/s³.
+    pub qddd: [MidRad; DOF],
+}
+
+/// `f(x_m) + f′([x]) · [−r, r]`: the mean-value form of `f` over the ball
+/// `x_m ± r`, from `f` at the midpoint and `f′` over the ball (second
+/// order in `r`, where the plain ball evaluation is first order).
+#[inline]
+fn mean_value(at_mid: MidRad, deriv: MidRad, r: f64) -> MidRad {
+    MidRad::new(at_mid.mid, at_mid.rad + deriv.mag() * r)
+}
+
+/// The stop law's `γ, γ̇, γ̈, γ⃛, γ⁗` at the ball `u`.
+fn stop_law(plan: &StopPlan, u: MidRad) -> [MidRad; 5] {
+    let big_t = plan.t_s;
+    let v0 = plan.gamma_dot;
+    let b = plan.gamma_ddot * big_t + 3.0 * v0;
+    let w = MidRad::from_f64(1.0) - u;
+    let w2 = w * w;
+    let w3 = w2 * w;
+    let lin = u * b + v0;
+    let g1 = w3 * lin;
+    let g2 = (w3 * b - w2 * lin * 3.0) * (1.0 / big_t);
+    let g3 = (w * lin * 6.0 - w2 * (6.0 * b)) * (1.0 / (big_t * big_t));
+    let g4 = (w * (18.0 * b) - lin * 6.0) * (1.0 / (big_t * big_t * big_t));
+    // Position: Horner in u of v₀ p₁(u) + b p₂(u).
+    let c = [
+        0.0,
+        v0,
+        -1.5 * v0 + 0.5 * b,
+        v0 - b,
+        -0.25 * v0 + 0.75 * b,
+        -0.2 * b,
+    ];
+    let mut p = MidRad::from_f64(c[5]);
+    for k in (0..5).rev() {
+        p = p * u + c[k];
+    }
+    [p * big_t + plan.gamma, g1, g2, g3, g4]
+}
+
+/// `γ, γ̇, γ̈, γ⃛` of `plan` over `t ∈ [ta, tb]` (clipped to the stop).
+pub fn timing_box(plan: &StopPlan, ta: f64, tb: f64) -> [MidRad; 4] {
+    let big_t = plan.t_s;
+    // `StopPlan::eval` is at rest from `u ≥ 1 − 1e-12` on (the end time
+    // `t* + T` rounds): so is the box.
+    let snap = |u: f64| if u >= 1.0 - 1e-12 { 1.0 } else { u.max(0.0) };
+    let ua = snap((ta - plan.t_star) / big_t);
+    let ub = snap((tb - plan.t_star) / big_t);
+    let u = MidRad::hull(ua, ub);
+    let at = stop_law(plan, MidRad::from_f64(u.mid));
+    let over = stop_law(plan, u);
+    // d/du = T d/dt.
+    let r = u.rad * big_t;
+    core::array::from_fn(|k| {
+        let mv = mean_value(at[k], over[k + 1], r);
+        // Both enclose; keep the narrower.
+        if mv.rad < over[k].rad { mv } else { over[k] }
+    })
+}
+
+/// Value and first four derivatives of `Σ c_n s^n` at the ball `s`.
+#[inline]
+fn horner4(c: &[f64; POLY_COEFFS], s: MidRad) -> [MidRad; 5] {
+    let f = MidRad::from_f64;
+    let p = ((((f(c[5]) * s + c[4]) * s + c[3]) * s + c[2]) * s + c[1]) * s + c[0];
+    let d1 = (((f(5.0 * c[5]) * s + 4.0 * c[4]) * s + 3.0 * c[3]) * s + 2.0 * c[2]) * s + c[1];
+    let d2 = ((f(20.0 * c[5]) * s + 12.0 * c[4]) * s + 6.0 * c[3]) * s + 2.0 * c[2];
+    let d3 = (f(60.0 * c[5]) * s + 24.0 * c[4]) * s + 6.0 * c[3];
+    let d4 = f(120.0 * c[5]) * s + 24.0 * c[4];
+    [p, d1, d2, d3, d4]
+}
+
+/// `q, q′, q″, q‴` of `path` over `γ ∈ [lo, hi]` (clamped to `[0, 1]`).
+pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; DOF]; 4] {
+    let n = (path.n_segments as usize).clamp(1, MAX_PATH_SEGMENTS);
+    let (lo, hi) = (lo.clamp(0.0, 1.0), hi.clamp(0.0, 1.0));
+    let mut out: Option<[[MidRad; DOF]; 4]> = None;
+    for k in 0..n {
+        let (b0, b1) = (path.breaks[k], path.breaks[k + 1]);
+        if hi < b0 || lo > b1 {
+            continue;
+        }
+        let h = b1 - b0;
+        let s = MidRad::hull(
+            ((lo.max(b0) - b0) / h).max(0.0),
+            ((hi.min(b1) - b0) / h).min(1.0),
+        );
+        let scale = [1.0, 1.0 / h, 1.0 / (h * h), 1.0 / (h * h * h)];
+        let mut seg = [[MidRad::default(); DOF]; 4];
+        for j in 0..DOF {
+            let c = &path.coeffs[k][j];
+            let at = horner4(c, MidRad::from_f64(s.mid));
+            let over = horner4(c, s);
+            for o in 0..4 {
+                let mv = mean_value(at[o], over[o + 1], s.rad);
+                let v = if mv.rad < over[o].rad { mv } else { over[o] };
+                seg[o][j] = v * scale[o];
+            }
+        }
+        out = Some(match out {
+            None => seg,
+            Some(prev) => {
+                core::array::from_fn(|o| core::array::from_fn(|j| prev[o][j].join(&seg[o][j])))
+            }
+        });
+    }
+    // Unreachable for a valid path (the segments cover [0, 1]); a NaN box
+    // fails every check.
+    out.unwrap_or([[MidRad::new(f64::NAN, f64::NAN); DOF]; 4])
+}
+
+/// The joint state of `plan` on `path` over `t ∈ [ta, tb]`.
+pub fn stop_state_box(path: &JointPath, plan: &StopPlan, ta: f64, tb: f64) -> StateBox {
+    let [g, gd, gdd, gddd] = timing_box(plan, ta, tb);
+    let [q, dq, ddq, dddq] = path_box(path, g.lo(), g.hi());
+    let gd2 = gd * gd;
+    let mut out = StateBox {
+        q,
+        ..Default::default()
+    };
+    for i in 0..DOF {
+        out.qd[i] = dq[i] * gd;
+        out.qdd[i] = ddq[i] * gd2 + dq[i] * gdd;
+        out.qddd[i] = dddq[i] * gd2 * gd + ddq[i] * gd * gdd * 3.0 + dq[i] * gddd;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stop::joint_state;
+    use ssm_shm_types::TimingLaw;
+
+    /// Dense samples of a stop lie inside the boxes of their intervals.
+    #[test]
+    fn boxes_contain_every_sampled_state_of_their_interval() {
+        let w = [
+            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
+            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
+            [-0.4, 0.6, 0.5, -2.4, -0.8, 1.0, 0.9],
+        ];
+        let path = JointPath::rest_to_rest(&w).unwrap();
+        let law = TimingLaw::to_rest(0.0, 3.9, 4.1).unwrap();
+        for (t_star, t_s) in [(0.7, 0.05), (1.98, 0.3), (1.2, 0.002), (3.0, 0.0173)] {
+            let s = law.eval(t_star);
+            let plan = StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, t_s);
+            let mut worst = [0.0f64; 4];
+            let mut peak = [1e-300f64; 4];
+            for k in 0..=1000 {
+                let x = joint_state(&path, &plan.eval(t_star + t_s * k as f64 / 1000.0));
+                for (o, v) in [x.q, x.qd, x.qdd, x.qddd].iter().enumerate() {
+                    peak[o] = v.iter().fold(peak[o], |m, y| m.max(y.abs()));
+                }
+            }
+            let dt = 1e-3_f64.min(t_s);
+            let mut ta = t_star;
+            while ta < t_star + t_s {
+                let tb = (ta + dt).min(t_star + t_s);
+                let b = stop_state_box(&path, &plan, ta, tb);
+                let mut lo = [[f64::INFINITY; DOF]; 4];
+                let mut hi = [[f64::NEG_INFINITY; DOF]; 4];
+                for k in 0..=40 {
+                    let t = ta + (tb - ta) * k as f64 / 40.0;
+                    let x = joint_state(&path, &plan.eval(t));
+                    let v = [x.q, x.qd, x.qdd, x.qddd];
+                    let bx = [b.q, b.qd, b.qdd, b.qddd];
+                    for o in 0..4 {
+                        for i in 0..DOF {
+                            assert!(bx[o][i].contains(v[o][i]), "order {o} joint {i} at {t}");
+                            lo[o][i] = lo[o][i].min(v[o][i]);
+                            hi[o][i] = hi[o][i].max(v[o][i]);
+                        }
+                    }
+                }
+                // Tight: the balls are not much wider than the sampled
+                // range (second order in the interval's length).
+                let bx = [b.q, b.qd, b.qdd, b.qddd];
+                for o in 0..4 {
+                    for i in 0..DOF {
+                        let half = 0.5 * (hi[o][i] - lo[o][i]);
+                        worst[o] = worst[o].max((bx[o][i].rad - half) / peak[o]);
+                    }
+                }
+                ta = tb;
+            }
+            // Excess of a ball over the sampled range, ÷ the peak over the
+            // stop: ≤ 3 % on 1 ms intervals of stops of 17 ms and more
+            // (a 2 ms stop in two halves is far wider: the verification
+            // subdivides where it must).
+            if t_s > 0.01 {
+                assert!(worst.iter().all(|w| *w < 0.03), "{t_s}: {worst:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_box_across_a_path_break_joins_both_segments() {
+        let w = [[0.0; DOF], [1.0; DOF], [0.0; DOF]];
+        let path = JointPath::rest_to_rest(&w).unwrap();
+        let b = path_box(&path, 0.49, 0.51);
+        for g in [0.49, 0.495, 0.5, 0.505, 0.51] {
+            let p = path.eval(g);
+            for j in 0..DOF {
+                assert!(b[0][j].contains(p.q[j]) && b[1][j].contains(p.dq[j]));
+                assert!(b[2][j].contains(p.ddq[j]) && b[3][j].contains(p.dddq[j]));
+            }
+        }
+    }
+}
