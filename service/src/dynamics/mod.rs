@@ -31,12 +31,10 @@ mod workspace;
 pub use bary_box_bounds::{ROUNDING_PAD, bary_box_bounds, bary_box_bounds_from_regressor};
 pub use friction::{friction_torque, friction_torque_box};
 pub use lagrange::{LagrangeTerms, lagrange_inverse_dynamics, lagrange_terms, mass_matrix};
-pub use motion::{Motion, body_motion};
+pub use motion::{Motion, body_motion, body_motion_with_gravity};
 pub use regressor::{Regressor, regressor};
 pub use rnea::{interval_rnea, inverse_dynamics, inverse_dynamics_with, rnea_backward};
-pub use robust_bounds::{
-    robust_bounds_from_regressor, robust_bounds_over_box, robust_torque_bounds,
-};
+pub use robust_bounds::{robust_bounds_from_regressor, robust_torque_bounds};
 pub use sample_torque::sample_torque;
 pub use tightness::{RatioStats, TightnessReport, extremal_params, random_state, tightness_report};
 pub use workspace::DynamicsWorkspace;

@@ -56,9 +56,23 @@ pub fn body_motion<T: Real>(
     qdd: &[T; DOF],
     out: &mut Motion<T>,
 ) {
+    body_motion_with_gravity(model, model.gravity, q, qd, qdd, out);
+}
+
+/// [`body_motion`] under the gravity `g` (base frame, m/s²) instead of
+/// the model's: with `g = 0` the regressor is the inertial part only,
+/// linear in `q̈` and quadratic in `q̇`.
+#[inline]
+pub fn body_motion_with_gravity<T: Real>(
+    model: &RobotModel,
+    g: [f64; 3],
+    q: &[T; DOF],
+    qd: &[T; DOF],
+    qdd: &[T; DOF],
+    out: &mut Motion<T>,
+) {
     let mut w_prev = V3::<T>::zero();
     let mut wd_prev = V3::<T>::zero();
-    let g = model.gravity;
     let mut a_prev = V3::from_f64([-g[0], -g[1], -g[2]]);
     let mut rw_prev = M3::<T>::identity();
     let mut pw_prev = V3::<T>::zero();

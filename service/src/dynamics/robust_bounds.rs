@@ -20,8 +20,8 @@ use super::friction::friction_torque_box;
 use super::motion::body_motion;
 use super::regressor::{Regressor, regressor};
 use super::workspace::DynamicsWorkspace;
-use crate::model::{BoxTables, Friction, NUM_BARY, NUM_BODIES, RobotModel};
-use crate::scalar::{Interval, MidRad};
+use crate::model::{BoxTables, NUM_BARY, NUM_BODIES, RobotModel};
+use crate::scalar::Interval;
 use ssm_shm_types::DOF;
 
 /// The range `[lo, hi]` of `g(c)` over the centre-of-mass box of body `j`,
@@ -58,94 +58,37 @@ pub(crate) fn g_range(row: &[f64; NUM_BARY], t: &BoxTables, j: usize) -> (f64, f
     (g0 - lin + q_lo, g0 + lin + q_hi, g0, grad)
 }
 
-/// Range of joint `i`'s rigid-body torque (friction apart) over the
-/// parameter box for the regressor rows `row(j)`, padded for rounding;
-/// `extra(j, k)` is added to `|Y_ijk|` in the padding and, times the
-/// largest `|π_jk|`, to both ends (the radius of an uncertain regressor).
-#[inline]
-fn rigid_range(
-    model: &RobotModel,
-    i: usize,
-    row: impl Fn(usize) -> [f64; NUM_BARY],
-    extra: impl Fn(usize, usize) -> f64,
-) -> Interval {
-    let t = &model.tables;
-    let bb = &model.bary;
-    let (mut lo, mut hi, mut mag, mut spread) = (0.0, 0.0, 0.0, 0.0);
-    for j in i..NUM_BODIES {
-        let row = row(j);
-        let (mut c, mut r) = (0.0, 0.0);
-        for k in 0..6 {
-            c += row[4 + k] * t.i_mid[j][k];
-            r += row[4 + k].abs() * t.i_rad[j][k];
-        }
-        let (g_lo, g_hi, _, _) = g_range(&row, t, j);
-        let (m_lo, m_hi) = (t.m_lo[j], t.m_hi[j]);
-        lo += c - r + (m_lo * g_lo).min(m_hi * g_lo);
-        hi += c + r + (m_lo * g_hi).max(m_hi * g_hi);
-        for k in 0..NUM_BARY {
-            let e = extra(j, k);
-            mag += (row[k].abs() + e) * bb.mag[j][k];
-            spread += e * bb.mag[j][k];
-        }
-    }
-    let pad = ROUNDING_PAD * mag + f64::MIN_POSITIVE;
-    let spread = spread * (1.0 + 1e-12);
-    Interval {
-        lo: lo - spread - pad,
-        hi: hi + spread + pad,
-    }
-}
-
 /// Enclosure from an already computed regressor.
 pub fn robust_bounds_from_regressor(
     model: &RobotModel,
     y: &Regressor,
     qd: &[f64; DOF],
 ) -> [Interval; DOF] {
+    let t = &model.tables;
+    let bb = &model.bary;
     core::array::from_fn(|i| {
-        rigid_range(model, i, |j| y.y[i][j], |_, _| 0.0)
-            + friction_torque_box(&model.uncertainty.friction[i], qd[i])
+        let (mut lo, mut hi, mut mag) = (0.0, 0.0, 0.0);
+        for j in i..NUM_BODIES {
+            let row = &y.y[i][j];
+            let (mut c, mut r) = (0.0, 0.0);
+            for k in 0..6 {
+                c += row[4 + k] * t.i_mid[j][k];
+                r += row[4 + k].abs() * t.i_rad[j][k];
+            }
+            let (g_lo, g_hi, _, _) = g_range(row, t, j);
+            let (m_lo, m_hi) = (t.m_lo[j], t.m_hi[j]);
+            lo += c - r + (m_lo * g_lo).min(m_hi * g_lo);
+            hi += c + r + (m_lo * g_hi).max(m_hi * g_hi);
+            for k in 0..NUM_BARY {
+                mag += row[k].abs() * bb.mag[j][k];
+            }
+        }
+        let pad = ROUNDING_PAD * mag + f64::MIN_POSITIVE;
+        Interval {
+            lo: lo - pad,
+            hi: hi + pad,
+        } + friction_torque_box(&model.uncertainty.friction[i], qd[i])
     })
-}
-
-/// Enclosure over a box of joint states: `y` is the regressor evaluated
-/// in midpoint–radius arithmetic over the box (every regressor of a state
-/// in the box lies within `y.mid ± y.rad`), `qd` the joint speeds of the
-/// box. For each parameter set `π`, `Y(x)·π = Y_mid·π + (Y(x) − Y_mid)·π`
-/// with `|(Y(x) − Y_mid)·π| ≤ Σ Y_rad |π|_max`: the service's enclosure at
-/// `Y_mid`, widened by that sum, plus friction over the speed range (the
-/// static band where the range holds 0). Sound for every state of the box.
-pub fn robust_bounds_over_box(
-    model: &RobotModel,
-    y: &Regressor<MidRad>,
-    qd: &[MidRad; DOF],
-) -> [Interval; DOF] {
-    core::array::from_fn(|i| {
-        let rigid = rigid_range(
-            model,
-            i,
-            |j| core::array::from_fn(|k| y.y[i][j][k].mid),
-            |j, k| y.y[i][j][k].rad,
-        );
-        rigid + friction_over_speeds(&model.uncertainty.friction[i], &qd[i])
-    })
-}
-
-/// Friction `β_v q̇ + β_c sign(q̇)` over a parameter box and a speed range.
-#[inline]
-fn friction_over_speeds(f: &Friction<Interval>, qd: &MidRad) -> Interval {
-    let (lo, hi) = (qd.lo(), qd.hi());
-    let speeds = Interval { lo, hi };
-    let coulomb = if lo > 0.0 {
-        f.coulomb
-    } else if hi < 0.0 {
-        -f.coulomb
-    } else {
-        let c = f.coulomb.mag();
-        Interval { lo: -c, hi: c }
-    };
-    f.viscous * speeds + coulomb
 }
 
 /// Robust torque enclosure at `(q, q̇, q̈)` over the model's parameter box

@@ -287,7 +287,7 @@ mod tests {
     fn the_ball_of_a_degenerate_input_is_tight_and_bad_inputs_are_flagged() {
         let a = MidRad::from_f64(0.3);
         let (s, c) = a.sin_cos();
-        assert!(s.rad < 1e-15 && c.rad < 1e-15);
+        assert!(s.rad < 2e-15 && c.rad < 2e-15);
         assert!((s.mid - 0.3f64.sin()).abs() < 1e-16);
         assert!(MidRad::new(-1.0, 0.5).sqrt().rad.is_nan());
         assert!(

@@ -7,11 +7,13 @@
 mod dual;
 mod interval;
 mod midrad;
+mod taylor;
 mod traits;
 mod vec3;
 
 pub use dual::Dual;
 pub use interval::Interval;
 pub use midrad::MidRad;
+pub use taylor::Taylor2;
 pub use traits::{Real, Scalar};
 pub use vec3::{M3, Sym3, V3, sym_mul};

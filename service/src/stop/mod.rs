@@ -3,6 +3,8 @@
 //! the minimum verified stop time, the paper's SQP as a baseline, and the
 //! robust time-optimal stop as the physical reference.
 
+mod between;
+mod bracket;
 mod joint_state;
 mod search;
 pub mod sqp;
@@ -11,6 +13,8 @@ pub mod time_optimal;
 mod verify;
 pub use search::{SearchConfig, SearchOutcome, StopTimeError, min_stop_time};
 
+pub use between::{BetweenWorkspace, Curvature, GEOMETRY_CHUNKS, Margins, curvature};
+pub use bracket::jerk_lower_bound;
 pub use joint_state::{JointState, joint_state};
 pub use state_box::{StateBox, path_box, stop_state_box, timing_box};
 

@@ -17,7 +17,8 @@
 //! Only a verified `T` is ever returned as verified; if none is found the
 //! configured worst case `t_wc` is returned with the reason.
 
-use super::verify::{VerifyConfig, VerifyWorkspace, torque_utilization, verify_stop};
+use super::bracket::jerk_lower_bound;
+use super::verify::{LimitSet, VerifyConfig, VerifyWorkspace, torque_utilization, verify_stop};
 use crate::model::RobotModel;
 use ssm_shm_types::{DOF, JointPath, StopPlan, TimingPoint};
 
@@ -51,8 +52,11 @@ pub enum StopTimeError {
     NoneVerified,
     /// The worst-case stop time itself was checked and is not feasible.
     WorstCaseInfeasible,
-    /// Stopping without reversing along the path needs `T` below `t_min`.
+    /// Every stop would reverse along the path (the robot decelerates to
+    /// rest by itself).
     ReversalBound,
+    /// The robot is at the end of the path.
+    PathEnd,
 }
 
 /// Result of the search.
@@ -70,6 +74,9 @@ pub struct SearchOutcome {
     pub setpoints: u32,
     /// Utilisation of the returned plan (if verified).
     pub utilization: f64,
+    /// The closed-form lower bound from the jerk limits, s (0 if none or
+    /// not checked).
+    pub jerk_bound: f64,
 }
 
 #[derive(Clone, Copy)]
@@ -128,21 +135,33 @@ pub fn min_stop_time(
         .resolution
         .max(cfg.relative_resolution * t_prev)
         .max(1e-6);
+    // The longest stop that neither reverses nor leaves the path (the
+    // fallback, and what the controller does on its own with t_wc).
     let t_rev = StopPlan::max_no_reversal_time(v0, a0);
-    let t_up = cfg.t_wc.min(t_rev);
+    let t_path = StopPlan::max_time_on_path(start.gamma, v0, a0);
+    let t_up = cfg.t_wc.min(t_rev).min(t_path);
     let mut out = SearchOutcome {
-        t_s: t_up.max(res).min(cfg.t_wc),
+        t_s: t_up,
         verified: false,
         fallback: Some(StopTimeError::NoneVerified),
         verifications: 0,
         setpoints: 0,
         utilization: f64::NAN,
+        jerk_bound: 0.0,
     };
-    if t_up < cfg.t_min {
-        out.fallback = Some(StopTimeError::ReversalBound);
+    if !(t_up > 0.0) {
+        out.t_s = cfg.t_min;
+        out.fallback = Some(if t_rev <= t_path {
+            StopTimeError::ReversalBound
+        } else {
+            StopTimeError::PathEnd
+        });
         return out;
     }
-    let grid = |t: f64| ((t / res).ceil() * res).clamp(cfg.t_min, t_up);
+    // Near the end of the path (or a reversal) the bound may be below
+    // t_min: then the stops up to it are the candidates.
+    let t_min = cfg.t_min.min(t_up);
+    let grid = |t: f64| ((t / res).ceil() * res).clamp(t_min, t_up);
     let rest = TimingPoint {
         gamma: start.gamma,
         ..Default::default()
@@ -152,10 +171,31 @@ pub fn min_stop_time(
     let (mut lo, mut hi): (Option<f64>, Option<f64>) = (None, None);
     let mut hi_util = f64::NAN;
     let mut t = grid(t_prev);
+    // Closed form, no dynamics: every stop below the jerk bound breaks a
+    // jerk limit at its first instant, so the largest grid time below it
+    // is known infeasible.
+    if vcfg.limits == LimitSet::All {
+        let t_jerk = jerk_lower_bound(model, path, start);
+        out.jerk_bound = t_jerk;
+        if t_jerk > t_min {
+            if t_jerk >= t_up {
+                // Even the longest stop breaks a jerk limit at once.
+                out.fallback = Some(StopTimeError::WorstCaseInfeasible);
+                return out;
+            }
+            let below = ((t_jerk / res).ceil() - 1.0) * res;
+            if below >= t_min {
+                lo = Some(below);
+            }
+            t = t.max(grid(t_jerk));
+        }
+    }
     let mut prev_t = t;
+    // Bracket widths after the last two verifications.
+    let mut widths = [f64::INFINITY; 2];
     if cfg.w1 >= cfg.w0 {
         // Below T_prev the objective does not decrease: search upwards only.
-        lo = Some(t - res);
+        lo = Some(lo.map_or(t - res, |l: f64| l.max(t - res)));
         if t_prev > t_up {
             t = t_up;
         }
@@ -169,7 +209,7 @@ pub fn min_stop_time(
                 hi = Some(t);
                 hi_util = v.utilization;
             }
-            if cfg.w1 >= cfg.w0 || t <= cfg.t_min {
+            if cfg.w1 >= cfg.w0 || t <= t_min {
                 break;
             }
         } else {
@@ -182,7 +222,7 @@ pub fn min_stop_time(
         obs = [
             Some(Obs {
                 t,
-                rho: v.torque_util,
+                rho: v.joint_util,
             }),
             obs[0],
         ];
@@ -191,8 +231,15 @@ pub fn min_stop_time(
         {
             break;
         }
-        let lower = lo.unwrap_or(cfg.t_min - res);
+        let lower = lo.unwrap_or(t_min - res);
         let upper = hi.unwrap_or(t_up + res);
+        widths = [
+            match (lo, hi) {
+                (Some(l), Some(h)) => h - l,
+                _ => f64::INFINITY,
+            },
+            widths[0],
+        ];
         // The optimum moves little between checks: probe one step next to
         // the first candidate (T_prev); then follow the predictor, but
         // outside a bracket take at least twice the last step (galloping),
@@ -208,6 +255,11 @@ pub fn min_stop_time(
             grid(predict(&o, &a_static, cfg.target))
         };
         match (lo, hi) {
+            // Inside a bracket: bisect when the bracket did not halve over
+            // the last two verifications (the model creeps).
+            (Some(l), Some(h)) if widths[1].is_finite() && h - l > 0.5 * widths[1] => {
+                next = grid(0.5 * (l + h));
+            }
             (Some(_), Some(_)) => {}
             (_, None) if out.verifications > 1 => next = next.max(grid(t + 2.0 * step)),
             (None, Some(_)) if out.verifications > 1 => next = next.min(grid(t - 2.0 * step)),

@@ -745,7 +745,8 @@ mod tests {
             v.setpoints,
             v.violation
         );
-        assert_eq!(v.setpoints as usize, times.len());
-        assert_eq!(v.feasible, violating == 0);
+        assert_eq!(v.intervals as usize, times.len() - 1);
+        // Verified over every instant implies feasible at every setpoint.
+        assert!(!v.feasible || violating == 0);
     }
 }

@@ -25,6 +25,10 @@ pub struct StateBox {
     pub qdd: [MidRad; DOF],
     /// Jerk, rad/s³.
     pub qddd: [MidRad; DOF],
+    /// Snap (fourth derivative), rad/s⁴.
+    pub qdddd: [MidRad; DOF],
+    /// Fifth derivative, rad/s⁵.
+    pub q5: [MidRad; DOF],
 }
 
 /// `f(x_m) + f′([x]) · [−r, r]`: the mean-value form of `f` over the ball
@@ -35,8 +39,8 @@ fn mean_value(at_mid: MidRad, deriv: MidRad, r: f64) -> MidRad {
     MidRad::new(at_mid.mid, at_mid.rad + deriv.mag() * r)
 }
 
-/// The stop law's `γ, γ̇, γ̈, γ⃛, γ⁗` at the ball `u`.
-fn stop_law(plan: &StopPlan, u: MidRad) -> [MidRad; 5] {
+/// The stop law's `γ` and its first six time derivatives at the ball `u`.
+fn stop_law(plan: &StopPlan, u: MidRad) -> [MidRad; 7] {
     let big_t = plan.t_s;
     let v0 = plan.gamma_dot;
     let b = plan.gamma_ddot * big_t + 3.0 * v0;
@@ -48,6 +52,7 @@ fn stop_law(plan: &StopPlan, u: MidRad) -> [MidRad; 5] {
     let g2 = (w3 * b - w2 * lin * 3.0) * (1.0 / big_t);
     let g3 = (w * lin * 6.0 - w2 * (6.0 * b)) * (1.0 / (big_t * big_t));
     let g4 = (w * (18.0 * b) - lin * 6.0) * (1.0 / (big_t * big_t * big_t));
+    let g5 = MidRad::from_f64(-24.0 * b) * (1.0 / (big_t * big_t * big_t * big_t));
     // Position: Horner in u of v₀ p₁(u) + b p₂(u).
     let c = [
         0.0,
@@ -61,11 +66,20 @@ fn stop_law(plan: &StopPlan, u: MidRad) -> [MidRad; 5] {
     for k in (0..5).rev() {
         p = p * u + c[k];
     }
-    [p * big_t + plan.gamma, g1, g2, g3, g4]
+    [
+        p * big_t + plan.gamma,
+        g1,
+        g2,
+        g3,
+        g4,
+        g5,
+        MidRad::from_f64(0.0),
+    ]
 }
 
-/// `γ, γ̇, γ̈, γ⃛` of `plan` over `t ∈ [ta, tb]` (clipped to the stop).
-pub fn timing_box(plan: &StopPlan, ta: f64, tb: f64) -> [MidRad; 4] {
+/// `γ` and its first five time derivatives of `plan` over `t ∈ [ta, tb]`
+/// (clipped to the stop).
+pub fn timing_box(plan: &StopPlan, ta: f64, tb: f64) -> [MidRad; 6] {
     let big_t = plan.t_s;
     // `StopPlan::eval` is at rest from `u ≥ 1 − 1e-12` on (the end time
     // `t* + T` rounds): so is the box.
@@ -84,23 +98,25 @@ pub fn timing_box(plan: &StopPlan, ta: f64, tb: f64) -> [MidRad; 4] {
     })
 }
 
-/// Value and first four derivatives of `Σ c_n s^n` at the ball `s`.
+/// Value and first five derivatives of `Σ c_n s^n` at the ball `s` (and
+/// the sixth, zero).
 #[inline]
-fn horner4(c: &[f64; POLY_COEFFS], s: MidRad) -> [MidRad; 5] {
+fn horner5(c: &[f64; POLY_COEFFS], s: MidRad) -> [MidRad; 7] {
     let f = MidRad::from_f64;
     let p = ((((f(c[5]) * s + c[4]) * s + c[3]) * s + c[2]) * s + c[1]) * s + c[0];
     let d1 = (((f(5.0 * c[5]) * s + 4.0 * c[4]) * s + 3.0 * c[3]) * s + 2.0 * c[2]) * s + c[1];
     let d2 = ((f(20.0 * c[5]) * s + 12.0 * c[4]) * s + 6.0 * c[3]) * s + 2.0 * c[2];
     let d3 = (f(60.0 * c[5]) * s + 24.0 * c[4]) * s + 6.0 * c[3];
     let d4 = f(120.0 * c[5]) * s + 24.0 * c[4];
-    [p, d1, d2, d3, d4]
+    [p, d1, d2, d3, d4, f(120.0 * c[5]), f(0.0)]
 }
 
-/// `q, q′, q″, q‴` of `path` over `γ ∈ [lo, hi]` (clamped to `[0, 1]`).
-pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; DOF]; 4] {
+/// `q` and its first five derivatives in `γ` of `path` over
+/// `γ ∈ [lo, hi]` (clamped to `[0, 1]`).
+pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; DOF]; 6] {
     let n = (path.n_segments as usize).clamp(1, MAX_PATH_SEGMENTS);
     let (lo, hi) = (lo.clamp(0.0, 1.0), hi.clamp(0.0, 1.0));
-    let mut out: Option<[[MidRad; DOF]; 4]> = None;
+    let mut out: Option<[[MidRad; DOF]; 6]> = None;
     for k in 0..n {
         let (b0, b1) = (path.breaks[k], path.breaks[k + 1]);
         if hi < b0 || lo > b1 {
@@ -111,13 +127,21 @@ pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; DOF]; 4] {
             ((lo.max(b0) - b0) / h).max(0.0),
             ((hi.min(b1) - b0) / h).min(1.0),
         );
-        let scale = [1.0, 1.0 / h, 1.0 / (h * h), 1.0 / (h * h * h)];
-        let mut seg = [[MidRad::default(); DOF]; 4];
+        let i1 = 1.0 / h;
+        let scale = [
+            1.0,
+            i1,
+            i1 * i1,
+            i1 * i1 * i1,
+            i1 * i1 * i1 * i1,
+            i1 * i1 * i1 * i1 * i1,
+        ];
+        let mut seg = [[MidRad::default(); DOF]; 6];
         for j in 0..DOF {
             let c = &path.coeffs[k][j];
-            let at = horner4(c, MidRad::from_f64(s.mid));
-            let over = horner4(c, s);
-            for o in 0..4 {
+            let at = horner5(c, MidRad::from_f64(s.mid));
+            let over = horner5(c, s);
+            for o in 0..6 {
                 let mv = mean_value(at[o], over[o + 1], s.rad);
                 let v = if mv.rad < over[o].rad { mv } else { over[o] };
                 seg[o][j] = v * scale[o];
@@ -132,22 +156,35 @@ pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; DOF]; 4] {
     }
     // Unreachable for a valid path (the segments cover [0, 1]); a NaN box
     // fails every check.
-    out.unwrap_or([[MidRad::new(f64::NAN, f64::NAN); DOF]; 4])
+    out.unwrap_or([[MidRad::new(f64::NAN, f64::NAN); DOF]; 6])
 }
 
 /// The joint state of `plan` on `path` over `t ∈ [ta, tb]`.
 pub fn stop_state_box(path: &JointPath, plan: &StopPlan, ta: f64, tb: f64) -> StateBox {
-    let [g, gd, gdd, gddd] = timing_box(plan, ta, tb);
-    let [q, dq, ddq, dddq] = path_box(path, g.lo(), g.hi());
-    let gd2 = gd * gd;
+    let [g, g1, g2, g3, g4, g5] = timing_box(plan, ta, tb);
+    let [q, p1, p2, p3, p4, p5] = path_box(path, g.lo(), g.hi());
+    let (g1_2, g1_3) = (g1 * g1, g1 * g1 * g1);
     let mut out = StateBox {
         q,
         ..Default::default()
     };
+    // Faà di Bruno up to the fifth derivative of q(γ(t)).
     for i in 0..DOF {
-        out.qd[i] = dq[i] * gd;
-        out.qdd[i] = ddq[i] * gd2 + dq[i] * gdd;
-        out.qddd[i] = dddq[i] * gd2 * gd + ddq[i] * gd * gdd * 3.0 + dq[i] * gddd;
+        out.qd[i] = p1[i] * g1;
+        out.qdd[i] = p2[i] * g1_2 + p1[i] * g2;
+        out.qddd[i] = p3[i] * g1_3 + p2[i] * g1 * g2 * 3.0 + p1[i] * g3;
+        out.qdddd[i] = p4[i] * g1_2 * g1_2
+            + p3[i] * g1_2 * g2 * 6.0
+            + p2[i] * g2 * g2 * 3.0
+            + p2[i] * g1 * g3 * 4.0
+            + p1[i] * g4;
+        out.q5[i] = p5[i] * g1_3 * g1_2
+            + p4[i] * g1_3 * g2 * 10.0
+            + p3[i] * g1 * g2 * g2 * 15.0
+            + p3[i] * g1_2 * g3 * 10.0
+            + p2[i] * g2 * g3 * 10.0
+            + p2[i] * g1 * g4 * 5.0
+            + p1[i] * g5;
     }
     out
 }
@@ -198,6 +235,23 @@ mod tests {
                             hi[o][i] = hi[o][i].max(v[o][i]);
                         }
                     }
+                }
+                // Snap and fifth derivative: by central differences of
+                // the analytic jerk, inside the interval.
+                let tm = 0.5 * (ta + tb);
+                let h = 1e-6 * t_s;
+                let j = |t: f64| joint_state(&path, &plan.eval(t)).qddd;
+                let (jm, j0, jp) = (j(tm - h), j(tm), j(tm + h));
+                for i in (0..DOF).filter(|_| tb - ta > 1e-6) {
+                    let d4 = (jp[i] - jm[i]) / (2.0 * h);
+                    let d5 = (jp[i] - 2.0 * j0[i] + jm[i]) / (h * h);
+                    let tol4 = 1e-5 * (b.qdddd[i].mag() + 1.0);
+                    assert!(
+                        (d4 - b.qdddd[i].mid).abs() <= b.qdddd[i].rad + tol4,
+                        "q4 {i}"
+                    );
+                    let tol5 = 1e-2 * (b.q5[i].mag() + 1.0);
+                    assert!((d5 - b.q5[i].mid).abs() <= b.q5[i].rad + tol5, "q5 {i}");
                 }
                 // Tight: the balls are not much wider than the sampled
                 // range (second order in the interval's length).

@@ -1,22 +1,39 @@
-//! Verification of a stop plan: the robust torque enclosure (and,
-//! optionally, joint jerk and torque rate) at every setpoint the
-//! controller will execute during the stop, plus its start and its end.
+//! Verification of a stop plan: every limit the robot must respect, at
+//! every instant of the stop, not only at the controller's setpoints.
 //!
 //! The controller runs on a fixed grid `t_ref + k·dt` (its state samples
-//! give `t_ref`); the setpoints of a stop starting at `t*` with duration
-//! `T` are the grid times in `(t*, t* + T)`, to which the start `t*` and the
-//! end `t* + T` (at rest, where the static Coulomb band applies) are added.
+//! give `t_ref`); a stop starting at `t*` with duration `T` is cut at the
+//! grid times strictly inside `(t*, t* + T)` into intervals (the first
+//! from `t*`, the last to the standstill at `t* + T`), each of them
+//! possibly halved [`MAX_LEVEL`] times more. At every such point:
 //!
-//! * Torque: `max(|τ_lo,i|, |τ_hi,i|) ≤ τ_max,i` with the service's robust
-//!   enclosure ([`robust_torque_bounds`]).
-//! * Jerk (option): `|q⃛_i| ≤ jerk_max,i` from the analytic stop law.
+//! * kinematics (limit set [`LimitSet::All`]): position range, speed,
+//!   acceleration and jerk within the model's limits;
+//! * torque: `max(|τ_lo,i|, |τ_hi,i|) ≤ τ_max,i` with the service's robust
+//!   enclosure (every parameter set of the model's box);
+//!
+//! each value widened by how far it can rise between two points `h`
+//! apart, `(h²/8) sup |f̈|` ([`curvature`]: sound, second order in `h`),
+//! so that the limit holds at every instant in between. Holding at every
+//! instant, the kinematic limits also hold for the finite differences of
+//! the setpoints (mean value theorem), which is how a motion interface
+//! checks them. The points are refined (`h` halved) while a margin would
+//! take more than [`MARGIN_SHARE`] of a limit, at most [`MAX_LEVEL`]
+//! times.
+//!
 //! * Torque rate (option): between consecutive setpoints, for every
 //!   parameter set of the barycentric box, `|Δτ_i| / dt ≤ τ̇_max,i`,
 //!   bounded exactly over that box as `|ΔY·mid| + |ΔY|·rad` plus the
 //!   viscous term `β_v,max |Δq̇_i|`. The Coulomb term is left out: its
 //!   change at the final standstill is set by static friction, not by the
 //!   drive.
+//!
+//! A plan that would reverse along its path or end beyond it is
+//! infeasible outright. The kinematic pass runs first (no dynamics), the
+//! torque pass after it, visiting points outward from where the previous
+//! candidate peaked, so that an infeasible candidate fails fast.
 
+use super::between::{BetweenWorkspace, Margins, curvature};
 use super::joint_state::joint_state;
 use crate::dynamics::{
     DynamicsWorkspace, Regressor, body_motion, regressor, robust_bounds_from_regressor,
@@ -24,28 +41,48 @@ use crate::dynamics::{
 use crate::model::{NUM_BARY, NUM_BODIES, RobotModel};
 use ssm_shm_types::{DOF, JointPath, StopPlan, TimingPoint};
 
+/// How often the points are halved at most (`h = dt / 2^level`).
+pub const MAX_LEVEL: u32 = 3;
+
+/// Largest share of a limit a between-point margin may take before the
+/// points are refined.
+pub const MARGIN_SHARE: f64 = 0.01;
+
 /// Which limit a violation concerns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Limit {
     /// Joint torque.
     Torque,
+    /// Joint position range.
+    Position,
+    /// Joint speed.
+    Speed,
+    /// Joint acceleration.
+    Acceleration,
     /// Joint jerk.
     Jerk,
     /// Joint torque rate.
     TorqueRate,
+    /// The stop would run backwards along the path.
+    Reversal,
+    /// The stop would end beyond the end of the path.
+    PathEnd,
 }
 
-/// The first limit found exceeded.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Violation {
-    /// Time of the setpoint, s.
-    pub t: f64,
-    /// Joint (0-based).
-    pub joint: usize,
-    /// Which limit.
-    pub limit: Limit,
-    /// Value ÷ limit (> 1).
-    pub ratio: f64,
+impl Limit {
+    /// Lower-case name, for reports.
+    pub fn name(self) -> &'static str {
+        match self {
+            Limit::Torque => "torque",
+            Limit::Position => "position",
+            Limit::Speed => "speed",
+            Limit::Acceleration => "acceleration",
+            Limit::Jerk => "jerk",
+            Limit::TorqueRate => "torque_rate",
+            Limit::Reversal => "reversal",
+            Limit::PathEnd => "path_end",
+        }
+    }
 }
 
 /// Which limits a stop is verified against.
@@ -77,6 +114,19 @@ impl LimitSet {
     }
 }
 
+/// The first limit found exceeded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Violation {
+    /// Start of the interval (or the setpoint) where it was found, s.
+    pub t: f64,
+    /// Joint (0-based).
+    pub joint: usize,
+    /// Which limit.
+    pub limit: Limit,
+    /// Value ÷ limit (> 1).
+    pub ratio: f64,
+}
+
 /// What to check.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct VerifyConfig {
@@ -91,15 +141,24 @@ pub struct VerifyConfig {
 /// Result of verifying one plan.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Verification {
-    /// Every checked limit holds at every setpoint.
+    /// Every checked limit holds at every instant.
     pub feasible: bool,
-    /// Per joint: largest robust torque ÷ torque limit over the setpoints
+    /// Per joint: largest robust torque ÷ torque limit over the intervals
     /// checked (all of them unless the check stopped early).
     pub torque_util: [f64; DOF],
+    /// Per joint: the largest of the torque, acceleration and jerk
+    /// utilisations (the ones a longer stop lowers), for the search.
+    pub joint_util: [f64; DOF],
     /// Largest ratio over all checked limits and joints.
     pub utilization: f64,
-    /// Setpoints checked.
+    /// Intervals of the stop (between setpoints, from `t*`, to the end).
+    pub intervals: u32,
+    /// Points whose robust torque was evaluated.
     pub setpoints: u32,
+    /// Refinement level: points `dt / 2^level` apart.
+    pub level: u32,
+    /// The largest margin added, as a share of its limit.
+    pub margin_share: f64,
     /// The first violation, if any.
     pub violation: Option<Violation>,
 }
@@ -107,8 +166,10 @@ pub struct Verification {
 /// Buffers of the verification.
 #[derive(Debug, Clone, Default)]
 pub struct VerifyWorkspace {
-    /// Dynamics buffers.
+    /// Dynamics buffers (point evaluations).
     pub dynamics: DynamicsWorkspace,
+    /// Between-setpoint bounds (geometric bounds of the last path).
+    pub between: BetweenWorkspace,
     prev_y: Regressor,
     prev_qd: [f64; DOF],
     /// Where in the stop (`u = (t − t*)/t_s`) the last verification found
@@ -157,8 +218,10 @@ fn rate_bound(model: &RobotModel, y: &Regressor, prev: &Regressor, dqd: &[f64; D
     })
 }
 
-/// Points of a stop: index 0 is `t*`, `1..=m` the grid times strictly
-/// inside the stop, `m + 1` its end.
+/// Points of a stop at refinement `level`: index 0 is `t*`, then each
+/// interval (from `t*` to the first grid time inside the stop, between
+/// grid times, from the last one to the end) cut into `2^level` equal
+/// parts; the last index is the end.
 #[derive(Clone, Copy)]
 struct Points {
     t0: f64,
@@ -166,10 +229,11 @@ struct Points {
     first_grid: f64,
     dt: f64,
     m: usize,
+    parts: usize,
 }
 
 impl Points {
-    fn new(plan: &StopPlan, t_ref: f64, dt: f64) -> Self {
+    fn new(plan: &StopPlan, t_ref: f64, dt: f64, level: u32) -> Self {
         let (t0, t_end) = (plan.t_star, plan.t_star + plan.t_s);
         let k0 = ((t0 - t_ref) / dt).floor() + 1.0;
         let first_grid = t_ref + k0 * dt;
@@ -191,12 +255,15 @@ impl Points {
             first_grid,
             dt,
             m,
+            parts: 1 << level,
         }
     }
-    fn count(&self) -> usize {
-        self.m + 2
+    /// Intervals between setpoints (`t*`, the grid times inside, the end).
+    fn intervals(&self) -> usize {
+        self.m + 1
     }
-    fn time(&self, k: usize) -> f64 {
+    /// Setpoint `k` of `0..=m + 1`.
+    fn setpoint(&self, k: usize) -> f64 {
         if k == 0 {
             self.t0
         } else if k > self.m {
@@ -205,6 +272,98 @@ impl Points {
             self.first_grid + (k - 1) as f64 * self.dt
         }
     }
+    fn count(&self) -> usize {
+        self.intervals() * self.parts + 1
+    }
+    fn time(&self, k: usize) -> f64 {
+        let (i, p) = (k / self.parts, k % self.parts);
+        if i >= self.intervals() {
+            return self.t_end;
+        }
+        let (a, b) = (self.setpoint(i), self.setpoint(i + 1));
+        if p == 0 {
+            a
+        } else {
+            a + (b - a) * p as f64 / self.parts as f64
+        }
+    }
+}
+
+/// Record `ratio` for `joint`/`limit` at `t`; false if it violates.
+#[inline]
+fn note(out: &mut Verification, ratio: f64, joint: usize, limit: Limit, t: f64) -> bool {
+    out.utilization = out.utilization.max(ratio);
+    if ratio.is_nan() || ratio > 1.0 {
+        out.feasible = false;
+        if out.violation.is_none() {
+            out.violation = Some(Violation {
+                t,
+                joint,
+                limit,
+                ratio,
+            });
+        }
+        return false;
+    }
+    true
+}
+
+/// Worst kinematic ratio at one point, margins included:
+/// `(ratio, joint, limit)`, and per joint the larger of the acceleration
+/// and jerk ratios (for the search).
+fn kinematic_ratio(
+    model: &RobotModel,
+    q: &[f64; DOF],
+    qd: &[f64; DOF],
+    qdd: &[f64; DOF],
+    qddd: &[f64; DOF],
+    m: &Margins,
+) -> (f64, usize, Limit, [f64; DOF]) {
+    let l = &model.limits;
+    let mut worst = (f64::NEG_INFINITY, 0, Limit::Position);
+    let mut scaling = [0.0; DOF];
+    for i in 0..DOF {
+        let half = 0.5 * (l.q_max[i] - l.q_min[i]);
+        let centre = 0.5 * (l.q_max[i] + l.q_min[i]);
+        let ratios = [
+            (
+                ((q[i] - centre).abs() + m.position[i]) / half,
+                Limit::Position,
+            ),
+            ((qd[i].abs() + m.speed[i]) / l.qd_max[i], Limit::Speed),
+            (
+                (qdd[i].abs() + m.acceleration[i]) / l.qdd_max[i],
+                Limit::Acceleration,
+            ),
+            ((qddd[i].abs() + m.jerk[i]) / l.jerk_max[i], Limit::Jerk),
+        ];
+        for (r, lim) in ratios {
+            if r.is_nan() || r > worst.0 {
+                worst = (r, i, lim);
+            }
+        }
+        scaling[i] = ratios[2].0.max(ratios[3].0);
+    }
+    (worst.0, worst.1, worst.2, scaling)
+}
+
+/// The largest margin as a share of its limit (kinematic ones only with
+/// the full limit set).
+fn margin_share(model: &RobotModel, m: &Margins, limits: LimitSet) -> f64 {
+    let l = &model.limits;
+    let mut s: f64 = 0.0;
+    for i in 0..DOF {
+        s = s.max(m.torque[i] / l.tau_max[i]);
+        if limits == LimitSet::All {
+            let half = 0.5 * (l.q_max[i] - l.q_min[i]);
+            s = s
+                .max(m.position[i] / half)
+                .max(m.speed[i] / l.qd_max[i])
+                .max(m.acceleration[i] / l.qdd_max[i])
+                .max(m.jerk[i] / l.jerk_max[i]);
+        }
+    }
+    s
 }
 
 /// Verify `plan` on `path` for a controller whose grid passes through
@@ -221,14 +380,21 @@ pub fn verify_stop(
     let mut out = Verification {
         feasible: true,
         torque_util: [0.0; DOF],
+        joint_util: [0.0; DOF],
         utilization: 0.0,
+        intervals: 0,
         setpoints: 0,
+        level: 0,
+        margin_share: 0.0,
         violation: None,
     };
     let dt = cfg.dt;
     let valid = dt > 0.0
         && plan.t_s > 0.0
         && plan.t_star.is_finite()
+        && plan.gamma.is_finite()
+        && plan.gamma_dot.is_finite()
+        && plan.gamma_ddot.is_finite()
         && t_ref.is_finite()
         && plan.t_s < 1e3;
     if !valid {
@@ -236,13 +402,47 @@ pub fn verify_stop(
         out.utilization = f64::INFINITY;
         return out;
     }
-    let pts = Points::new(plan, t_ref, dt);
+    if plan.reverses() {
+        note(&mut out, f64::INFINITY, 0, Limit::Reversal, plan.t_star);
+        return out;
+    }
+    let end = plan.eval(plan.t_star + plan.t_s).gamma;
+    if !(end <= 1.0) {
+        note(&mut out, f64::INFINITY, 0, Limit::PathEnd, plan.t_star);
+        return out;
+    }
+    // Margins between points, and the refinement that keeps them small.
+    let curv = curvature(model, &mut ws.between, path, plan);
+    let mut level = 0;
+    let mut margins = curv.margins(dt);
+    while level < MAX_LEVEL && margin_share(model, &margins, cfg.limits) > MARGIN_SHARE {
+        level += 1;
+        margins = curv.margins(dt / f64::from(1u32 << level));
+    }
+    out.level = level;
+    out.margin_share = margin_share(model, &margins, cfg.limits);
+    let pts = Points::new(plan, t_ref, dt, level);
     let n = pts.count();
-    // Visit order. Sequential for the torque-rate check (it needs
-    // consecutive points) or without early exit. Otherwise outward from
-    // the point nearest `hot_u` (where the neighbouring candidate peaked),
-    // so that a barely infeasible candidate fails within a few points.
-    let ordered = early_exit && !cfg.check_torque_rate;
+    out.intervals = pts.intervals() as u32;
+
+    // 1. Kinematics at every point (cheap, no dynamics).
+    if cfg.limits == LimitSet::All {
+        for k in 0..n {
+            let t = pts.time(k);
+            let s = joint_state(path, &plan.eval(t));
+            let (r, joint, lim, scaling) =
+                kinematic_ratio(model, &s.q, &s.qd, &s.qdd, &s.qddd, &margins);
+            for i in 0..DOF {
+                out.joint_util[i] = out.joint_util[i].max(scaling[i]);
+            }
+            if !note(&mut out, r, joint, lim, t) && early_exit {
+                return out;
+            }
+        }
+    }
+
+    // 2. Robust torque at every point, outward from the hot spot.
+    let ordered = early_exit;
     let hot = if ordered && ws.hot_u.is_finite() {
         ((ws.hot_u.clamp(0.0, 1.0) * (n - 1) as f64).round() as usize).min(n - 1)
     } else {
@@ -267,70 +467,64 @@ pub fn verify_stop(
             hot - (m - above)
         }
     };
-    let mut prev_t = f64::NAN;
     let (mut best, mut best_u) = (f64::NEG_INFINITY, f64::NAN);
     for m in 0..n {
         let t = pts.time(order(m));
-        let tp = plan.eval(t);
-        let s = joint_state(path, &tp);
+        let s = joint_state(path, &plan.eval(t));
         let dws = &mut ws.dynamics;
         body_motion(model, &s.q, &s.qd, &s.qdd, &mut dws.motion);
         regressor(&dws.motion, &mut dws.regressor);
         let b = robust_bounds_from_regressor(model, &dws.regressor, &s.qd);
         out.setpoints += 1;
-        let note = |ratio: f64, joint: usize, limit: Limit, out: &mut Verification| {
-            out.utilization = out.utilization.max(ratio);
-            if ratio.is_nan() || ratio > 1.0 {
-                out.feasible = false;
-                if out.violation.is_none() {
-                    out.violation = Some(Violation {
-                        t,
-                        joint,
-                        limit,
-                        ratio,
-                    });
-                }
-            }
-        };
+        let mut ok = true;
         for i in 0..DOF {
-            let u = b[i].lo.abs().max(b[i].hi.abs()) / model.limits.tau_max[i];
+            let u =
+                (b[i].lo.abs().max(b[i].hi.abs()) + margins.torque[i]) / model.limits.tau_max[i];
             out.torque_util[i] = out.torque_util[i].max(u);
+            out.joint_util[i] = out.joint_util[i].max(u);
             if u > best {
                 best = u;
                 best_u = (t - plan.t_star) / plan.t_s;
             }
-            note(u, i, Limit::Torque, &mut out);
-            if cfg.limits == LimitSet::All {
-                note(
-                    s.qddd[i].abs() / model.limits.jerk_max[i],
-                    i,
-                    Limit::Jerk,
-                    &mut out,
-                );
-            }
+            ok &= note(&mut out, u, i, Limit::Torque, t);
         }
-        if cfg.check_torque_rate {
-            if prev_t.is_finite() {
-                let dqd: [f64; DOF] = core::array::from_fn(|i| s.qd[i] - ws.prev_qd[i]);
-                let r = rate_bound(model, &dws.regressor, &ws.prev_y, &dqd);
-                for i in 0..DOF {
-                    note(
-                        r[i] / dt / model.limits.tau_rate_max[i],
-                        i,
-                        Limit::TorqueRate,
-                        &mut out,
-                    );
-                }
-            }
-            ws.prev_y = dws.regressor;
-            ws.prev_qd = s.qd;
-            prev_t = t;
-        }
-        if early_exit && !out.feasible {
+        if !ok && early_exit {
             break;
         }
     }
     ws.hot_u = best_u;
+    if early_exit && !out.feasible {
+        return out;
+    }
+
+    // 3. Torque rate between consecutive setpoints (option).
+    if cfg.check_torque_rate {
+        for k in 0..=pts.intervals() {
+            let t = pts.setpoint(k);
+            let s = joint_state(path, &plan.eval(t));
+            let dws = &mut ws.dynamics;
+            body_motion(model, &s.q, &s.qd, &s.qdd, &mut dws.motion);
+            regressor(&dws.motion, &mut dws.regressor);
+            if k > 0 {
+                let dqd: [f64; DOF] = core::array::from_fn(|i| s.qd[i] - ws.prev_qd[i]);
+                let r = rate_bound(model, &dws.regressor, &ws.prev_y, &dqd);
+                for i in 0..DOF {
+                    let ok = note(
+                        &mut out,
+                        r[i] / dt / model.limits.tau_rate_max[i],
+                        i,
+                        Limit::TorqueRate,
+                        t,
+                    );
+                    if !ok && early_exit {
+                        return out;
+                    }
+                }
+            }
+            ws.prev_y = dws.regressor;
+            ws.prev_qd = s.qd;
+        }
+    }
     out
 }
 
@@ -369,7 +563,8 @@ mod tests {
                 .map(|k| t_ref + k as f64 * 0.001)
                 .filter(|t| *t > t_star && *t < t_star + t_s)
                 .count();
-            assert_eq!(seq.setpoints as usize, inside + 2, "{t_star} {t_s}");
+            assert_eq!(seq.intervals as usize, inside + 1, "{t_star} {t_s}");
+            assert_eq!(seq.setpoints, (seq.intervals << seq.level) + 1);
             if seq.feasible {
                 assert_eq!(ord.setpoints, seq.setpoints);
                 assert_eq!(ord.torque_util, seq.torque_util);

@@ -1,0 +1,325 @@
+//! Bounds between the setpoints: how far a quantity can rise above the
+//! larger of its values at the two ends of an interval of the stop.
+//!
+//! For `f` twice differentiable on `[a, b]`, `h = b − a`, linear
+//! interpolation gives `f(t) ≤ max(f(a), f(b)) + (h²/8) sup |f̈|` on
+//! `[a, b]`. So a limit verified at points `h` apart, each value widened by
+//! `(h²/8) sup |f̈|`, holds at every instant. This module bounds `sup |f̈|`
+//! over a whole stop, cheaply and soundly, for:
+//!
+//! * the kinematics: `q − c`, `q̇`, `q̈`, `q⃛` of each joint, whose second
+//!   derivatives `q̈ … q⁽⁵⁾` follow from the path's derivatives in `γ`
+//!   (`P_n = sup |q⁽ⁿ⁾(γ)|` over the `γ` the stop covers, [`path_box`]) and
+//!   the stop law's time derivatives (`Γ_n = sup |γ⁽ⁿ⁾(t)|`,
+//!   [`timing_box`]) by Faà di Bruno's formula with absolute values, e.g.
+//!   `|q⃛| ≤ P₃Γ₁³ + 3P₂Γ₁Γ₂ + P₁Γ₃`;
+//! * the torque of every parameter set `π` of the model's box. Along a
+//!   path, `τ(t, π) = γ̈ a(γ) + γ̇² b(γ) + g(γ) + β_v q̇ + β_c sign(q̇)` with
+//!   `a = A(γ)π`, `b = B(γ)π`, `g = G(γ)π` the inertial, velocity and
+//!   gravity regressors at the path point (`A = Y₀(q, 0, q′)`,
+//!   `B = Y₀(q, q′, q″)` without gravity, `G = Y(q, 0, 0)`), so
+//!   `τ̈ = γ⁗a + 2γ⃛γ̇a′ + γ̈γ̇²a″ + γ̈²a′ + s̈b + 2ṡγ̇b′ + s(γ̇²b″ + γ̈b′)
+//!   + γ̇²g″ + γ̈g′ + β_v q⃛` (`s = γ̇²`), and `|a⁽ⁿ⁾| ≤ Σ_jk |A⁽ⁿ⁾_ijk| |π_jk|max`
+//!   with `A, A′, A″` (and `B`, `G`) over a stretch of `γ` from
+//!   second-order Taylor numbers in `γ` over balls
+//!   ([`Taylor2`]`<`[`MidRad`]`>`). These geometric bounds depend on the
+//!   path only: they are computed once per stretch of `γ`
+//!   ([`GEOMETRY_CHUNKS`] per path) and kept until the path changes.
+//!   Between sign changes of `q̇_i` the Coulomb term is constant; where the
+//!   stop may change the sign of `q̇_i` (`q′_i` over its `γ` holds 0) the
+//!   margin adds `2 β_c,i`.
+
+use super::state_box::{path_box, timing_box};
+use crate::dynamics::{Motion, Regressor, body_motion_with_gravity, regressor};
+use crate::model::{NUM_BARY, NUM_BODIES, RobotModel};
+use crate::scalar::{MidRad, Scalar, Taylor2};
+use ssm_shm_types::{DOF, JointPath, StopPlan};
+
+/// Stretches of `γ` whose geometric bounds are kept per path.
+pub const GEOMETRY_CHUNKS: usize = 64;
+
+/// Sub-balls of the stop's `u ∈ [0, 1]` over which `Γ_n` is taken.
+const TIMING_PIECES: usize = 8;
+
+/// Geometric bounds of one stretch of `γ`, per joint:
+/// `[Â₀, Â₁, Â₂, B̂₀, B̂₁, B̂₂, Ĝ₁, Ĝ₂]` (`X̂_n ≥ sup |X⁽ⁿ⁾(γ) π|`).
+type Geometry = [[f64; 8]; DOF];
+
+/// A joint-space quantity as Taylor numbers over balls.
+type Jets = [Taylor2<MidRad>; DOF];
+
+/// Buffers of the between-setpoint bounds, and the geometric bounds of
+/// the last path.
+#[derive(Debug, Clone)]
+pub struct BetweenWorkspace {
+    motion: Motion<Taylor2<MidRad>>,
+    regressor: Regressor<Taylor2<MidRad>>,
+    path: JointPath,
+    geometry: [Option<Geometry>; GEOMETRY_CHUNKS],
+    /// Geometric bounds computed (each costs three regressor evaluations
+    /// in Taylor–ball arithmetic).
+    pub geometry_evaluations: u64,
+}
+
+impl Default for BetweenWorkspace {
+    fn default() -> Self {
+        Self {
+            motion: Motion::default(),
+            regressor: Regressor::default(),
+            path: JointPath::default(),
+            geometry: [None; GEOMETRY_CHUNKS],
+            geometry_evaluations: 0,
+        }
+    }
+}
+
+/// How far each quantity may rise between two points `h` apart, per joint.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Margins {
+    /// Position, rad.
+    pub position: [f64; DOF],
+    /// Speed, rad/s.
+    pub speed: [f64; DOF],
+    /// Acceleration, rad/s².
+    pub acceleration: [f64; DOF],
+    /// Jerk, rad/s³.
+    pub jerk: [f64; DOF],
+    /// Torque, N m (Coulomb switch included).
+    pub torque: [f64; DOF],
+}
+
+/// Second derivatives' bounds of a stop, before the `h²/8` factor.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Curvature {
+    /// `sup |q̈_i|, |q⃛_i|, |q⁗_i|, |q⁽⁵⁾_i|`: for position, speed,
+    /// acceleration and jerk.
+    pub kinematic: [[f64; 4]; DOF],
+    /// `sup |τ̈_i|` over the parameter box, N m/s².
+    pub torque: [f64; DOF],
+    /// `2 β_c,i` where the stop may change the sign of `q̇_i`, else 0.
+    pub coulomb_switch: [f64; DOF],
+}
+
+impl Curvature {
+    /// The margins for points `h` apart.
+    pub fn margins(&self, h: f64) -> Margins {
+        let k = h * h / 8.0 * (1.0 + 1e-9);
+        Margins {
+            position: core::array::from_fn(|i| k * self.kinematic[i][0]),
+            speed: core::array::from_fn(|i| k * self.kinematic[i][1]),
+            acceleration: core::array::from_fn(|i| k * self.kinematic[i][2]),
+            jerk: core::array::from_fn(|i| k * self.kinematic[i][3]),
+            torque: core::array::from_fn(|i| k * self.torque[i] + self.coulomb_switch[i]),
+        }
+    }
+}
+
+/// `Γ_n = sup |γ⁽ⁿ⁾|` over the stop, `n = 0..=5` (index 0 unused).
+fn timing_sups(plan: &StopPlan) -> [f64; 6] {
+    let mut g = [0.0f64; 6];
+    for p in 0..TIMING_PIECES {
+        let ta = plan.t_star + plan.t_s * p as f64 / TIMING_PIECES as f64;
+        let tb = plan.t_star + plan.t_s * (p + 1) as f64 / TIMING_PIECES as f64;
+        let b = timing_box(plan, ta, tb);
+        for n in 1..6 {
+            g[n] = g[n].max(b[n].mag());
+        }
+    }
+    g
+}
+
+/// Geometric bounds over `γ ∈ [lo, hi]` (Taylor numbers in `γ` over balls).
+fn geometry(model: &RobotModel, ws: &mut BetweenWorkspace, lo: f64, hi: f64) -> Geometry {
+    let p = path_box(&ws.path, lo, hi);
+    let t = |a: usize, i: usize| Taylor2::new(p[a][i], p[a + 1][i], p[a + 2][i]);
+    let zero = [Taylor2::<MidRad>::from_f64(0.0); DOF];
+    let q: [Taylor2<MidRad>; DOF] = core::array::from_fn(|i| t(0, i));
+    let q1: [Taylor2<MidRad>; DOF] = core::array::from_fn(|i| t(1, i));
+    let q2: [Taylor2<MidRad>; DOF] = core::array::from_fn(|i| t(2, i));
+    let bb = &model.bary;
+    let mut out = [[0.0; 8]; DOF];
+    // A = Y₀(q, 0, q′), B = Y₀(q, q′, q″) (no gravity), G = Y(q, 0, 0).
+    let cases: [(&Jets, &Jets, [f64; 3], usize); 3] = [
+        (&zero, &q1, [0.0; 3], 0),
+        (&q1, &q2, [0.0; 3], 3),
+        (&zero, &zero, model.gravity, 6),
+    ];
+    for (qd, qdd, g, slot) in cases {
+        body_motion_with_gravity(model, g, &q, qd, qdd, &mut ws.motion);
+        regressor(&ws.motion, &mut ws.regressor);
+        for i in 0..DOF {
+            let mut s = [0.0; 3];
+            for j in i..NUM_BODIES {
+                for c in 0..NUM_BARY {
+                    let y = &ws.regressor.y[i][j][c];
+                    let m = bb.mag[j][c];
+                    s[0] += y.v.mag() * m;
+                    s[1] += y.d.mag() * m;
+                    s[2] += y.dd.mag() * m;
+                }
+            }
+            if slot == 6 {
+                out[i][6] = s[1];
+                out[i][7] = s[2];
+            } else {
+                out[i][slot..slot + 3].copy_from_slice(&s);
+            }
+        }
+    }
+    ws.geometry_evaluations += 1;
+    out
+}
+
+/// The second derivatives' bounds of `plan` on `path` (geometric bounds
+/// reused while the path stays the same).
+pub fn curvature(
+    model: &RobotModel,
+    ws: &mut BetweenWorkspace,
+    path: &JointPath,
+    plan: &StopPlan,
+) -> Curvature {
+    if ws.path != *path {
+        ws.path = *path;
+        ws.geometry = [None; GEOMETRY_CHUNKS];
+    }
+    let g = timing_sups(plan);
+    let (g_lo, g_hi) = (
+        plan.gamma.clamp(0.0, 1.0),
+        plan.eval(plan.t_star + plan.t_s).gamma.clamp(0.0, 1.0),
+    );
+    let (g_lo, g_hi) = (g_lo.min(g_hi), g_lo.max(g_hi));
+    let pb = path_box(path, g_lo, g_hi);
+    let mut out = Curvature::default();
+    let (g1, g2, g3, g4, g5) = (g[1], g[2], g[3], g[4], g[5]);
+    for i in 0..DOF {
+        let pn: [f64; 6] = core::array::from_fn(|n| pb[n][i].mag());
+        let (p1, p2, p3, p4, p5) = (pn[1], pn[2], pn[3], pn[4], pn[5]);
+        let q2 = p2 * g1 * g1 + p1 * g2;
+        let q3 = p3 * g1.powi(3) + 3.0 * p2 * g1 * g2 + p1 * g3;
+        let q4 = p4 * g1.powi(4)
+            + 6.0 * p3 * g1 * g1 * g2
+            + 3.0 * p2 * g2 * g2
+            + 4.0 * p2 * g1 * g3
+            + p1 * g4;
+        let q5 = p5 * g1.powi(5)
+            + 10.0 * p4 * g1.powi(3) * g2
+            + 15.0 * p3 * g1 * g2 * g2
+            + 10.0 * p3 * g1 * g1 * g3
+            + 10.0 * p2 * g2 * g3
+            + 5.0 * p2 * g1 * g4
+            + p1 * g5;
+        out.kinematic[i] = [q2, q3, q4, q5].map(|x| x * (1.0 + 1e-9));
+        let f = &model.uncertainty.friction[i];
+        if pb[1][i].mid.abs() <= pb[1][i].rad {
+            out.coulomb_switch[i] = 2.0 * f.coulomb.mag();
+        }
+        out.torque[i] = f.viscous.mag() * q3;
+    }
+    // Geometric bounds over the chunks the stop's γ meets.
+    let c0 = ((g_lo * GEOMETRY_CHUNKS as f64).floor() as usize).min(GEOMETRY_CHUNKS - 1);
+    let c1 = ((g_hi * GEOMETRY_CHUNKS as f64).floor() as usize).min(GEOMETRY_CHUNKS - 1);
+    let mut geo = [[0.0f64; 8]; DOF];
+    for c in c0..=c1 {
+        let gc = match ws.geometry[c] {
+            Some(gc) => gc,
+            None => {
+                let lo = c as f64 / GEOMETRY_CHUNKS as f64;
+                let hi = (c + 1) as f64 / GEOMETRY_CHUNKS as f64;
+                let gc = geometry(model, ws, lo, hi);
+                ws.geometry[c] = Some(gc);
+                gc
+            }
+        };
+        for i in 0..DOF {
+            for n in 0..8 {
+                geo[i][n] = geo[i][n].max(gc[i][n]);
+            }
+        }
+    }
+    let (s0, s1, s2) = (g1 * g1, 2.0 * g1 * g2, 2.0 * g2 * g2 + 2.0 * g1 * g3);
+    for i in 0..DOF {
+        let [a0, a1, a2, b0, b1, b2, gg1, gg2] = geo[i];
+        let rigid = g4 * a0
+            + 2.0 * g3 * g1 * a1
+            + g2 * g1 * g1 * a2
+            + g2 * g2 * a1
+            + s2 * b0
+            + 2.0 * s1 * g1 * b1
+            + s0 * (g1 * g1 * b2 + g2 * b1)
+            + g1 * g1 * gg2
+            + g2 * gg1;
+        out.torque[i] = (out.torque[i] + rigid) * (1.0 + 1e-9);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::stop::joint_state;
+    use ssm_shm_types::TimingLaw;
+
+    /// The margins bound the rise between points 1 ms apart, checked on a
+    /// dense scan of the same stops (20 points per millisecond), and the
+    /// regressor split `γ̈ A + γ̇² B + G` is the regressor.
+    #[test]
+    fn no_sampled_value_between_setpoints_exceeds_the_setpoints_plus_the_margin() {
+        let model = RobotModel::panda().unwrap();
+        let w = [
+            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
+            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
+        ];
+        let path = JointPath::rest_to_rest(&w).unwrap();
+        let law = TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
+        let mut ws = BetweenWorkspace::default();
+        let mut dws = crate::dynamics::DynamicsWorkspace::new();
+        for (t_star, t_s) in [(0.6, 0.08), (1.2, 0.02), (0.9, 0.005), (0.45, 0.2)] {
+            let s = law.eval(t_star);
+            let plan = StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, t_s);
+            let h = 1e-3;
+            let m = curvature(&model, &mut ws, &path, &plan).margins(h);
+            let n = (t_s / h).ceil() as usize;
+            for k in 0..n {
+                let ta = t_star + k as f64 * h;
+                let tb = (t_star + (k + 1) as f64 * h).min(t_star + t_s);
+                let ends = [ta, tb].map(|t| {
+                    let x = joint_state(&path, &plan.eval(t));
+                    let tau = crate::dynamics::robust_torque_bounds(
+                        &model, &mut dws, &x.q, &x.qd, &x.qdd,
+                    );
+                    (x, tau)
+                });
+                for d in 1..20 {
+                    let t = ta + (tb - ta) * d as f64 / 20.0;
+                    let x = joint_state(&path, &plan.eval(t));
+                    let tau = crate::dynamics::robust_torque_bounds(
+                        &model, &mut dws, &x.q, &x.qd, &x.qdd,
+                    );
+                    let e = &ends;
+                    for i in 0..DOF {
+                        let top = |f: &dyn Fn(usize) -> f64| f(0).max(f(1));
+                        assert!(x.qd[i].abs() <= top(&|z| e[z].0.qd[i].abs()) + m.speed[i]);
+                        assert!(
+                            x.qdd[i].abs() <= top(&|z| e[z].0.qdd[i].abs()) + m.acceleration[i]
+                        );
+                        assert!(x.qddd[i].abs() <= top(&|z| e[z].0.qddd[i].abs()) + m.jerk[i]);
+                        assert!(
+                            tau[i].hi <= top(&|z| e[z].1[i].hi) + m.torque[i],
+                            "{t_s} {t} {i}"
+                        );
+                        assert!(
+                            tau[i].lo >= -top(&|z| -e[z].1[i].lo) - m.torque[i],
+                            "{t_s} {t} {i}"
+                        );
+                    }
+                }
+            }
+            eprintln!(
+                "t_s {t_s}: torque margin / limit {:?}, jerk {:?}",
+                core::array::from_fn::<f64, DOF, _>(|i| m.torque[i] / model.limits.tau_max[i]),
+                core::array::from_fn::<f64, DOF, _>(|i| m.jerk[i] / model.limits.jerk_max[i])
+            );
+        }
+        assert!(ws.geometry_evaluations > 0 && ws.geometry_evaluations < 8);
+    }
+}
