@@ -88,7 +88,8 @@ pub struct Margins {
     pub torque: [f64; DOF],
 }
 
-/// Second derivatives' bounds of a stop, before the `h²/8` factor.
+/// Second derivatives' bounds of a stop, before the `h²/8` factor, and
+/// what they are made of (to bound a stretch of the stop more tightly).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Curvature {
     /// `sup |q̈_i|, |q⃛_i|, |q⁗_i|, |q⁽⁵⁾_i|`: for position, speed,
@@ -98,20 +99,89 @@ pub struct Curvature {
     pub torque: [f64; DOF],
     /// `2 β_c,i` where the stop may change the sign of `q̇_i`, else 0.
     pub coulomb_switch: [f64; DOF],
+    path_sups: [[f64; 6]; DOF],
+    geometry: Geometry,
+    viscous: [f64; DOF],
 }
 
 impl Curvature {
     /// The margins for points `h` apart.
     pub fn margins(&self, h: f64) -> Margins {
-        let k = h * h / 8.0 * (1.0 + 1e-9);
-        Margins {
-            position: core::array::from_fn(|i| k * self.kinematic[i][0]),
-            speed: core::array::from_fn(|i| k * self.kinematic[i][1]),
-            acceleration: core::array::from_fn(|i| k * self.kinematic[i][2]),
-            jerk: core::array::from_fn(|i| k * self.kinematic[i][3]),
-            torque: core::array::from_fn(|i| k * self.torque[i] + self.coulomb_switch[i]),
-        }
+        margins_from(&self.kinematic, &self.torque, &self.coulomb_switch, h)
     }
+
+    /// The margins for points `h` apart within `[ta, tb]` of `plan` (the
+    /// stop law's derivatives bounded over that stretch only; never wider
+    /// than [`Self::margins`]).
+    pub fn margins_over(&self, plan: &StopPlan, ta: f64, tb: f64, h: f64) -> Margins {
+        let b = timing_box(plan, ta, tb);
+        let g: [f64; 6] = core::array::from_fn(|n| b[n].mag());
+        let (mut kin, mut tq) = sups(&self.path_sups, &self.geometry, &self.viscous, &g);
+        for i in 0..DOF {
+            for k in 0..4 {
+                kin[i][k] = kin[i][k].min(self.kinematic[i][k]);
+            }
+            tq[i] = tq[i].min(self.torque[i]);
+        }
+        margins_from(&kin, &tq, &self.coulomb_switch, h)
+    }
+}
+
+fn margins_from(
+    kin: &[[f64; 4]; DOF],
+    tq: &[f64; DOF],
+    coulomb: &[f64; DOF],
+    h: f64,
+) -> Margins {
+    let k = h * h / 8.0 * (1.0 + 1e-9);
+    Margins {
+        position: core::array::from_fn(|i| k * kin[i][0]),
+        speed: core::array::from_fn(|i| k * kin[i][1]),
+        acceleration: core::array::from_fn(|i| k * kin[i][2]),
+        jerk: core::array::from_fn(|i| k * kin[i][3]),
+        torque: core::array::from_fn(|i| k * tq[i] + coulomb[i]),
+    }
+}
+
+/// The kinematic and torque second-derivative bounds from the path's
+/// (`P_n`) and the stop law's (`Γ_n`) sups and the geometric bounds.
+fn sups(
+    pn: &[[f64; 6]; DOF],
+    geo: &Geometry,
+    viscous: &[f64; DOF],
+    g: &[f64; 6],
+) -> ([[f64; 4]; DOF], [f64; DOF]) {
+    let (g1, g2, g3, g4, g5) = (g[1], g[2], g[3], g[4], g[5]);
+    let (s0, s1, s2) = (g1 * g1, 2.0 * g1 * g2, 2.0 * g2 * g2 + 2.0 * g1 * g3);
+    let mut kin = [[0.0; 4]; DOF];
+    let mut tq = [0.0; DOF];
+    for i in 0..DOF {
+        let (p1, p2, p3, p4, p5) = (pn[i][1], pn[i][2], pn[i][3], pn[i][4], pn[i][5]);
+        let q2 = p2 * g1 * g1 + p1 * g2;
+        let q3 = p3 * g1.powi(3) + 3.0 * p2 * g1 * g2 + p1 * g3;
+        let q4 = p4 * g1.powi(4) + 6.0 * p3 * g1 * g1 * g2 + 3.0 * p2 * g2 * g2 + 4.0 * p2 * g1 * g3
+            + p1 * g4;
+        let q5 = p5 * g1.powi(5)
+            + 10.0 * p4 * g1.powi(3) * g2
+            + 15.0 * p3 * g1 * g2 * g2
+            + 10.0 * p3 * g1 * g1 * g3
+            + 10.0 * p2 * g2 * g3
+            + 5.0 * p2 * g1 * g4
+            + p1 * g5;
+        kin[i] = [q2, q3, q4, q5].map(|x| x * (1.0 + 1e-9));
+        let [a0, a1, a2, b0, b1, b2, gg1, gg2] = geo[i];
+        let rigid = g4 * a0
+            + 2.0 * g3 * g1 * a1
+            + g2 * g1 * g1 * a2
+            + g2 * g2 * a1
+            + s2 * b0
+            + 2.0 * s1 * g1 * b1
+            + s0 * (g1 * g1 * b2 + g2 * b1)
+            + g1 * g1 * gg2
+            + g2 * gg1;
+        tq[i] = (viscous[i] * q3 + rigid) * (1.0 + 1e-9);
+    }
+    (kin, tq)
 }
 
 /// `Γ_n = sup |γ⁽ⁿ⁾|` over the stop, `n = 0..=5` (index 0 unused).
@@ -190,35 +260,17 @@ pub fn curvature(
     let (g_lo, g_hi) = (g_lo.min(g_hi), g_lo.max(g_hi));
     let pb = path_box(path, g_lo, g_hi);
     let mut out = Curvature::default();
-    let (g1, g2, g3, g4, g5) = (g[1], g[2], g[3], g[4], g[5]);
     for i in 0..DOF {
-        let pn: [f64; 6] = core::array::from_fn(|n| pb[n][i].mag());
-        let (p1, p2, p3, p4, p5) = (pn[1], pn[2], pn[3], pn[4], pn[5]);
-        let q2 = p2 * g1 * g1 + p1 * g2;
-        let q3 = p3 * g1.powi(3) + 3.0 * p2 * g1 * g2 + p1 * g3;
-        let q4 = p4 * g1.powi(4)
-            + 6.0 * p3 * g1 * g1 * g2
-            + 3.0 * p2 * g2 * g2
-            + 4.0 * p2 * g1 * g3
-            + p1 * g4;
-        let q5 = p5 * g1.powi(5)
-            + 10.0 * p4 * g1.powi(3) * g2
-            + 15.0 * p3 * g1 * g2 * g2
-            + 10.0 * p3 * g1 * g1 * g3
-            + 10.0 * p2 * g2 * g3
-            + 5.0 * p2 * g1 * g4
-            + p1 * g5;
-        out.kinematic[i] = [q2, q3, q4, q5].map(|x| x * (1.0 + 1e-9));
+        out.path_sups[i] = core::array::from_fn(|n| pb[n][i].mag());
         let f = &model.uncertainty.friction[i];
+        out.viscous[i] = f.viscous.mag();
         if pb[1][i].mid.abs() <= pb[1][i].rad {
             out.coulomb_switch[i] = 2.0 * f.coulomb.mag();
         }
-        out.torque[i] = f.viscous.mag() * q3;
     }
     // Geometric bounds over the chunks the stop's γ meets.
     let c0 = ((g_lo * GEOMETRY_CHUNKS as f64).floor() as usize).min(GEOMETRY_CHUNKS - 1);
     let c1 = ((g_hi * GEOMETRY_CHUNKS as f64).floor() as usize).min(GEOMETRY_CHUNKS - 1);
-    let mut geo = [[0.0f64; 8]; DOF];
     for c in c0..=c1 {
         let gc = match ws.geometry[c] {
             Some(gc) => gc,
@@ -232,24 +284,13 @@ pub fn curvature(
         };
         for i in 0..DOF {
             for n in 0..8 {
-                geo[i][n] = geo[i][n].max(gc[i][n]);
+                out.geometry[i][n] = out.geometry[i][n].max(gc[i][n]);
             }
         }
     }
-    let (s0, s1, s2) = (g1 * g1, 2.0 * g1 * g2, 2.0 * g2 * g2 + 2.0 * g1 * g3);
-    for i in 0..DOF {
-        let [a0, a1, a2, b0, b1, b2, gg1, gg2] = geo[i];
-        let rigid = g4 * a0
-            + 2.0 * g3 * g1 * a1
-            + g2 * g1 * g1 * a2
-            + g2 * g2 * a1
-            + s2 * b0
-            + 2.0 * s1 * g1 * b1
-            + s0 * (g1 * g1 * b2 + g2 * b1)
-            + g1 * g1 * gg2
-            + g2 * gg1;
-        out.torque[i] = (out.torque[i] + rigid) * (1.0 + 1e-9);
-    }
+    let (kin, tq) = sups(&out.path_sups, &out.geometry, &out.viscous, &g);
+    out.kinematic = kin;
+    out.torque = tq;
     out
 }
 
@@ -277,11 +318,14 @@ mod tests {
             let s = law.eval(t_star);
             let plan = StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, t_s);
             let h = 1e-3;
-            let m = curvature(&model, &mut ws, &path, &plan).margins(h);
+            let curv = curvature(&model, &mut ws, &path, &plan);
+            let m = curv.margins(h);
             let n = (t_s / h).ceil() as usize;
             for k in 0..n {
                 let ta = t_star + k as f64 * h;
                 let tb = (t_star + (k + 1) as f64 * h).min(t_star + t_s);
+                // The margins of this interval alone (never wider).
+                let m = curv.margins_over(&plan, ta, tb, h);
                 let ends = [ta, tb].map(|t| {
                     let x = joint_state(&path, &plan.eval(t));
                     let tau = crate::dynamics::robust_torque_bounds(
@@ -314,6 +358,7 @@ mod tests {
                     }
                 }
             }
+            let _ = &m;
             eprintln!(
                 "t_s {t_s}: torque margin / limit {:?}, jerk {:?}",
                 core::array::from_fn::<f64, DOF, _>(|i| m.torque[i] / model.limits.tau_max[i]),

@@ -10,9 +10,87 @@
 //! band `[A_i − J_i, A_i + J_i]` for good there): every stop shorter than
 //! `1/x_max` violates the jerk limit at its very first instant. This is a
 //! necessary condition only; the verification decides.
+//!
+//! [`kinematic_lower_bound`] goes further, still without dynamics: the
+//! kinematic limits at a few fixed instants of the stop (`u = k/8`) are a
+//! necessary condition too; a galloping search and bisection on it give a
+//! stop time known to be infeasible, just below the kinematically
+//! feasible ones (the acceleration limit binds most stops of a real arm).
 
+use super::joint_state::joint_state;
 use crate::model::RobotModel;
-use ssm_shm_types::{DOF, JointPath, TimingPoint};
+use ssm_shm_types::{DOF, JointPath, StopPlan, TimingPoint};
+
+/// Instants of the stop (`u = k / SAMPLES`) the sampled condition checks.
+const SAMPLES: usize = 8;
+
+/// Whether the kinematic limits hold at the instants `u = k/8` of the stop
+/// from `start` at `t*` (a necessary condition for feasibility).
+fn kinematics_hold_at_samples(
+    model: &RobotModel,
+    path: &JointPath,
+    start: &TimingPoint,
+    t: f64,
+) -> bool {
+    let l = &model.limits;
+    let plan = StopPlan::new(0.0, start.gamma, start.gamma_dot, start.gamma_ddot, t);
+    (0..=SAMPLES).all(|k| {
+        let x = joint_state(path, &plan.eval(t * k as f64 / SAMPLES as f64));
+        (0..DOF).all(|i| {
+            x.q[i] >= l.q_min[i]
+                && x.q[i] <= l.q_max[i]
+                && x.qd[i].abs() <= l.qd_max[i]
+                && x.qdd[i].abs() <= l.qdd_max[i]
+                && x.qddd[i].abs() <= l.jerk_max[i]
+        })
+    })
+}
+
+/// The largest stop time on the grid `res` in `[t_lo, t_hi)` found to
+/// break a kinematic limit at one of the instants `u = k/8` (so infeasible),
+/// searched upwards from `t_lo` by doubling and then bisection; `None` if
+/// `t_lo` itself passes. Costs no dynamics: about 9·7 joint states per step.
+pub fn kinematic_lower_bound(
+    model: &RobotModel,
+    path: &JointPath,
+    start: &TimingPoint,
+    t_lo: f64,
+    t_hi: f64,
+    res: f64,
+) -> Option<f64> {
+    let grid = |t: f64| (t / res).ceil() * res;
+    let mut bad = grid(t_lo).max(t_lo);
+    if bad >= t_hi || kinematics_hold_at_samples(model, path, start, bad) {
+        return None;
+    }
+    // Gallop: double the distance above t_lo until a stop passes.
+    let mut step = res;
+    let good = loop {
+        let t = grid(bad + step);
+        if t >= t_hi {
+            break t_hi;
+        }
+        if kinematics_hold_at_samples(model, path, start, t) {
+            break t;
+        }
+        bad = t;
+        step *= 2.0;
+    };
+    // Bisect (bad fails, good passes or is the upper end).
+    let mut good = good;
+    while good - bad > 1.5 * res {
+        let mid = grid(0.5 * (bad + good));
+        if mid <= bad || mid >= good {
+            break;
+        }
+        if kinematics_hold_at_samples(model, path, start, mid) {
+            good = mid;
+        } else {
+            bad = mid;
+        }
+    }
+    Some(bad)
+}
 
 /// The largest `x ≥ 0` with `p x² + q x = r` (`None` if there is none).
 fn largest_root(p: f64, q: f64, r: f64) -> Option<f64> {
@@ -108,5 +186,39 @@ mod tests {
             ..Default::default()
         };
         assert_eq!(jerk_lower_bound(&model, &path, &rest), 0.0);
+    }
+
+    #[test]
+    fn the_sampled_kinematic_bound_is_infeasible_and_one_step_below_a_pass() {
+        let model = RobotModel::panda().unwrap();
+        let w = [
+            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
+            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
+        ];
+        let path = JointPath::rest_to_rest(&w).unwrap();
+        let law = TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
+        let res = 0.0005;
+        for t_star in [0.3, 0.9, 1.4] {
+            let s = law.eval(t_star);
+            let bad = kinematic_lower_bound(&model, &path, &s, 0.002, 0.5, res).unwrap();
+            assert!(!kinematics_hold_at_samples(&model, &path, &s, bad));
+            assert!(kinematics_hold_at_samples(&model, &path, &s, bad + res), "{t_star}");
+            // The full verification agrees that the bound is infeasible.
+            let plan = StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, bad);
+            let cfg = crate::stop::VerifyConfig {
+                dt: 1e-3,
+                limits: crate::stop::LimitSet::All,
+                check_torque_rate: false,
+            };
+            let mut ws = crate::stop::VerifyWorkspace::new();
+            assert!(!crate::stop::verify_stop(&model, &mut ws, &path, &plan, 0.0, &cfg, true).feasible);
+        }
+        // A stop that already passes at t_lo gives no bound.
+        let slow = TimingPoint {
+            gamma: 0.5,
+            gamma_dot: 1e-4,
+            ..Default::default()
+        };
+        assert_eq!(kinematic_lower_bound(&model, &path, &slow, 0.002, 0.5, res), None);
     }
 }

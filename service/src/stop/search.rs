@@ -17,7 +17,7 @@
 //! Only a verified `T` is ever returned as verified; if none is found the
 //! configured worst case `t_wc` is returned with the reason.
 
-use super::bracket::jerk_lower_bound;
+use super::bracket::{jerk_lower_bound, kinematic_lower_bound};
 use super::verify::{LimitSet, VerifyConfig, VerifyWorkspace, torque_utilization, verify_stop};
 use crate::model::RobotModel;
 use ssm_shm_types::{DOF, JointPath, StopPlan, TimingPoint};
@@ -188,6 +188,17 @@ pub fn min_stop_time(
                 lo = Some(below);
             }
             t = t.max(grid(t_jerk));
+        }
+        // Sampled kinematics (still no dynamics): the largest stop time
+        // known to break a limit at one of nine instants.
+        let from = lo.map_or(t_min, |l| l + res);
+        if let Some(bad) = kinematic_lower_bound(model, path, start, from, t_up, res) {
+            if bad >= t_up - 0.5 * res {
+                out.fallback = Some(StopTimeError::WorstCaseInfeasible);
+                return out;
+            }
+            lo = Some(lo.map_or(bad, |l: f64| l.max(bad)));
+            t = t.max(grid(bad + res));
         }
     }
     let mut prev_t = t;

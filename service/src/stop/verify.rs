@@ -48,6 +48,12 @@ pub const MAX_LEVEL: u32 = 3;
 /// points are refined.
 pub const MARGIN_SHARE: f64 = 0.01;
 
+/// Points per stretch of the coarse torque pass (a power of two).
+const COARSE: usize = 16;
+
+/// Work list of the coarse-to-fine pass (each halving adds one entry).
+const STACK: usize = 2 * (COARSE.trailing_zeros() as usize + MAX_LEVEL as usize) + 4;
+
 /// Which limit a violation concerns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Limit {
@@ -441,55 +447,79 @@ pub fn verify_stop(
         }
     }
 
-    // 2. Robust torque at every point, outward from the hot spot.
-    let ordered = early_exit;
-    let hot = if ordered && ws.hot_u.is_finite() {
-        ((ws.hot_u.clamp(0.0, 1.0) * (n - 1) as f64).round() as usize).min(n - 1)
-    } else {
-        0
-    };
-    let order = |m: usize| -> usize {
-        // m-th index of the sequence hot, hot+1, hot−1, hot+2, …, clipped to 0..n.
-        if !ordered {
-            return m;
-        }
-        let below = hot;
-        let above = n - 1 - hot;
-        let both = 2 * below.min(above);
-        if m == 0 {
-            hot
-        } else if m <= both {
-            let r = m.div_ceil(2);
-            if m % 2 == 1 { hot + r } else { hot - r }
-        } else if above > below {
-            hot + (m - below)
-        } else {
-            hot - (m - above)
-        }
-    };
-    let (mut best, mut best_u) = (f64::NEG_INFINITY, f64::NAN);
-    for m in 0..n {
-        let t = pts.time(order(m));
+    // 2. Robust torque, coarse to fine: a stretch between two evaluated
+    //    points passes if the larger of their enclosures plus the margin
+    //    for its length stays within the limit; else it is halved, down to
+    //    neighbouring points (whose margin was sized above). Stretches are
+    //    visited from where the previous candidate peaked, so that an
+    //    infeasible candidate fails fast.
+    let tau_max = &model.limits.tau_max;
+    let mut eval = |k: usize, out: &mut Verification| -> [f64; DOF] {
+        let t = pts.time(k);
         let s = joint_state(path, &plan.eval(t));
         let dws = &mut ws.dynamics;
         body_motion(model, &s.q, &s.qd, &s.qdd, &mut dws.motion);
         regressor(&dws.motion, &mut dws.regressor);
         let b = robust_bounds_from_regressor(model, &dws.regressor, &s.qd);
         out.setpoints += 1;
-        let mut ok = true;
-        for i in 0..DOF {
-            let u =
-                (b[i].lo.abs().max(b[i].hi.abs()) + margins.torque[i]) / model.limits.tau_max[i];
-            out.torque_util[i] = out.torque_util[i].max(u);
-            out.joint_util[i] = out.joint_util[i].max(u);
-            if u > best {
-                best = u;
-                best_u = (t - plan.t_star) / plan.t_s;
-            }
-            ok &= note(&mut out, u, i, Limit::Torque, t);
+        core::array::from_fn(|i| b[i].lo.abs().max(b[i].hi.abs()))
+    };
+    let margin_for = |a: usize, b: usize| -> [f64; DOF] {
+        if b - a <= 1 {
+            margins.torque
+        } else {
+            let (ta, tb) = (pts.time(a), pts.time(b));
+            curv.margins_over(plan, ta, tb, tb - ta).torque
         }
-        if !ok && early_exit {
-            break;
+    };
+    let block = COARSE.min(n - 1).max(1);
+    let blocks = (n - 1).div_ceil(block);
+    let hot = if early_exit && ws.hot_u.is_finite() {
+        ((ws.hot_u.clamp(0.0, 1.0) * blocks as f64) as usize).min(blocks - 1)
+    } else {
+        0
+    };
+    let (mut best, mut best_u) = (f64::NEG_INFINITY, f64::NAN);
+    let mut stack = [(0usize, 0usize, [0.0f64; DOF], [0.0f64; DOF]); STACK];
+    'blocks: for m in 0..blocks {
+        // Blocks in the order hot, hot + 1, …, then hot − 1, … down to 0.
+        let bi = if m < blocks - hot { hot + m } else { blocks - 1 - m };
+        let (i0, i1) = (bi * block, ((bi + 1) * block).min(n - 1));
+        let (v0, v1) = (eval(i0, &mut out), eval(i1, &mut out));
+        let mut top = 1;
+        stack[0] = (i0, i1, v0, v1);
+        while top > 0 {
+            top -= 1;
+            let (a, b, va, vb) = stack[top];
+            let m_t = margin_for(a, b);
+            let mut worst = (f64::NEG_INFINITY, 0);
+            let mut u = [0.0; DOF];
+            for i in 0..DOF {
+                u[i] = (va[i].max(vb[i]) + m_t[i]) / tau_max[i];
+                if u[i].is_nan() || u[i] > worst.0 {
+                    worst = (u[i], i);
+                }
+            }
+            if !(worst.0 <= 1.0) && b - a > 1 && top + 2 <= STACK {
+                let mid = (a + b) / 2;
+                let vm = eval(mid, &mut out);
+                stack[top] = (mid, b, vm, vb);
+                stack[top + 1] = (a, mid, va, vm);
+                top += 2;
+                continue;
+            }
+            for i in 0..DOF {
+                out.torque_util[i] = out.torque_util[i].max(u[i]);
+                out.joint_util[i] = out.joint_util[i].max(u[i]);
+            }
+            if worst.0 > best {
+                best = worst.0;
+                best_u = pts.time(a).midpoint(pts.time(b)) - plan.t_star;
+                best_u /= plan.t_s;
+            }
+            if !note(&mut out, worst.0, worst.1, Limit::Torque, pts.time(a)) && early_exit {
+                break 'blocks;
+            }
         }
     }
     ws.hot_u = best_u;
@@ -564,7 +594,7 @@ mod tests {
                 .filter(|t| *t > t_star && *t < t_star + t_s)
                 .count();
             assert_eq!(seq.intervals as usize, inside + 1, "{t_star} {t_s}");
-            assert_eq!(seq.setpoints, (seq.intervals << seq.level) + 1);
+            assert!(seq.setpoints >= 2 && seq.setpoints <= (seq.intervals << seq.level) + 1);
             if seq.feasible {
                 assert_eq!(ord.setpoints, seq.setpoints);
                 assert_eq!(ord.torque_util, seq.torque_util);
