@@ -3,88 +3,296 @@
 //! robot state and path, read the newest command, and measure the round
 //! trip state published → command answering it received.
 //!
-//! Every channel is iceoryx2 publish–subscribe with history 1, subscriber
-//! buffer 1 and safe overflow: a reader only ever sees the newest sample
+//! Every channel is iceoryx2 publish–subscribe with the settings of
+//! [`ssm_shm_types::services`] (history 1, subscriber buffer 1, safe
+//! overflow, one publisher): a reader only ever sees the newest sample
 //! and never blocks its writer.
+//!
+//! Who creates a channel does not matter: [`open_latest`] opens it if it
+//! exists, else creates it with [`services::CREATE`]. A channel a peer
+//! created with other settings is used if it meets
+//! [`services::required`] (exactly one publisher, safe overflow), and
+//! refused with one line naming the service, the setting found and the
+//! one required otherwise ([`PortError::Settings`]).
 
 use hdrhistogram::Histogram;
 use iceoryx2::port::ReceiveError;
 use iceoryx2::port::publisher::{Publisher, PublisherCreateError};
 use iceoryx2::port::subscriber::{Subscriber, SubscriberCreateError};
 use iceoryx2::prelude::*;
-use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
+use iceoryx2::service::builder::publish_subscribe::{
+    PublishSubscribeCreateError, PublishSubscribeOpenError,
+};
+use iceoryx2::service::port_factory::PortFactory as _;
 use iceoryx2::service::port_factory::publish_subscribe::PortFactory;
 use iceoryx2::service::service_name::ServiceNameError;
-use ssm_shm_types::services::{self, MAX_INPUT_PUBLISHERS, MAX_SUBSCRIBERS, service_name};
+use iceoryx2::service::static_config::message_type_details::{TypeDetail, TypeVariant};
+use ssm_shm_types::services::{
+    self, ChannelSettings, MAX_PUBLISHERS, PUBLISHER_MAX_LOANED_SAMPLES, Requirement,
+    SUBSCRIBER_BUFFER_SIZE, service_name,
+};
 use ssm_shm_types::{HumanState, PathMessage, RobotState, SafetyCommand};
 use std::fmt::Debug;
+use std::time::{Duration, Instant};
 
 /// A publish–subscribe service of `T` on the inter-process transport.
 pub type Channel<T> = PortFactory<ipc::Service, T, ()>;
 
-/// Why a port could not be opened.
+/// How long [`open_latest`] retries while another process creates or
+/// removes the same service.
+const IN_FLUX: Duration = Duration::from_secs(2);
+
+/// Why a port could not be opened. Each message is one line naming the
+/// service (the inner iceoryx2 error is part of the message, not a
+/// separate source, so that `{:#}` prints it once).
 #[derive(Debug, thiserror::Error)]
 pub enum PortError {
     /// A service name (prefix + base) is not a valid iceoryx2 service name.
-    #[error("service name `{name}`: {source}")]
+    #[error("service name `{name}`: {error}")]
     ServiceName {
         /// The name.
         name: String,
         /// Why.
-        source: ServiceNameError,
+        error: ServiceNameError,
     },
-    /// The service could not be opened or created (e.g. a peer built with
-    /// another message layout: `IncompatibleTypes`).
-    #[error("service `{name}`: {source:?}")]
-    Service {
+    /// The service exists with a setting this contract cannot accept
+    /// ([`services::required`]); typically a peer created it first with
+    /// iceoryx2's defaults.
+    #[error(
+        "service `{name}` exists with {} = {} but the ssm contract requires {} = {} ({}): \
+         a peer created it with other settings (iceoryx2's defaults?); make the peer create \
+         it with the settings of docs/contract.md (\"Channels\"), or start `ssm serve` \
+         first, which creates every channel, then restart the peer",
+        requirement.setting, requirement.found, requirement.setting, requirement.required,
+        requirement.why
+    )]
+    Settings {
+        /// The name.
+        name: String,
+        /// The setting refused.
+        requirement: Requirement,
+    },
+    /// The service exists with another payload type (type name, size or
+    /// alignment): a peer built against another layout or contract
+    /// version.
+    #[error(
+        "service `{name}` carries {found} but the ssm contract requires `{required}` \
+         ({size} B, alignment {align}): rebuild the peer against docs/contract.md"
+    )]
+    Payload {
+        /// The name.
+        name: String,
+        /// What the service carries (type name, size, alignment), if it
+        /// could be read.
+        found: String,
+        /// The required iceoryx2 type name.
+        required: String,
+        /// Its size in bytes.
+        size: usize,
+        /// Its alignment in bytes.
+        align: usize,
+    },
+    /// The service could not be opened.
+    #[error("service `{name}`: cannot open it: {error}")]
+    Open {
         /// The name.
         name: String,
         /// Why.
-        source: PublishSubscribeOpenOrCreateError,
+        error: PublishSubscribeOpenError,
+    },
+    /// The service could not be created.
+    #[error("service `{name}`: cannot create it: {error}")]
+    Create {
+        /// The name.
+        name: String,
+        /// Why.
+        error: PublishSubscribeCreateError,
+    },
+    /// Another process kept creating and removing the service.
+    #[error(
+        "service `{name}`: another process keeps creating and removing it; \
+         gave up after {IN_FLUX:?}"
+    )]
+    InFlux {
+        /// The name.
+        name: String,
     },
     /// A publisher could not be created (e.g. another one exists).
-    #[error("publisher on `{name}`: {source}")]
+    #[error("publisher on `{name}`: {error}")]
     Publisher {
         /// The name.
         name: String,
         /// Why.
-        source: PublisherCreateError,
+        error: PublisherCreateError,
     },
     /// A subscriber could not be created.
-    #[error("subscriber on `{name}`: {source}")]
+    #[error("subscriber on `{name}`: {error}")]
     Subscriber {
         /// The name.
         name: String,
         /// Why.
-        source: SubscriberCreateError,
+        error: SubscriberCreateError,
     },
     /// The round-trip histogram could not be built.
     #[error("histogram: {0}")]
     Histogram(String),
 }
 
-/// Open (or create) `name` with the settings of every ssm channel.
+/// The contract settings of a service as iceoryx2 reports them.
+pub fn settings_of<T: Debug + ZeroCopySend>(channel: &Channel<T>) -> ChannelSettings {
+    let c = channel.static_config();
+    ChannelSettings {
+        max_publishers: c.max_publishers(),
+        max_subscribers: c.max_subscribers(),
+        history_size: c.history_size(),
+        subscriber_max_buffer_size: c.subscriber_max_buffer_size(),
+        subscriber_max_borrowed_samples: c.subscriber_max_borrowed_samples(),
+        safe_overflow: c.has_safe_overflow(),
+        max_nodes: c.max_nodes(),
+    }
+}
+
+/// The payload type of an existing service `sn`, as text (for an error).
+fn payload_found(node: &Node<ipc::Service>, sn: &ServiceName) -> String {
+    match ipc::Service::details(sn, node.config(), MessagingPattern::PublishSubscribe) {
+        Ok(Some(d)) => {
+            let p = &d
+                .static_details
+                .publish_subscribe()
+                .message_type_details()
+                .payload;
+            format!(
+                "`{}` ({} B, alignment {})",
+                p.type_name(),
+                p.size(),
+                p.alignment()
+            )
+        }
+        _ => "another payload type".to_owned(),
+    }
+}
+
+/// Open `name` if it exists, else create it with the contract's settings
+/// ([`services::CREATE`]); either way the channel has the settings
+/// [`services::required`] asks for, and `max_publishers` (the contract:
+/// [`MAX_PUBLISHERS`]) exactly.
+///
+/// The payload type (type name, size, alignment) is checked by iceoryx2;
+/// the other settings here, so that a channel a peer created with
+/// iceoryx2's defaults but a compatible history, buffer or subscriber
+/// count is used as it is, and one that would admit a second publisher
+/// or block its publisher is refused in one line.
+///
+/// # Errors
+///
+/// [`PortError::Settings`] and [`PortError::Payload`] for a channel found
+/// that cannot be used; [`PortError::Open`], [`PortError::Create`] and
+/// [`PortError::InFlux`] when iceoryx2 fails.
 pub fn open_latest<T: Debug + ZeroCopySend>(
     node: &Node<ipc::Service>,
     name: &str,
     max_publishers: usize,
 ) -> Result<Channel<T>, PortError> {
-    let sn = ServiceName::new(name).map_err(|source| PortError::ServiceName {
+    let sn = ServiceName::new(name).map_err(|error| PortError::ServiceName {
         name: name.to_owned(),
-        source,
+        error,
     })?;
-    node.service_builder(&sn)
-        .publish_subscribe::<T>()
-        .history_size(1)
-        .subscriber_max_buffer_size(1)
-        .enable_safe_overflow(true)
-        .max_publishers(max_publishers)
-        .max_subscribers(MAX_SUBSCRIBERS)
-        .open_or_create()
-        .map_err(|source| PortError::Service {
-            name: name.to_owned(),
-            source,
-        })
+    let until = Instant::now() + IN_FLUX;
+    loop {
+        // No setting is asked of a service found (iceoryx2 would take an
+        // opener's settings as minimums only); they are checked below.
+        match node.service_builder(&sn).publish_subscribe::<T>().open() {
+            Ok(channel) => {
+                let found = settings_of(&channel);
+                let exact = if max_publishers == MAX_PUBLISHERS {
+                    services::required(&found)
+                } else if found.max_publishers != max_publishers {
+                    // Not an ssm channel: exactly what the caller asked.
+                    Err(Requirement {
+                        setting: "max_publishers",
+                        found: services::Value::Count(found.max_publishers),
+                        required: services::Value::Count(max_publishers),
+                        why: "the publishers this port was opened for",
+                    })
+                } else {
+                    services::required(&ChannelSettings {
+                        max_publishers: MAX_PUBLISHERS,
+                        ..found
+                    })
+                };
+                return match exact {
+                    Ok(()) => Ok(channel),
+                    Err(requirement) => Err(PortError::Settings {
+                        name: name.to_owned(),
+                        requirement,
+                    }),
+                };
+            }
+            Err(PublishSubscribeOpenError::DoesNotExist) => {}
+            Err(
+                PublishSubscribeOpenError::HangsInCreation
+                | PublishSubscribeOpenError::IsMarkedForDestruction,
+            ) => {
+                if Instant::now() >= until {
+                    return Err(PortError::InFlux {
+                        name: name.to_owned(),
+                    });
+                }
+                std::thread::sleep(Duration::from_millis(10));
+                continue;
+            }
+            Err(PublishSubscribeOpenError::IncompatibleTypes) => {
+                let required = TypeDetail::new::<T>(TypeVariant::FixedSize);
+                return Err(PortError::Payload {
+                    name: name.to_owned(),
+                    found: payload_found(node, &sn),
+                    required: required.type_name().to_string(),
+                    size: required.size(),
+                    align: required.alignment(),
+                });
+            }
+            Err(error) => {
+                return Err(PortError::Open {
+                    name: name.to_owned(),
+                    error,
+                });
+            }
+        }
+        let c = services::CREATE;
+        match node
+            .service_builder(&sn)
+            .publish_subscribe::<T>()
+            .max_publishers(max_publishers)
+            .max_subscribers(c.max_subscribers)
+            .history_size(c.history_size)
+            .subscriber_max_buffer_size(c.subscriber_max_buffer_size)
+            .subscriber_max_borrowed_samples(c.subscriber_max_borrowed_samples)
+            .enable_safe_overflow(c.safe_overflow)
+            .max_nodes(c.max_nodes)
+            .create()
+        {
+            Ok(channel) => return Ok(channel),
+            // Created by a peer in between: open it (next round).
+            Err(
+                PublishSubscribeCreateError::AlreadyExists
+                | PublishSubscribeCreateError::IsBeingCreatedByAnotherInstance,
+            ) if Instant::now() < until => std::thread::sleep(Duration::from_millis(1)),
+            Err(
+                PublishSubscribeCreateError::AlreadyExists
+                | PublishSubscribeCreateError::IsBeingCreatedByAnotherInstance,
+            ) => {
+                return Err(PortError::InFlux {
+                    name: name.to_owned(),
+                });
+            }
+            Err(error) => {
+                return Err(PortError::Create {
+                    name: name.to_owned(),
+                    error,
+                });
+            }
+        }
+    }
 }
 
 /// A subscriber that keeps only the newest sample.
@@ -101,14 +309,16 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Input<T> {
         max_publishers: usize,
     ) -> Result<Self, PortError> {
         let channel = open_latest::<T>(node, name, max_publishers)?;
-        let sub =
-            channel
-                .subscriber_builder()
-                .create()
-                .map_err(|source| PortError::Subscriber {
-                    name: name.to_owned(),
-                    source,
-                })?;
+        // A buffer of one whatever the service admits (a peer may have
+        // created it with a larger one); `update` drains it anyway.
+        let sub = channel
+            .subscriber_builder()
+            .buffer_size(SUBSCRIBER_BUFFER_SIZE)
+            .create()
+            .map_err(|error| PortError::Subscriber {
+                name: name.to_owned(),
+                error,
+            })?;
         Ok(Self {
             _channel: channel,
             sub,
@@ -147,11 +357,11 @@ impl<T: Debug + ZeroCopySend + Copy + 'static> Output<T> {
         let channel = open_latest::<T>(node, name, max_publishers)?;
         let publisher = channel
             .publisher_builder()
-            .max_loaned_samples(1)
+            .max_loaned_samples(PUBLISHER_MAX_LOANED_SAMPLES)
             .create()
-            .map_err(|source| PortError::Publisher {
+            .map_err(|error| PortError::Publisher {
                 name: name.to_owned(),
-                source,
+                error,
             })?;
         Ok(Self {
             _channel: channel,
@@ -231,9 +441,9 @@ impl ControllerPorts {
     pub fn open(node: &Node<ipc::Service>, prefix: &str) -> Result<Self, PortError> {
         let name = |b| service_name(prefix, b);
         Ok(Self {
-            state: Output::open(node, &name(services::ROBOT_STATE), MAX_INPUT_PUBLISHERS)?,
-            path: Output::open(node, &name(services::PATH), MAX_INPUT_PUBLISHERS)?,
-            command: Input::open(node, &name(services::COMMAND), 1)?,
+            state: Output::open(node, &name(services::ROBOT_STATE), MAX_PUBLISHERS)?,
+            path: Output::open(node, &name(services::PATH), MAX_PUBLISHERS)?,
+            command: Input::open(node, &name(services::COMMAND), MAX_PUBLISHERS)?,
         })
     }
 }
@@ -248,11 +458,7 @@ impl TrackerPorts {
     /// Open under `prefix`.
     pub fn open(node: &Node<ipc::Service>, prefix: &str) -> Result<Self, PortError> {
         Ok(Self {
-            human: Output::open(
-                node,
-                &service_name(prefix, services::HUMAN),
-                MAX_INPUT_PUBLISHERS,
-            )?,
+            human: Output::open(node, &service_name(prefix, services::HUMAN), MAX_PUBLISHERS)?,
         })
     }
 }

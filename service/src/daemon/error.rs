@@ -16,9 +16,10 @@ pub enum DaemonError {
     /// The node name is not a valid iceoryx2 node name.
     #[error("node name: {0:?}")]
     NodeName(#[from] SemanticStringError),
-    /// A shared-memory port could not be opened (bad name, a peer with
-    /// another message layout, a second service instance, …).
-    #[error("{0}")]
+    /// A shared-memory port could not be opened (bad name, a channel a
+    /// peer created with settings or a layout the contract refuses, …).
+    /// Transparent: the port error's one line is printed once.
+    #[error(transparent)]
     Port(#[from] ssm_client::ports::PortError),
     /// Another safety service already publishes the commands on these
     /// services (one command publisher per controller, by contract).

@@ -51,8 +51,8 @@ use ssm_shm_types::{PathMessage, Reason, RobotState};
 use std::path::PathBuf;
 use std::time::Duration;
 
-/// Default node name of the daemon.
-pub const NODE_NAME: &str = "ssm_service";
+/// Default node name of the daemon ([`ssm_shm_types::services::SERVICE_NODE_NAME`]).
+pub const NODE_NAME: &str = ssm_shm_types::services::SERVICE_NODE_NAME;
 
 /// What [`serve`] runs.
 #[derive(Debug, Clone)]

@@ -1,13 +1,18 @@
 //! The four publish–subscribe services of the safety service, opened with
-//! the client's "newest sample only" settings ([`ssm_client::ports`]), so
-//! that service and peers can never disagree on them.
+//! the client's [`open_latest`] and the settings of
+//! [`ssm_shm_types::services`], so that service and peers can never
+//! disagree on them. The service creates a channel that does not exist
+//! yet; it uses one a peer created if it meets the contract's
+//! requirements (exactly one publisher, safe overflow) and refuses to
+//! start otherwise, with one line naming the service, the setting found
+//! and the one required.
 
 use super::{DaemonError, ServeOptions};
 use iceoryx2::node::{NodeState, NodeView};
 use iceoryx2::port::publisher::PublisherCreateError;
 use iceoryx2::prelude::*;
 pub use ssm_client::ports::{Channel, Input, Output, PortError, open_latest};
-use ssm_shm_types::services::{self, MAX_INPUT_PUBLISHERS, service_name};
+use ssm_shm_types::services::{self, MAX_PUBLISHERS, service_name};
 use ssm_shm_types::{HumanState, PathMessage, RobotState, SafetyCommand};
 
 /// The safety service's ports: the three inputs and the command output.
@@ -28,16 +33,17 @@ impl Ports {
     ///
     /// # Errors
     ///
-    /// [`DaemonError::Port`] if a service cannot be opened with the
-    /// required settings (e.g. another service instance already publishes
-    /// the commands).
+    /// [`DaemonError::Port`] if a service cannot be opened or created, or
+    /// a peer created it with settings the contract refuses
+    /// ([`ssm_client::ports::PortError::Settings`]), or another service
+    /// instance already publishes the commands.
     pub fn open(node: &Node<ipc::Service>, prefix: &str) -> Result<Self, DaemonError> {
         let name = |base| service_name(prefix, base);
         Ok(Self {
-            command: Output::open(node, &name(services::COMMAND), 1)?,
-            robot: Input::open(node, &name(services::ROBOT_STATE), MAX_INPUT_PUBLISHERS)?,
-            path: Input::open(node, &name(services::PATH), MAX_INPUT_PUBLISHERS)?,
-            human: Input::open(node, &name(services::HUMAN), MAX_INPUT_PUBLISHERS)?,
+            command: Output::open(node, &name(services::COMMAND), MAX_PUBLISHERS)?,
+            robot: Input::open(node, &name(services::ROBOT_STATE), MAX_PUBLISHERS)?,
+            path: Input::open(node, &name(services::PATH), MAX_PUBLISHERS)?,
+            human: Input::open(node, &name(services::HUMAN), MAX_PUBLISHERS)?,
         })
     }
 }
@@ -52,7 +58,7 @@ pub(super) fn explain(
 ) -> DaemonError {
     let DaemonError::Port(PortError::Publisher {
         name,
-        source: PublisherCreateError::ExceedsMaxSupportedPublishers,
+        error: PublisherCreateError::ExceedsMaxSupportedPublishers,
     }) = &e
     else {
         return e;
