@@ -8,7 +8,13 @@
 //! allocation, so that the controller executes exactly the stop the
 //! service verified.
 //!
-//! Times are seconds of the monotonic clock shared by both processes.
+//! One clock, two units: every time is `CLOCK_MONOTONIC` (shared by all
+//! processes on the machine). Message stamps (`stamp_ns`) are `u64`
+//! nanoseconds; the times inside a timing law, a stop plan and a command
+//! (`TimingLaw::breaks`, `StopPlan::t_star`, `StopPlan::t_s`,
+//! `SafetyCommand::t_wc`) are `f64` seconds of the same clock,
+//! `t = stamp_ns · 1e-9` (durations in seconds). `docs/contract.md` is
+//! the contract as a document.
 //!
 //! ```
 //! use ssm_shm_types::{JointPath, StopPlan, TimingLaw, DOF};

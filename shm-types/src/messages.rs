@@ -2,8 +2,11 @@
 //! fixed size, every field a number or a fixed array. Each carries
 //! [`CONTRACT_VERSION`]; a receiver rejects any other version.
 //!
-//! Times are nanoseconds of `CLOCK_MONOTONIC` (shared by all processes on
-//! the machine).
+//! Time stamps (`stamp_ns`) are `u64` nanoseconds of `CLOCK_MONOTONIC`
+//! (shared by all processes on the machine). The times inside a path
+//! message's timing law and a command's stop plan, and `t_wc`, are `f64`
+//! seconds of the same clock (`stamp_ns · 1e-9`). Lengths are metres,
+//! joint positions radians, `γ` is dimensionless.
 
 use crate::path::JointPath;
 use crate::stop::StopPlan;
@@ -51,9 +54,10 @@ pub struct RobotState {
     pub version: u32,
     /// [`RobotMode`] as `u32`.
     pub mode: u32,
-    /// Sequence number, +1 per sample.
+    /// Sequence number (a count), +1 per sample.
     pub seq: u64,
-    /// Sample time, ns (monotonic). Also fixes the controller's tick grid.
+    /// Sample time, ns of `CLOCK_MONOTONIC` (`u64`). Also fixes the
+    /// controller's tick grid.
     pub stamp_ns: u64,
     /// Id of the path message the robot follows.
     pub path_id: u64,
@@ -61,7 +65,7 @@ pub struct RobotState {
     pub q: [f64; DOF],
     /// Joint velocities, rad/s.
     pub qd: [f64; DOF],
-    /// Path coordinate γ.
+    /// Path coordinate γ (dimensionless, `[0, 1]`).
     pub gamma: f64,
     /// γ̇, 1/s.
     pub gamma_dot: f64,
@@ -80,11 +84,11 @@ pub struct PathMessage {
     pub reserved: u32,
     /// Id, changed whenever path or law change.
     pub id: u64,
-    /// Publication time, ns.
+    /// Publication time, ns of `CLOCK_MONOTONIC`.
     pub stamp_ns: u64,
-    /// `q(γ)`.
+    /// `q(γ)`, rad.
     pub path: JointPath,
-    /// `γ(t)`, times in seconds of the monotonic clock.
+    /// `γ(t)`, `t` in seconds of `CLOCK_MONOTONIC` (`stamp_ns · 1e-9`).
     pub timing: TimingLaw,
 }
 
@@ -93,11 +97,11 @@ pub struct PathMessage {
 #[repr(C)]
 #[type_name("ssm::Capsule::v1")]
 pub struct Capsule {
-    /// First end.
+    /// First end `(x, y, z)`, m (robot base frame).
     pub a: [f64; 3],
-    /// Second end.
+    /// Second end `(x, y, z)`, m (robot base frame).
     pub b: [f64; 3],
-    /// Radius.
+    /// Radius, m.
     pub radius: f64,
 }
 
@@ -110,11 +114,11 @@ pub struct HumanState {
     pub version: u32,
     /// Capsules in use (≤ [`MAX_HUMAN_CAPSULES`]).
     pub count: u32,
-    /// Sequence number.
+    /// Sequence number (a count), +1 per sample.
     pub seq: u64,
-    /// Sample time, ns.
+    /// Sample time, ns of `CLOCK_MONOTONIC`.
     pub stamp_ns: u64,
-    /// The capsules.
+    /// The capsules (the first `count` are used).
     pub capsules: [Capsule; MAX_HUMAN_CAPSULES],
 }
 
@@ -195,17 +199,19 @@ pub struct SafetyCommand {
     pub reason: u32,
     /// 1 if `plan` is a verified plan for the current path, else 0.
     pub plan_valid: u32,
-    /// Sequence number of the command.
+    /// Sequence number of the command (a count), +1 per check.
     pub seq: u64,
-    /// Time of the check `t0`, ns.
+    /// Time of the check `t0`, ns of `CLOCK_MONOTONIC` (the plan's `t*`
+    /// is `t0 · 1e-9 + t_r` in seconds).
     pub stamp_ns: u64,
     /// Sequence number of the robot state it answers (0 if none).
     pub state_seq: u64,
     /// Id of the path the plan refers to.
     pub path_id: u64,
-    /// The stop plan verified at this check, engaged or not.
+    /// The stop plan verified at this check, engaged or not (`t*` in
+    /// seconds of `CLOCK_MONOTONIC`, `t_s` in seconds).
     pub plan: StopPlan,
-    /// Worst-case stop time, s: for stopping on one's own.
+    /// Worst-case stop time, s (a duration): for stopping on one's own.
     pub t_wc: f64,
     /// Safety-zone radii `r_SZ,k`, m.
     pub radii: [f64; NUM_SSL],

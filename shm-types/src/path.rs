@@ -53,10 +53,13 @@ pub enum PathError {
     NotAtRestAtEnd,
 }
 
-/// Shortest segment of a path (in γ) or a timing law (in s).
+/// Shortest segment of a path (in γ, dimensionless) or a timing law (in
+/// s).
 pub const MIN_SEGMENT: f64 = 1e-9;
 
-/// Largest magnitude of one polynomial term `c_k h^k` over its segment.
+/// Largest magnitude of one polynomial term `c_k h^k` over its segment
+/// (in the unit of the polynomial: rad for a path, where `h = 1` in the
+/// local variable; dimensionless `γ` for a timing law, `h` in s).
 /// With [`MIN_SEGMENT`] this keeps every value and derivative up to the
 /// third finite (≤ 6·10¹² / 10⁻²⁷): no overflow, no NaN, whatever the
 /// coefficients.
@@ -112,13 +115,13 @@ impl core::error::Error for PathError {}
 /// Position and derivatives with respect to `γ` of the path at one point.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PathPoint {
-    /// `q(γ)`.
+    /// `q(γ)`, rad.
     pub q: [f64; DOF],
-    /// `q′(γ)`.
+    /// `q′(γ) = dq/dγ`, rad (per unit of γ; times γ̇ gives rad/s).
     pub dq: [f64; DOF],
-    /// `q″(γ)`.
+    /// `q″(γ)`, rad (per unit of γ²).
     pub ddq: [f64; DOF],
-    /// `q‴(γ)`.
+    /// `q‴(γ)`, rad (per unit of γ³).
     pub dddq: [f64; DOF],
 }
 
@@ -131,9 +134,12 @@ pub struct JointPath {
     pub n_segments: u32,
     /// Padding (zero).
     pub reserved: u32,
-    /// `breaks[0] = 0 < … < breaks[n_segments] = 1`.
+    /// `breaks[0] = 0 < … < breaks[n_segments] = 1`, values of `γ`
+    /// (dimensionless).
     pub breaks: [f64; MAX_PATH_SEGMENTS + 1],
-    /// `coeffs[k][joint]`: power-form coefficients in the local variable.
+    /// `coeffs[k][joint][n]`: power-form coefficients in the local
+    /// variable `s ∈ [0, 1]` of segment `k`: `q = Σ coeffs[k][joint][n] sⁿ`,
+    /// rad (`s` is dimensionless, so every coefficient is in rad).
     pub coeffs: [[[f64; POLY_COEFFS]; DOF]; MAX_PATH_SEGMENTS],
 }
 

@@ -23,15 +23,15 @@ use iceoryx2::prelude::ZeroCopySend;
 #[repr(C)]
 #[type_name("ssm::StopPlan::v1")]
 pub struct StopPlan {
-    /// Start of the stop `t*`, s (monotonic clock).
+    /// Start of the stop `t*`, s of `CLOCK_MONOTONIC` (not ns).
     pub t_star: f64,
-    /// `γ(t*)`.
+    /// `γ(t*)` (dimensionless).
     pub gamma: f64,
     /// `γ̇(t*)`, 1/s.
     pub gamma_dot: f64,
     /// `γ̈(t*)`, 1/s².
     pub gamma_ddot: f64,
-    /// Stop time `t_s`, s (> 0).
+    /// Stop time `t_s`, s (a duration, > 0): at rest from `t* + t_s`.
     pub t_s: f64,
 }
 
@@ -47,7 +47,7 @@ impl StopPlan {
         }
     }
 
-    /// Path distance covered by the stop, `2v₀T/5 + a₀T²/20`.
+    /// Path distance covered by the stop, `2v₀T/5 + a₀T²/20` (in γ).
     pub fn distance(&self) -> f64 {
         let t = self.t_s;
         0.4 * self.gamma_dot * t + self.gamma_ddot * t * t / 20.0
@@ -58,7 +58,7 @@ impl StopPlan {
         self.gamma_dot < 0.0 || 4.0 * self.gamma_dot + self.gamma_ddot * self.t_s < 0.0
     }
 
-    /// Largest stop time that does not reverse (`∞` unless `a₀ < 0`).
+    /// Largest stop time that does not reverse (`∞` unless `a₀ < 0`), s.
     pub fn max_no_reversal_time(gamma_dot: f64, gamma_ddot: f64) -> f64 {
         if gamma_ddot < 0.0 {
             -4.0 * gamma_dot / gamma_ddot
@@ -108,7 +108,7 @@ impl StopPlan {
             .min(Self::max_time_on_path(gamma, gamma_dot, gamma_ddot))
     }
 
-    /// `γ_s` and derivatives at `t`. Before `t*` the plan's start state is
+    /// `γ_s` and derivatives at `t` (s of `CLOCK_MONOTONIC`). Before `t*` the plan's start state is
     /// returned (the caller follows its nominal law there); after
     /// `t* + t_s` the robot rests at the final `γ`.
     pub fn eval(&self, t: f64) -> TimingPoint {

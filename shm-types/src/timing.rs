@@ -12,14 +12,14 @@ pub const MAX_TIMING_SEGMENTS: usize = 16;
 
 const TOL: f64 = 1e-9;
 
-/// How far outside `[0, 1]` a `γ` may round (a law's ends, a robot
+/// How far outside `[0, 1]` a `γ` (dimensionless) may round (a law's ends, a robot
 /// state's `γ`): the path holds its end points beyond them.
 pub const GAMMA_ROUNDING: f64 = 1e-9;
 
 /// `γ` and its time derivatives at one instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct TimingPoint {
-    /// `γ`.
+    /// `γ` (dimensionless).
     pub gamma: f64,
     /// `γ̇`, 1/s.
     pub gamma_dot: f64,
@@ -38,10 +38,12 @@ pub struct TimingLaw {
     pub n_segments: u32,
     /// Padding (zero).
     pub reserved: u32,
-    /// Segment start times, s (monotonic clock), strictly increasing; the
+    /// Segment start times, s of `CLOCK_MONOTONIC` (a stamp in ns times
+    /// 1e-9; not ns, not relative to anything), strictly increasing; the
     /// last entry in use is the end time.
     pub breaks: [f64; MAX_TIMING_SEGMENTS + 1],
-    /// `coeffs[k]`: power-form coefficients in `τ = t − breaks[k]` (s).
+    /// `coeffs[k][n]`: power-form coefficients in `τ = t − breaks[k]` (s):
+    /// `γ = Σ coeffs[k][n] τⁿ`, so `coeffs[k][n]` is in 1/sⁿ.
     pub coeffs: [[f64; POLY_COEFFS]; MAX_TIMING_SEGMENTS],
 }
 
@@ -170,18 +172,18 @@ impl TimingLaw {
         Ok(())
     }
 
-    /// Start time.
+    /// Start time, s of `CLOCK_MONOTONIC`.
     pub fn start(&self) -> f64 {
         self.breaks[0]
     }
 
-    /// End time.
+    /// End time, s of `CLOCK_MONOTONIC`.
     pub fn end(&self) -> f64 {
         let n = (self.n_segments as usize).clamp(1, MAX_TIMING_SEGMENTS);
         self.breaks[n]
     }
 
-    /// `γ`, `γ̇`, `γ̈`, `γ⃛` at time `t`.
+    /// `γ`, `γ̇`, `γ̈`, `γ⃛` at time `t` (s of `CLOCK_MONOTONIC`).
     pub fn eval(&self, t: f64) -> TimingPoint {
         let n = (self.n_segments as usize).clamp(1, MAX_TIMING_SEGMENTS);
         if t.is_nan() || t <= self.breaks[0] {
