@@ -279,7 +279,8 @@ fn the_worked_example_holds() {
     }
 
     // The robot state stamped 102 750 000 000 ns.
-    let t = 102_750_000_000u64 as f64 * 1e-9;
+    let stamp_ns: u64 = 102_750_000_000;
+    let t = stamp_ns as f64 * 1e-9;
     let s = law.eval(t);
     near(s.gamma, 0.55);
     near(s.gamma_dot, 0.2);
