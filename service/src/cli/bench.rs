@@ -9,7 +9,7 @@ use ssm_service::dynamics::DynamicsWorkspace;
 use ssm_service::scenario::{reference_task, scenario_inputs};
 use ssm_service::stop::sqp::{SqpConfig, sqp_stop_time};
 use ssm_service::stop::time_optimal::{TimeOptimalConfig, time_optimal_stop};
-use ssm_service::stop::{VerifyWorkspace, verify_stop};
+use ssm_service::stop::{LimitSet, VerifyWorkspace, verify_stop};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -87,6 +87,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let human = HumanModel::default();
     let checks_per_task = (10.0 / cfg.period).round() as usize;
     let mut ws = CycleWorkspace::new(&cfg);
+    // The same inputs checked under the other limit set, for comparison.
+    let mut other_cfg = cfg.clone();
+    other_cfg.verify.limits = match cfg.verify.limits {
+        LimitSet::All => LimitSet::Torque,
+        LimitSet::Torque => LimitSet::All,
+    };
+    let mut other_ws = CycleWorkspace::new(&other_cfg);
+    let (mut other_us, mut other_stop_ms, mut other_setpoints, mut other_verifications) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut vws = VerifyWorkspace::new();
     let mut dws = DynamicsWorkspace::new();
     let sqp_cfg = SqpConfig {
@@ -130,6 +139,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         cycle_us.push(t.elapsed().as_secs_f64() * 1e6);
         if cmd.reason == ssm_shm_types::Reason::Danger as u32 {
             danger += 1;
+        }
+        let t = Instant::now();
+        let _ = cycle(&model, &other_cfg, &mut other_ws, &inp);
+        other_us.push(t.elapsed().as_secs_f64() * 1e6);
+        if let Some(o) = other_ws.report.search {
+            other_stop_ms.push(o.t_s * 1e3);
+            other_setpoints.push(f64::from(o.setpoints));
+            other_verifications.push(f64::from(o.verifications));
         }
         let Some(search) = ws.report.search else {
             continue;
@@ -212,6 +229,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "verifications_per_cycle": summary(verifications.clone()),
         "payload_max_kg": model.payload.mass_max,
         "limits": cfg.verify.limits.name(),
+        "other_limits": {
+            "limits": other_cfg.verify.limits.name(),
+            "cycle_us": summary(other_us),
+            "stop_time_ms": {"mean": mean(&other_stop_ms), "max": other_stop_ms.iter().copied().fold(f64::NAN, f64::max)},
+            "setpoints_per_cycle": summary(other_setpoints),
+            "verifications_per_cycle": summary(other_verifications),
+        },
         "torque_rate_limit": cfg.verify.check_torque_rate,
     });
     println!("{out}");

@@ -127,12 +127,7 @@ impl Curvature {
     }
 }
 
-fn margins_from(
-    kin: &[[f64; 4]; DOF],
-    tq: &[f64; DOF],
-    coulomb: &[f64; DOF],
-    h: f64,
-) -> Margins {
+fn margins_from(kin: &[[f64; 4]; DOF], tq: &[f64; DOF], coulomb: &[f64; DOF], h: f64) -> Margins {
     let k = h * h / 8.0 * (1.0 + 1e-9);
     Margins {
         position: core::array::from_fn(|i| k * kin[i][0]),
@@ -159,7 +154,10 @@ fn sups(
         let (p1, p2, p3, p4, p5) = (pn[i][1], pn[i][2], pn[i][3], pn[i][4], pn[i][5]);
         let q2 = p2 * g1 * g1 + p1 * g2;
         let q3 = p3 * g1.powi(3) + 3.0 * p2 * g1 * g2 + p1 * g3;
-        let q4 = p4 * g1.powi(4) + 6.0 * p3 * g1 * g1 * g2 + 3.0 * p2 * g2 * g2 + 4.0 * p2 * g1 * g3
+        let q4 = p4 * g1.powi(4)
+            + 6.0 * p3 * g1 * g1 * g2
+            + 3.0 * p2 * g2 * g2
+            + 4.0 * p2 * g1 * g3
             + p1 * g4;
         let q5 = p5 * g1.powi(5)
             + 10.0 * p4 * g1.powi(3) * g2

@@ -202,7 +202,10 @@ mod tests {
             let s = law.eval(t_star);
             let bad = kinematic_lower_bound(&model, &path, &s, 0.002, 0.5, res).unwrap();
             assert!(!kinematics_hold_at_samples(&model, &path, &s, bad));
-            assert!(kinematics_hold_at_samples(&model, &path, &s, bad + res), "{t_star}");
+            assert!(
+                kinematics_hold_at_samples(&model, &path, &s, bad + res),
+                "{t_star}"
+            );
             // The full verification agrees that the bound is infeasible.
             let plan = StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, bad);
             let cfg = crate::stop::VerifyConfig {
@@ -211,7 +214,9 @@ mod tests {
                 check_torque_rate: false,
             };
             let mut ws = crate::stop::VerifyWorkspace::new();
-            assert!(!crate::stop::verify_stop(&model, &mut ws, &path, &plan, 0.0, &cfg, true).feasible);
+            assert!(
+                !crate::stop::verify_stop(&model, &mut ws, &path, &plan, 0.0, &cfg, true).feasible
+            );
         }
         // A stop that already passes at t_lo gives no bound.
         let slow = TimingPoint {
@@ -219,6 +224,9 @@ mod tests {
             gamma_dot: 1e-4,
             ..Default::default()
         };
-        assert_eq!(kinematic_lower_bound(&model, &path, &slow, 0.002, 0.5, res), None);
+        assert_eq!(
+            kinematic_lower_bound(&model, &path, &slow, 0.002, 0.5, res),
+            None
+        );
     }
 }

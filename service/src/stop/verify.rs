@@ -483,7 +483,11 @@ pub fn verify_stop(
     let mut stack = [(0usize, 0usize, [0.0f64; DOF], [0.0f64; DOF]); STACK];
     'blocks: for m in 0..blocks {
         // Blocks in the order hot, hot + 1, …, then hot − 1, … down to 0.
-        let bi = if m < blocks - hot { hot + m } else { blocks - 1 - m };
+        let bi = if m < blocks - hot {
+            hot + m
+        } else {
+            blocks - 1 - m
+        };
         let (i0, i1) = (bi * block, ((bi + 1) * block).min(n - 1));
         let (v0, v1) = (eval(i0, &mut out), eval(i1, &mut out));
         let mut top = 1;
