@@ -16,12 +16,24 @@
 //! - `several_fields_mutated_*`: 2–8 such mutations at once;
 //! - `sequences_*`: 2–12 checks on one workspace with fresh, repeated,
 //!   older, stale, future-stamped, non-finite, restarted (sequence numbers
-//!   from 1 again) and missing messages, and a path message of another id.
+//!   from 1 again), stopping (on the controller's own stop) and missing
+//!   messages, and a path message of another id.
 //!
 //! Every case also checks: the command agrees with an independent call of
 //! `validate_inputs`; an accepted input set meets the documented rules
 //! (written here again, not taken from `validate_inputs`); an accepted
-//! command holds finite numbers (a NaN radius would read as "no danger").
+//! command holds finite numbers (a NaN radius would read as "no danger"),
+//! a rejected one claims no clearance (NaN).
+//!
+//! The rules for a robot state against what it claims (docs/contract.md,
+//! `[inputs]` settings) are written here again: continuity with the last
+//! accepted state, `q` on the path, `γ`/`γ̇` at the point the mode expects
+//! (following: the law at the stamp; stopping: a stop plan the service
+//! commanded for the path, or the controller's own `t_wc` stop engaged
+//! within `t_wc` before the stamp, found here by a scan and regula falsi;
+//! stopped: at rest on a law that holds), `q̇` the path speed, sequence
+//! numbers from 1. Where the oracle's own numbers come within a hair of a
+//! tolerance it accepts either verdict.
 //! The findings of the first big run (docs/fuzzing.md, "Findings") are
 //! fixed; their reproducers are the `finding_*` regression tests.
 //!
@@ -35,17 +47,19 @@ mod common;
 use common::fuzz::{count, run_property};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
+use ssm_client::controller::ControllerCore;
 use ssm_client::scenario::{HumanModel, Task};
 use ssm_service::RobotModel;
 use ssm_service::config::ServiceConfig;
 use ssm_service::cycle::{
-    CycleInputs, CycleReport, CycleWorkspace, InputError, cycle, ns_to_s, validate_inputs,
+    Check, CommandedStops, CycleInputs, CycleReport, CycleWorkspace, InputError, cycle, ns_to_s,
+    validate_inputs,
 };
 use ssm_service::scenario::{ScenarioInputs, reference_task, scenario_inputs};
 use ssm_shm_types::{
-    Action, CONTRACT_VERSION, Capsule, DOF, HumanState, JointPath, MAX_HUMAN_CAPSULES,
-    MAX_PATH_SEGMENTS, MAX_TIMING_SEGMENTS, POLY_COEFFS, PathMessage, Reason, RobotMode,
-    RobotState, SafetyCommand, TimingLaw,
+    Action, CONTRACT_VERSION, Capsule, DOF, GAMMA_ROUNDING, HumanState, JointPath,
+    MAX_HUMAN_CAPSULES, MAX_PATH_SEGMENTS, MAX_TIMING_SEGMENTS, POLY_COEFFS, PathMessage, Reason,
+    RobotMode, RobotState, SafetyCommand, StopPlan, TimingLaw, TimingPoint,
 };
 use std::sync::LazyLock;
 
@@ -59,11 +73,13 @@ const PATH_ID: u64 = 7;
 const ROBOT_SEQ: u64 = 1_000;
 const HUMAN_SEQ: u64 = 500;
 
-/// A valid input set and the command it gets from a fresh workspace.
+/// A valid input set and the command it gets from a fresh workspace that
+/// remembers `stops` (the plans its service had commanded).
 #[derive(Debug, Clone, Copy)]
 struct Baseline {
     now_ns: u64,
     inputs: ScenarioInputs,
+    stops: CommandedStops,
     cmd: SafetyCommand,
 }
 
@@ -101,11 +117,67 @@ fn three_segment_law(t0: f64, ramp: f64, cruise: f64) -> TimingLaw {
     .unwrap()
 }
 
-fn baseline_inputs(task: &Task, t0: f64, mode: RobotMode) -> ScenarioInputs {
+/// How a baseline's robot state is made.
+#[derive(Debug, Clone, Copy)]
+enum Kind {
+    /// On the task's law at the stamp, reported in this mode.
+    Law(RobotMode),
+    /// Stopping on the controller's own `t_wc` stop engaged at this time.
+    OwnStop(f64),
+    /// Stopping on a plan its service commanded: from the law's state at
+    /// this `t*`, this long.
+    Commanded(f64, f64),
+}
+
+/// The robot state at `point` of `path`, consistent with it.
+fn state_on(r: &RobotState, path: &JointPath, point: &TimingPoint, mode: RobotMode) -> RobotState {
+    let on = path.eval(point.gamma);
+    RobotState {
+        mode: mode as u32,
+        q: on.q,
+        qd: core::array::from_fn(|i| on.dq[i] * point.gamma_dot),
+        gamma: point.gamma,
+        gamma_dot: point.gamma_dot,
+        gamma_ddot: point.gamma_ddot,
+        ..*r
+    }
+}
+
+fn baseline_inputs(
+    task: &Task,
+    t0: f64,
+    kind: Kind,
+    t_wc: f64,
+) -> (ScenarioInputs, CommandedStops) {
     let mut s = scenario_inputs(task, &far_human(), t0, ROBOT_SEQ, PATH_ID);
     s.human.seq = HUMAN_SEQ;
-    s.robot.mode = mode as u32;
-    s
+    let mut stops = CommandedStops::new();
+    let t_s = ns_to_s(s.robot.stamp_ns);
+    let law = &task.timing;
+    match kind {
+        Kind::Law(mode) => s.robot.mode = mode as u32,
+        Kind::OwnStop(t_e) => {
+            let plan = ControllerCore::own_stop_plan(law, t_e, t_wc);
+            let p = ControllerCore::stop_point(&plan, t_s);
+            s.robot = state_on(&s.robot, &task.path, &p, RobotMode::Stopping);
+        }
+        Kind::Commanded(t_star, t_stop) => {
+            let at = |t: f64, t_stop: f64| {
+                let e = law.eval(t);
+                StopPlan::new(t, e.gamma, e.gamma_dot, e.gamma_ddot, t_stop)
+            };
+            let plan = at(t_star, t_stop);
+            // Commanded before it: one for another path; after it, later
+            // plans (the controller executes the first it receives).
+            stops.record(PATH_ID + 1, at(t_star - 0.01, t_stop));
+            stops.record(PATH_ID, plan);
+            stops.record(PATH_ID, at(t_star + 0.005, 0.8 * t_stop));
+            stops.record(PATH_ID, at(t_star + 0.010, 0.7 * t_stop));
+            let p = ControllerCore::stop_point(&plan, t_s);
+            s.robot = state_on(&s.robot, &task.path, &p, RobotMode::Stopping);
+        }
+    }
+    (s, stops)
 }
 
 fn run_fresh(
@@ -113,8 +185,10 @@ fn run_fresh(
     cfg: &ServiceConfig,
     s: &ScenarioInputs,
     now_ns: u64,
+    stops: &CommandedStops,
 ) -> SafetyCommand {
     let mut ws = CycleWorkspace::new(cfg);
+    ws.stops = *stops;
     cycle(model, cfg, &mut ws, &inputs_of(s, now_ns))
 }
 
@@ -145,25 +219,30 @@ static FIXTURE: LazyLock<Fixture> = LazyLock::new(|| {
         brake: linear.brake,
     };
     let tasks = vec![linear, smooth];
-    let points: [(usize, f64, RobotMode); 11] = [
-        (0, 100.9, RobotMode::Following),
-        (0, 102.35, RobotMode::Following),
-        (0, 104.0, RobotMode::Following), // at a waypoint
-        (0, 106.77, RobotMode::Following),
-        (0, 109.6, RobotMode::Following),
-        (0, 99.0, RobotMode::Following), // before the start: at rest
-        (0, 111.0, RobotMode::Stopped),  // after the end: at rest
-        (0, 103.1, RobotMode::Stopping),
-        (1, 100.2, RobotMode::Following), // ramp up
-        (1, 105.03, RobotMode::Following),
-        (1, 109.9, RobotMode::Following), // ramp down
+    use Kind::*;
+    use RobotMode::*;
+    let points: [(usize, f64, Kind); 14] = [
+        (0, 100.9, Law(Following)),
+        (0, 102.35, Law(Following)),
+        (0, 104.0, Law(Following)), // at a waypoint
+        (0, 106.77, Law(Following)),
+        (0, 109.6, Law(Following)),
+        (0, 99.0, Law(Following)), // before the start: at rest
+        (0, 111.0, Law(Stopped)),  // after the end: at rest
+        (0, 99.0, Law(Stopped)),   // before the start: at rest
+        (0, 103.1, OwnStop(103.0)),
+        (0, 105.12, Commanded(105.0, 0.3)),
+        (1, 100.2, Law(Following)), // ramp up
+        (1, 105.03, Law(Following)),
+        (1, 109.9, Law(Following)),  // ramp down
+        (1, 109.95, OwnStop(109.8)), // own stop on the ramp down
     ];
     let baselines = points
         .iter()
-        .map(|&(task, t0, mode)| {
-            let inputs = baseline_inputs(&tasks[task], t0, mode);
+        .map(|&(task, t0, kind)| {
+            let (inputs, stops) = baseline_inputs(&tasks[task], t0, kind, cfg.search.t_wc);
             let now_ns = s_to_ns(t0);
-            let cmd = run_fresh(&model, &cfg, &inputs, now_ns);
+            let cmd = run_fresh(&model, &cfg, &inputs, now_ns, &stops);
             // The unmutated baselines must pass: else the properties
             // below would test nothing.
             assert_eq!(
@@ -174,6 +253,7 @@ static FIXTURE: LazyLock<Fixture> = LazyLock::new(|| {
             Baseline {
                 now_ns,
                 inputs,
+                stops,
                 cmd,
             }
         })
@@ -251,8 +331,15 @@ fn acceptable(fx: &Fixture, inp: &CycleInputs<'_>, before: &CycleWorkspace) -> R
             return Err(format!("qd[{i}] = {} beyond its limit", r.qd[i]));
         }
     }
-    if !(r.gamma >= -1e-9 && r.gamma <= 1.0 + 1e-9 && r.gamma_dot >= -1e-9) {
+    if !(r.gamma >= -GAMMA_ROUNDING
+        && r.gamma <= 1.0 + GAMMA_ROUNDING
+        && r.gamma_dot >= -cfg.rate_tolerance)
+    {
         return Err("gamma or gamma_dot out of range".into());
+    }
+    // Sequence numbers start at 1.
+    if r.seq == 0 || h.seq == 0 {
+        return Err("sequence number 0".into());
     }
     // Ordering: a stamp older than the last accepted one is a reordering;
     // a sequence number below the last accepted one is a reordering or a
@@ -292,6 +379,23 @@ fn acceptable(fx: &Fixture, inp: &CycleInputs<'_>, before: &CycleWorkspace) -> R
     if (0..DOF).any(|i| !((on.q[i] - r.q[i]).abs() <= cfg.path_tolerance)) {
         return Err("robot off its path".into());
     }
+    // The robot state is what it claims (oracle's numbers: only a clear
+    // "no" counts here).
+    let last = before
+        .last_robot_seq
+        .map(|_| (before.last_robot_stamp, before.last_robot_q));
+    if continuous(fx, r, last) == Tri::No {
+        return Err("joints jumped since the last accepted state".into());
+    }
+    if expectation(cfg, r, p, &before.stops) == Tri::No {
+        return Err(format!(
+            "gamma, gamma_dot (or qd at rest) not what mode {} expects",
+            r.mode
+        ));
+    }
+    if speed_on_path(cfg, r, &p.path) == Tri::No {
+        return Err("qd is not the path speed".into());
+    }
     if h.count as usize > MAX_HUMAN_CAPSULES {
         return Err(format!("human count {}", h.count));
     }
@@ -299,21 +403,12 @@ fn acceptable(fx: &Fixture, inp: &CycleInputs<'_>, before: &CycleWorkspace) -> R
         let coords_ok =
             c.a.iter()
                 .chain(&c.b)
-                .all(|x| x.is_finite() && x.abs() <= 100.0);
-        if !(coords_ok && (0.0..=2.0).contains(&c.radius)) {
+                .all(|x| x.is_finite() && x.abs() <= cfg.max_coordinate);
+        if !(coords_ok && (0.0..=cfg.max_human_radius).contains(&c.radius)) {
             return Err(format!("human capsule {k}"));
         }
     }
     Ok(())
-}
-
-/// The last accepted `(sequence number, stamp)` of each channel, as the
-/// check keeps them.
-fn last_accepted(ws: &CycleWorkspace) -> (Accepted, Accepted) {
-    (
-        ws.last_robot_seq.map(|s| (s, ws.last_robot_stamp)),
-        ws.last_human_seq.map(|s| (s, ws.last_human_stamp)),
-    )
 }
 
 /// Run one check on `inp` with `ws` and verify what holds for every input:
@@ -327,8 +422,7 @@ fn run_checked(
     inp: &CycleInputs<'_>,
 ) -> Result<(SafetyCommand, CycleReport), TestCaseError> {
     let before = ws.clone();
-    let (last_r, last_h) = last_accepted(ws);
-    let validated = validate_inputs(&fx.model, &fx.cfg, inp, last_r, last_h);
+    let validated = validate_inputs(&fx.model, &fx.cfg, inp, &ws.history());
     let cmd = cycle(&fx.model, &fx.cfg, ws, inp);
     let report = ws.report;
     let outcome = match &validated {
@@ -362,6 +456,10 @@ fn run_checked(
             prop_assert_eq!(ws.last_human_stamp, before.last_human_stamp);
             prop_assert_eq!(ws.last_robot_seq, before.last_robot_seq);
             prop_assert_eq!(ws.last_human_seq, before.last_human_seq);
+            prop_assert_eq!(ws.last_robot_q, before.last_robot_q);
+            prop_assert_eq!(ws.stops, before.stops);
+            // Nothing computed: no clearance claimed (not "no human").
+            prop_assert!(cmd.min_clearance.is_nan(), "{:?}", cmd);
             prop_assert_eq!(ws.sessions, before.sessions);
             prop_assert_eq!(ws.t_prev.to_bits(), before.t_prev.to_bits());
             // The error is typed and says which input.
@@ -376,6 +474,7 @@ fn run_checked(
             prop_assert!(report.input_error.is_none());
             prop_assert_eq!(ws.last_robot_seq, Some(v.robot.seq));
             prop_assert_eq!(ws.last_human_seq, Some(v.human.seq));
+            prop_assert_eq!(ws.last_robot_q, v.robot.q);
             prop_assert_eq!(cmd.path_id, v.path.id);
             prop_assert_eq!(cmd.plan_valid, 1);
             let r = cmd.reason;
@@ -612,7 +711,10 @@ fn baselines_continue_and_are_deterministic() {
     assert!(fx.baselines.len() >= 10);
     for b in &fx.baselines {
         assert_eq!(b.cmd.action, Action::Continue as u32);
-        assert_eq!(run_fresh(&fx.model, &fx.cfg, &b.inputs, b.now_ns), b.cmd);
+        assert_eq!(
+            run_fresh(&fx.model, &fx.cfg, &b.inputs, b.now_ns, &b.stops),
+            b.cmd
+        );
     }
     // Both "moving" and "at rest" are covered.
     let reasons: Vec<u32> = fx.baselines.iter().map(|b| b.cmd.reason).collect();
@@ -1008,6 +1110,8 @@ enum Expect {
     /// model the whole geometry, e.g. whether a new coefficient keeps the
     /// robot on its path).
     RejectOrPass(Reason),
+    /// A stop with one of these reasons.
+    OneOf(Reason, Reason),
 }
 
 /// The age rule: `Some(reason)` if a sample stamped `stamp` is rejected at
@@ -1023,15 +1127,285 @@ fn age_verdict(now_ns: u64, stamp: u64, max_age: f64, max_future: f64) -> Option
     }
 }
 
-/// The robot's γ against the timing law at its stamp (mode following).
-fn on_law(r: &RobotState, law: &TimingLaw) -> bool {
-    let e = law.eval(ns_to_s(r.stamp_ns));
-    (e.gamma - r.gamma).abs() <= 1e-6 + 1e-3 * e.gamma_dot.abs()
-}
-
 fn on_path(r: &RobotState, path: &JointPath, tol: f64) -> bool {
     let p = path.eval(r.gamma);
     (0..DOF).all(|i| (p.q[i] - r.q[i]).abs() <= tol)
+}
+
+// ---------------------------------------------------------------------------
+// The oracle's reading of "the robot state is what it claims"
+
+/// A verdict of the oracle's own numbers: within the tolerance, outside
+/// it, or too close to it to call (its numbers are not the validator's).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Tri {
+    Yes,
+    No,
+    Unsure,
+}
+
+impl Tri {
+    fn and(self, other: Tri) -> Tri {
+        match (self, other) {
+            (Tri::No, _) | (_, Tri::No) => Tri::No,
+            (Tri::Yes, Tri::Yes) => Tri::Yes,
+            _ => Tri::Unsure,
+        }
+    }
+    fn all(it: impl IntoIterator<Item = Tri>) -> Tri {
+        it.into_iter().fold(Tri::Yes, Tri::and)
+    }
+    /// Yes if one is, no if all are not.
+    fn any(it: impl IntoIterator<Item = Tri>) -> Tri {
+        it.into_iter().fold(Tri::No, |a, b| match (a, b) {
+            (Tri::Yes, _) | (_, Tri::Yes) => Tri::Yes,
+            (Tri::No, Tri::No) => Tri::No,
+            _ => Tri::Unsure,
+        })
+    }
+    /// The same verdict from every candidate, else unsure.
+    fn agree(it: impl IntoIterator<Item = Tri>) -> Tri {
+        let mut out = None;
+        for t in it {
+            out = match out {
+                None => Some(t),
+                Some(o) if o == t => Some(o),
+                Some(_) => Some(Tri::Unsure),
+            };
+        }
+        out.unwrap_or(Tri::No)
+    }
+}
+
+/// `|residual| ≤ tol`, unsure within 1e-4 of the tolerance (plus 1e-12).
+fn within(residual: f64, tol: f64) -> Tri {
+    let slack = 1e-4 * tol + 1e-12;
+    if !(residual.abs() <= tol + slack) {
+        Tri::No
+    } else if residual.abs() <= tol - slack {
+        Tri::Yes
+    } else {
+        Tri::Unsure
+    }
+}
+
+/// `γ` and `γ̇` at the expected point `e` (gamma, rate and timing
+/// tolerances).
+fn at_point(cfg: &ServiceConfig, r: &RobotState, e: &TimingPoint) -> Tri {
+    let dt = cfg.timing_tolerance;
+    within(
+        r.gamma - e.gamma,
+        cfg.gamma_tolerance + e.gamma_dot.abs() * dt,
+    )
+    .and(within(
+        r.gamma_dot - e.gamma_dot,
+        cfg.rate_tolerance + e.gamma_ddot.abs() * dt,
+    ))
+}
+
+/// The controller's own stop engaged at `t_e`, at `t_s`.
+fn own_stop_at(law: &TimingLaw, t_e: f64, t_s: f64, t_wc: f64) -> TimingPoint {
+    ControllerCore::stop_point(&ControllerCore::own_stop_plan(law, t_e, t_wc), t_s)
+}
+
+/// The points at `t_s` of the own stops engaged at `t_e ∈ [t_s − t_wc,
+/// t_s]` that put `γ` where the state says: a scan of 256 steps, each
+/// sign change refined by regula falsi (Illinois); if `γ` is beyond every
+/// stop, the nearer end of the interval.
+fn own_stop_candidates(law: &TimingLaw, t_s: f64, t_wc: f64, gamma: f64) -> Vec<TimingPoint> {
+    const N: usize = 256;
+    let te: Vec<f64> = (0..=N)
+        .map(|k| match k {
+            0 => t_s - t_wc,
+            N => t_s,
+            _ => t_s - t_wc + t_wc * k as f64 / N as f64,
+        })
+        .collect();
+    let res = |t: f64| own_stop_at(law, t, t_s, t_wc).gamma - gamma;
+    let g: Vec<f64> = te.iter().map(|&t| res(t)).collect();
+    if g.iter().all(|x| *x > 0.0) {
+        return vec![own_stop_at(law, te[0], t_s, t_wc)];
+    }
+    if g.iter().all(|x| *x < 0.0) {
+        return vec![own_stop_at(law, te[N], t_s, t_wc)];
+    }
+    let mut out = Vec::new();
+    for k in 0..=N {
+        if g[k] == 0.0 {
+            out.push(own_stop_at(law, te[k], t_s, t_wc));
+        } else if k < N && g[k + 1] != 0.0 && (g[k] < 0.0) != (g[k + 1] < 0.0) {
+            let (mut a, mut b, mut fa, mut fb) = (te[k], te[k + 1], g[k], g[k + 1]);
+            let mut side = 0;
+            for _ in 0..200 {
+                let c = (a * fb - b * fa) / (fb - fa);
+                if !(c > a && c < b) {
+                    break;
+                }
+                let fc = res(c);
+                if fc == 0.0 {
+                    (a, b) = (c, c);
+                    break;
+                }
+                if (fc < 0.0) == (fa < 0.0) {
+                    (a, fa) = (c, fc);
+                    if side == -1 {
+                        fb *= 0.5;
+                    }
+                    side = -1;
+                } else {
+                    (b, fb) = (c, fc);
+                    if side == 1 {
+                        fa *= 0.5;
+                    }
+                    side = 1;
+                }
+            }
+            let best = if res(a).abs() <= res(b).abs() { a } else { b };
+            out.push(own_stop_at(law, best, t_s, t_wc));
+        }
+    }
+    // A flat stretch (the law at rest) gives many equal candidates.
+    out.dedup_by(|x, y| x == y);
+    out
+}
+
+/// The mode's rule for `γ`, `γ̇` (and at rest `q̇`): following, on the law
+/// at the stamp; stopping, on a plan commanded for the path (engaged at
+/// its `t*`) or on the controller's own stop; stopped, at rest where a law
+/// that holds says.
+fn expectation(
+    cfg: &ServiceConfig,
+    r: &RobotState,
+    p: &PathMessage,
+    stops: &CommandedStops,
+) -> Tri {
+    let t_s = ns_to_s(r.stamp_ns);
+    let law = &p.timing;
+    match RobotMode::from_u32(r.mode) {
+        None => Tri::No,
+        Some(RobotMode::Following) => at_point(cfg, r, &law.eval(t_s)),
+        Some(RobotMode::Stopping) => {
+            let commanded = stops
+                .for_path(p.id)
+                .filter(|plan| t_s >= plan.t_star - cfg.timing_tolerance)
+                .map(|plan| at_point(cfg, r, &ControllerCore::stop_point(plan, t_s)));
+            let own = Tri::agree(
+                own_stop_candidates(law, t_s, cfg.search.t_wc, r.gamma)
+                    .iter()
+                    .map(|e| at_point(cfg, r, e)),
+            );
+            Tri::any(commanded.chain([own]))
+        }
+        Some(RobotMode::Stopped) => {
+            let e = law.eval(t_s);
+            Tri::all(r.qd.iter().map(|v| within(*v, cfg.speed_tolerance)))
+                .and(within(r.gamma_dot, cfg.rate_tolerance))
+                .and(within(e.gamma_dot, cfg.rate_tolerance))
+                .and(at_point(cfg, r, &e))
+        }
+    }
+}
+
+/// `q̇` is the path speed `q′(γ) γ̇`.
+fn speed_on_path(cfg: &ServiceConfig, r: &RobotState, path: &JointPath) -> Tri {
+    let dq = path.eval(r.gamma).dq;
+    Tri::all((0..DOF).map(|i| within(r.qd[i] - dq[i] * r.gamma_dot, cfg.speed_tolerance)))
+}
+
+/// No joint moved farther than `q̇_max Δt + jump_tolerance` since the last
+/// accepted state `(stamp, q)` (a stamp not older: ordering is checked
+/// first).
+fn continuous(fx: &Fixture, r: &RobotState, last: Option<(u64, [f64; DOF])>) -> Tri {
+    let Some((stamp, q)) = last else {
+        return Tri::Yes;
+    };
+    let dt = ns_to_s(r.stamp_ns.saturating_sub(stamp));
+    Tri::all((0..DOF).map(|i| {
+        within(
+            r.q[i] - q[i],
+            fx.model.limits.qd_max[i] * dt + fx.cfg.jump_tolerance,
+        )
+    }))
+}
+
+/// What the workspace remembers of the last accepted robot state:
+/// `(seq, stamp, q)`.
+fn last_robot(ws: &CycleWorkspace) -> Option<(u64, u64, [f64; DOF])> {
+    ws.last_robot_seq
+        .map(|s| (s, ws.last_robot_stamp, ws.last_robot_q))
+}
+
+/// The documented rules for a robot state and it against its path
+/// message, in their documented order, for a path message and a human
+/// sample that are valid: the verdict, `None` if acceptable.
+fn robot_rules(
+    fx: &Fixture,
+    r: &RobotState,
+    p: &PathMessage,
+    now_ns: u64,
+    last: Option<(u64, u64, [f64; DOF])>,
+    stops: &CommandedStops,
+) -> Expect {
+    let (cfg, lim) = (&fx.cfg, &fx.model.limits);
+    let invalid = Expect::Reject(Reason::InvalidInput);
+    if r.version != CONTRACT_VERSION {
+        return Expect::Reject(Reason::WrongVersion);
+    }
+    let rates = [r.gamma, r.gamma_dot, r.gamma_ddot];
+    if r.mode > 2
+        || r.q
+            .iter()
+            .chain(&r.qd)
+            .chain(&rates)
+            .any(|x| !x.is_finite())
+    {
+        return invalid;
+    }
+    if r.seq == 0 {
+        return invalid;
+    }
+    if went_back(last.map(|(s, t, _)| (s, t)), r.seq, r.stamp_ns) {
+        return Expect::Reject(Reason::OutOfOrder);
+    }
+    if let Some(reason) = age_verdict(now_ns, r.stamp_ns, cfg.max_robot_age, cfg.max_future) {
+        return Expect::Reject(reason);
+    }
+    let tol = cfg.limit_tolerance;
+    let limits = (0..DOF).all(|i| {
+        r.q[i] >= lim.q_min[i] - tol
+            && r.q[i] <= lim.q_max[i] + tol
+            && r.qd[i].abs() <= lim.qd_max[i] + tol
+    });
+    let range = r.gamma >= -GAMMA_ROUNDING
+        && r.gamma <= 1.0 + GAMMA_ROUNDING
+        && r.gamma_dot >= -cfg.rate_tolerance;
+    if !(limits && range) {
+        return invalid;
+    }
+    let jump = continuous(fx, r, last.map(|(_, t, q)| (t, q)));
+    if jump == Tri::No {
+        return invalid;
+    }
+    if r.path_id != p.id {
+        return if jump == Tri::Yes {
+            Expect::Reject(Reason::UnknownPath)
+        } else {
+            Expect::OneOf(Reason::InvalidInput, Reason::UnknownPath)
+        };
+    }
+    let claims = jump
+        .and(if on_path(r, &p.path, cfg.path_tolerance) {
+            Tri::Yes
+        } else {
+            Tri::No
+        })
+        .and(expectation(cfg, r, p, stops))
+        .and(speed_on_path(cfg, r, &p.path));
+    match claims {
+        Tri::Yes => Expect::Pass,
+        Tri::No => invalid,
+        Tri::Unsure => Expect::RejectOrPass(Reason::InvalidInput),
+    }
 }
 
 /// The oracle for one mutation of `base` giving `s` (and `now_ns`).
@@ -1041,15 +1415,16 @@ fn expect(
     base: &Baseline,
     s: &ScenarioInputs,
     now_ns: u64,
-    last: (Option<u64>, Option<u64>),
+    before: &CycleWorkspace,
 ) -> Expect {
     use Expect::*;
     use Field::*;
-    let (cfg, lim) = (&fx.cfg, &fx.model.limits);
+    let cfg = &fx.cfg;
     let (r, p, h) = (&s.robot, &s.path, &s.human);
     let b = &base.inputs;
     let invalid = Reject(Reason::InvalidInput);
-    let following = r.mode == ssm_shm_types::RobotMode::Following as u32;
+    let last = (before.last_robot_seq, before.last_human_seq);
+    let robot = || robot_rules(fx, r, p, now_ns, last_robot(before), &before.stops);
     let age = |stamp, max_age| age_verdict(now_ns, stamp, max_age, cfg.max_future);
     let path_n = b.path.path.n_segments as usize;
     let law_n = b.path.timing.n_segments as usize;
@@ -1069,29 +1444,7 @@ fn expect(
             None => Pass,
         },
         RobotVersion => version(r.version),
-        RobotMode => match r.mode {
-            m if m == b.robot.mode => Same,
-            m if m > 2 => invalid,
-            _ if following && !on_law(r, &p.timing) => invalid,
-            _ => Pass,
-        },
-        RobotSeq => {
-            if last.0.is_some_and(|l| r.seq < l) {
-                Reject(Reason::OutOfOrder)
-            } else {
-                Pass
-            }
-        }
-        // Primed, the last accepted stamp is the baseline's: an older stamp
-        // is a reordering, whatever its age.
-        RobotStamp if last.0.is_some() && r.stamp_ns < b.robot.stamp_ns => {
-            Reject(Reason::OutOfOrder)
-        }
-        RobotStamp => match age(r.stamp_ns, cfg.max_robot_age) {
-            Some(reason) => Reject(reason),
-            None if following && !on_law(r, &p.timing) => invalid,
-            None => Pass,
-        },
+        RobotMode if r.mode == b.robot.mode => Same,
         RobotPathId => {
             if r.path_id == p.id {
                 Same
@@ -1099,50 +1452,8 @@ fn expect(
                 Reject(Reason::UnknownPath)
             }
         }
-        RobotQ(i) => {
-            let v = r.q[i];
-            let tol = cfg.limit_tolerance;
-            let within = (lim.q_min[i] - tol..=lim.q_max[i] + tol).contains(&v);
-            if within && on_path(r, &p.path, cfg.path_tolerance) {
-                Pass
-            } else {
-                invalid
-            }
-        }
-        RobotQd(i) => {
-            let v = r.qd[i];
-            if !v.is_finite() || !(v.abs() <= lim.qd_max[i] + cfg.limit_tolerance) {
-                invalid
-            } else {
-                Pass
-            }
-        }
-        RobotGamma => {
-            let g = r.gamma;
-            if !g.is_finite()
-                || !(-1e-9..=1.0 + 1e-9).contains(&g)
-                || !on_path(r, &p.path, cfg.path_tolerance)
-                || (following && !on_law(r, &p.timing))
-            {
-                invalid
-            } else {
-                Pass
-            }
-        }
-        RobotGammaDot => {
-            if !r.gamma_dot.is_finite() || r.gamma_dot < -1e-9 {
-                invalid
-            } else {
-                Pass
-            }
-        }
-        RobotGammaDdot => {
-            if !r.gamma_ddot.is_finite() {
-                invalid
-            } else {
-                Pass
-            }
-        }
+        RobotMode | RobotSeq | RobotStamp | RobotQ(_) | RobotQd(_) | RobotGamma | RobotGammaDot
+        | RobotGammaDdot => robot(),
         PathVersion => version(p.version),
         PathReserved | PathPadding | LawPadding => Same,
         PathId => {
@@ -1223,7 +1534,9 @@ fn expect(
             _ => Pass,
         },
         HumanSeq => {
-            if last.1.is_some_and(|l| h.seq < l) {
+            if h.seq == 0 {
+                invalid
+            } else if last.1.is_some_and(|l| h.seq < l) {
                 Reject(Reason::OutOfOrder)
             } else {
                 Pass
@@ -1244,7 +1557,7 @@ fn expect(
             };
             if k >= count {
                 Same
-            } else if !v.is_finite() || v.abs() > 100.0 {
+            } else if !v.is_finite() || v.abs() > cfg.max_coordinate {
                 invalid
             } else {
                 Pass
@@ -1254,7 +1567,7 @@ fn expect(
             let v = h.capsules[k].radius;
             if k >= count {
                 Same
-            } else if !(0.0..=2.0).contains(&v) {
+            } else if !(0.0..=cfg.max_human_radius).contains(&v) {
                 invalid
             } else {
                 Pass
@@ -1284,10 +1597,12 @@ fn one_case() -> impl Strategy<Value = OneCase> {
 
 fn workspace(fx: &Fixture, b: &Baseline, primed: bool) -> CycleWorkspace {
     let mut ws = CycleWorkspace::new(&fx.cfg);
+    ws.stops = b.stops;
     if primed {
         ws.last_robot_seq = Some(b.inputs.robot.seq);
         ws.last_human_seq = Some(b.inputs.human.seq);
         ws.last_robot_stamp = b.inputs.robot.stamp_ns;
+        ws.last_robot_q = b.inputs.robot.q;
         ws.last_human_stamp = b.inputs.human.stamp_ns;
     }
     ws
@@ -1300,8 +1615,7 @@ fn check_one(case: &OneCase) -> Result<(), TestCaseError> {
     let mut now_ns = b.now_ns;
     apply(&case.mutation, &mut s, &mut now_ns);
     let mut ws = workspace(fx, b, case.primed);
-    let last = (ws.last_robot_seq, ws.last_human_seq);
-    let want = expect(fx, case.mutation.field, b, &s, now_ns, last);
+    let want = expect(fx, case.mutation.field, b, &s, now_ns, &ws);
     let (cmd, report) = run_checked(fx, &mut ws, &inputs_of(&s, now_ns))?;
     let rejected = report.input_error;
     match want {
@@ -1325,6 +1639,16 @@ fn check_one(case: &OneCase) -> Result<(), TestCaseError> {
             if let Some(e) = rejected {
                 prop_assert_eq!(e.reason(), reason, "{:?}", e);
             }
+        }
+        Expect::OneOf(a, b) => {
+            prop_assert_eq!(cmd.action, Action::Stop as u32, "not stopped: {:?}", cmd);
+            prop_assert!(
+                cmd.reason == a as u32 || cmd.reason == b as u32,
+                "expected {} or {}, got {:?}",
+                a.name(),
+                b.name(),
+                rejected
+            );
         }
     }
     Ok(())
@@ -1369,13 +1693,14 @@ fn several_fields_mutated_never_continue_on_bad_input() {
 fn oracle_examples() {
     let fx = &*FIXTURE;
     let b = &fx.baselines[0];
-    let one = |field, float, int| {
+    let on = |b: &Baseline, primed: bool, field, float, int| {
         let m = Mutation { field, float, int };
         let mut s = b.inputs;
         let mut now = b.now_ns;
         apply(&m, &mut s, &mut now);
-        expect(fx, field, b, &s, now, (Some(ROBOT_SEQ), Some(HUMAN_SEQ)))
+        expect(fx, field, b, &s, now, &workspace(fx, b, primed))
     };
+    let one = |field, float, int| on(b, true, field, float, int);
     let nan = HostileF64::Special(f64::NAN);
     let zero = HostileInt::Delta(0);
     assert_eq!(
@@ -1400,8 +1725,68 @@ fn oracle_examples() {
     let (mut s, mut now) = (b.inputs, b.now_ns);
     apply(&m, &mut s, &mut now);
     assert_eq!(
-        expect(fx, m.field, b, &s, now, (None, None)),
+        expect(fx, m.field, b, &s, now, &CycleWorkspace::new(&fx.cfg)),
         Expect::Reject(Reason::StaleInput)
+    );
+    // The robot state against what it claims.
+    let invalid = Expect::Reject(Reason::InvalidInput);
+    let set = |v: u64| HostileInt::Special(v);
+    let by = |d: f64| HostileF64::Offset(d);
+    assert_eq!(one(Field::RobotSeq, nan, set(0)), invalid);
+    assert_eq!(one(Field::HumanSeq, nan, set(0)), invalid);
+    assert_eq!(one(Field::RobotQd(3), by(0.1), zero), invalid);
+    assert_eq!(one(Field::RobotGammaDot, by(1e-3), zero), invalid);
+    assert_eq!(one(Field::RobotGamma, by(1e-3), zero), invalid);
+    // Moving, reported stopped: no; stopping: the own stop engaged at the
+    // stamp is the law there.
+    assert_eq!(one(Field::RobotMode, nan, set(2)), invalid);
+    assert_eq!(one(Field::RobotMode, nan, set(1)), Expect::Pass);
+    // 15 mm on one joint: on the path (20 mm), but a jump from the same
+    // state accepted at the same stamp (10 mm).
+    assert_eq!(
+        on(b, false, Field::RobotQ(1), by(0.015), zero),
+        Expect::Pass
+    );
+    assert_eq!(on(b, true, Field::RobotQ(1), by(0.015), zero), invalid);
+    // Stopping on its own stop, or on the commanded plan: reported as
+    // following, no; on a service that never commanded that plan, no.
+    let kind = |i: usize| RobotMode::from_u32(fx.baselines[i].inputs.robot.mode);
+    let (own, commanded) = (8, 9);
+    assert_eq!(kind(own), Some(RobotMode::Stopping));
+    assert_eq!(kind(commanded), Some(RobotMode::Stopping));
+    for i in [own, commanded] {
+        assert_eq!(
+            on(&fx.baselines[i], true, Field::RobotMode, nan, set(0)),
+            invalid
+        );
+        assert_eq!(
+            on(&fx.baselines[i], true, Field::RobotMode, nan, set(2)),
+            invalid
+        );
+    }
+    let c = &fx.baselines[commanded];
+    let nothing = CommandedStops::new();
+    assert_eq!(
+        robot_rules(
+            fx,
+            &c.inputs.robot,
+            &c.inputs.path,
+            c.now_ns,
+            None,
+            &nothing
+        ),
+        invalid
+    );
+    assert_eq!(
+        robot_rules(
+            fx,
+            &c.inputs.robot,
+            &c.inputs.path,
+            c.now_ns,
+            None,
+            &c.stops
+        ),
+        Expect::Pass
     );
     assert_eq!(
         one(Field::PathId, nan, HostileInt::Special(u64::MAX)),
@@ -1421,6 +1806,12 @@ fn oracle_examples() {
         (Field::RobotSeq, nan, HostileInt::Delta(-1)),
         (Field::PathCoeff(15, 0, 0), nan, zero),
         (Field::HumanCount, nan, HostileInt::Special(17)),
+        (Field::RobotSeq, nan, HostileInt::Special(0)),
+        (Field::HumanSeq, nan, HostileInt::Special(0)),
+        (Field::RobotQd(3), HostileF64::Offset(0.1), zero),
+        (Field::RobotGammaDot, HostileF64::Offset(1e-3), zero),
+        (Field::RobotQ(1), HostileF64::Offset(0.015), zero),
+        (Field::RobotMode, nan, HostileInt::Special(2)),
     ] {
         let case = OneCase {
             baseline: 0,
@@ -1428,6 +1819,26 @@ fn oracle_examples() {
             primed: true,
         };
         check_one(&case).unwrap();
+    }
+    // The stopping baselines, reported in the other modes, or a hair off.
+    for baseline in [own, commanded] {
+        for (field, float, int) in [
+            (Field::RobotMode, nan, HostileInt::Special(0)),
+            (Field::RobotMode, nan, HostileInt::Special(2)),
+            (Field::RobotGamma, HostileF64::Offset(1e-7), zero),
+            (Field::RobotGamma, HostileF64::Offset(1e-3), zero),
+            (Field::RobotStamp, nan, HostileInt::Delta(1)),
+            (Field::RobotStamp, nan, HostileInt::Delta(999_999)),
+        ] {
+            for primed in [false, true] {
+                let case = OneCase {
+                    baseline,
+                    mutation: Mutation { field, float, int },
+                    primed,
+                };
+                check_one(&case).unwrap();
+            }
+        }
     }
 }
 
@@ -1451,6 +1862,9 @@ enum RobotPick {
     NotFinite,
     /// The controller restarted: sequence numbers from 1 again, fresh.
     Restart,
+    /// Fresh, stopping on the controller's own stop engaged this many ms
+    /// before the stamp.
+    OwnStop(u32),
     /// None received.
     Missing,
 }
@@ -1499,6 +1913,7 @@ fn step() -> impl Strategy<Value = Step> {
         1 => Just(RobotPick::Future),
         1 => Just(RobotPick::NotFinite),
         1 => Just(RobotPick::Restart),
+        2 => prop::sample::select(vec![0u32, 1, 5, 30, 120, 400, 499]).prop_map(RobotPick::OwnStop),
         1 => Just(RobotPick::Missing),
     ];
     let path = prop_oneof![
@@ -1526,6 +1941,9 @@ fn step() -> impl Strategy<Value = Step> {
 /// The last accepted sample of a channel: sequence number and stamp.
 type Accepted = Option<(u64, u64)>;
 
+/// The last accepted robot state: sequence number, stamp and `q`.
+type RobotAccepted = Option<(u64, u64, [f64; DOF])>;
+
 /// The ordering rule: a stamp older than the last accepted one is a
 /// reordering; a sequence number below the last accepted one is a
 /// reordering or a replay, unless the stamp is newer (a restarted
@@ -1535,32 +1953,54 @@ fn went_back(accepted: Accepted, seq: u64, stamp: u64) -> bool {
 }
 
 /// The independent rule for these message kinds, in the documented order
-/// of the checks: `None` if the inputs are acceptable.
+/// of the checks.
 fn sequence_verdict(
     fx: &Fixture,
     inp: &CycleInputs<'_>,
-    accepted: (Accepted, Accepted),
-) -> Option<Reason> {
+    accepted: (RobotAccepted, Accepted),
+    stops: &CommandedStops,
+) -> Expect {
+    use Expect::*;
     let cfg = &fx.cfg;
     let (Some(r), Some(p), Some(h)) = (inp.robot, inp.path, inp.human) else {
-        return Some(Reason::StaleInput);
+        return Reject(Reason::StaleInput);
     };
     if r.q.iter().any(|x| !x.is_finite()) {
-        return Some(Reason::InvalidInput);
+        return Reject(Reason::InvalidInput);
     }
-    if went_back(accepted.0, r.seq, r.stamp_ns) {
-        return Some(Reason::OutOfOrder);
+    if went_back(accepted.0.map(|(s, t, _)| (s, t)), r.seq, r.stamp_ns) {
+        return Reject(Reason::OutOfOrder);
     }
     if let Some(reason) = age_verdict(inp.now_ns, r.stamp_ns, cfg.max_robot_age, cfg.max_future) {
-        return Some(reason);
+        return Reject(reason);
+    }
+    let jump = continuous(fx, r, accepted.0.map(|(_, t, q)| (t, q)));
+    if jump == Tri::No {
+        return Reject(Reason::InvalidInput);
     }
     if r.path_id != p.id {
-        return Some(Reason::UnknownPath);
+        return match jump {
+            Tri::Yes => Reject(Reason::UnknownPath),
+            _ => OneOf(Reason::InvalidInput, Reason::UnknownPath),
+        };
     }
-    if went_back(accepted.1, h.seq, h.stamp_ns) {
-        return Some(Reason::OutOfOrder);
+    let claims = jump
+        .and(expectation(cfg, r, p, stops))
+        .and(speed_on_path(cfg, r, &p.path));
+    if claims == Tri::No {
+        return Reject(Reason::InvalidInput);
     }
-    age_verdict(inp.now_ns, h.stamp_ns, cfg.max_human_age, cfg.max_future)
+    let human = if went_back(accepted.1, h.seq, h.stamp_ns) {
+        Some(Reason::OutOfOrder)
+    } else {
+        age_verdict(inp.now_ns, h.stamp_ns, cfg.max_human_age, cfg.max_future)
+    };
+    match (claims, human) {
+        (Tri::Yes, None) => Pass,
+        (Tri::Yes, Some(reason)) => Reject(reason),
+        (_, None) => RejectOrPass(Reason::InvalidInput),
+        (_, Some(reason)) => OneOf(Reason::InvalidInput, reason),
+    }
 }
 
 /// The messages sent so far on one channel.
@@ -1605,7 +2045,7 @@ fn check_sequence(task: usize, t_start: f64, steps: &[Step]) -> Result<(), TestC
     let mut ws = CycleWorkspace::new(&fx.cfg);
     let mut robots = Sent::<RobotState>::default();
     let mut humans = Sent::<HumanState>::default();
-    let mut accepted: (Accepted, Accepted) = (None, None);
+    let mut accepted: (RobotAccepted, Accepted) = (None, None);
     let mut t = t_start;
     let stale_r = fx.cfg.max_robot_age + 0.002;
     let stale_h = fx.cfg.max_human_age + 0.002;
@@ -1628,6 +2068,18 @@ fn check_sequence(task: usize, t_start: f64, steps: &[Step]) -> Result<(), TestC
             RobotPick::Restart => {
                 robots.next = 1;
                 Some(new_r(&mut robots, t))
+            }
+            RobotPick::OwnStop(ms) => {
+                let mut r = sample(t, robots.next_seq()).robot;
+                let t_s = ns_to_s(r.stamp_ns);
+                let p = own_stop_at(
+                    &task.timing,
+                    t_s - f64::from(ms) * 1e-3,
+                    t_s,
+                    fx.cfg.search.t_wc,
+                );
+                r = state_on(&r, &task.path, &p, RobotMode::Stopping);
+                Some(robots.push(r))
             }
             RobotPick::Repeat => Some(match robots.back(0) {
                 Some(r) => r,
@@ -1672,10 +2124,11 @@ fn check_sequence(task: usize, t_start: f64, steps: &[Step]) -> Result<(), TestC
             path,
             human: human.as_ref(),
         };
-        let want = sequence_verdict(fx, &inp, accepted);
+        let want = sequence_verdict(fx, &inp, accepted, &ws.stops);
         let (cmd, report) = run_checked(fx, &mut ws, &inp)?;
+        let got = report.input_error;
         match want {
-            Some(reason) => {
+            Expect::Reject(reason) => {
                 prop_assert_eq!(cmd.action, Action::Stop as u32, "step {}: {:?}", n, cmd);
                 prop_assert_eq!(
                     cmd.reason,
@@ -1683,21 +2136,36 @@ fn check_sequence(task: usize, t_start: f64, steps: &[Step]) -> Result<(), TestC
                     "step {}: expected {}, got {:?}",
                     n,
                     reason.name(),
-                    report.input_error
+                    got
                 );
             }
-            None => {
-                prop_assert!(
-                    report.input_error.is_none(),
-                    "step {}: acceptable inputs rejected: {:?}",
-                    n,
-                    report.input_error
-                );
-                accepted = (
-                    inp.robot.map(|r| (r.seq, r.stamp_ns)),
-                    inp.human.map(|h| (h.seq, h.stamp_ns)),
-                );
-            }
+            Expect::OneOf(a, b) => prop_assert!(
+                got.is_some_and(|e| e.reason() == a || e.reason() == b),
+                "step {}: expected {} or {}, got {:?}",
+                n,
+                a.name(),
+                b.name(),
+                got
+            ),
+            Expect::RejectOrPass(reason) => prop_assert!(
+                got.is_none_or(|e| e.reason() == reason),
+                "step {}: expected {} or acceptance, got {:?}",
+                n,
+                reason.name(),
+                got
+            ),
+            Expect::Pass | Expect::Same => prop_assert!(
+                got.is_none(),
+                "step {}: acceptable inputs rejected: {:?}",
+                n,
+                got
+            ),
+        }
+        if got.is_none() {
+            accepted = (
+                inp.robot.map(|r| (r.seq, r.stamp_ns, r.q)),
+                inp.human.map(|h| (h.seq, h.stamp_ns)),
+            );
         }
     }
     Ok(())
@@ -1746,6 +2214,13 @@ fn reason_classes() {
     assert_eq!(InputError::UnknownPath.reason(), Reason::UnknownPath);
     assert_eq!(InputError::BadMode.reason(), Reason::InvalidInput);
     assert_eq!(InputError::OffPath.reason(), Reason::InvalidInput);
+    assert_eq!(
+        InputError::ZeroSeq(Source::Robot).reason(),
+        Reason::InvalidInput
+    );
+    for c in Check::ALL {
+        assert_eq!(InputError::Inconsistent(c).reason(), Reason::InvalidInput);
+    }
 }
 
 // ---------------------------------------------------------------------------
@@ -1774,12 +2249,12 @@ fn finding_a_overflowing_timing_law_continues_with_a_human_at_the_hand() {
     let mut s = b.inputs;
     human_at_hand(fx, &mut s);
     // The unmutated inputs with the human at the hand: a danger stop.
-    let cmd = run_fresh(&fx.model, &fx.cfg, &s, b.now_ns);
+    let cmd = run_fresh(&fx.model, &fx.cfg, &s, b.now_ns, &b.stops);
     assert_eq!(cmd.reason, Reason::Danger as u32, "{cmd:?}");
     // γ(τ) = 0.1 τ + 1e308 τ²: every coefficient finite, but γ and γ̇ are
     // +∞ from τ ≈ 1e-154 s on; the on-law tolerance 1e-6 + 1e-3 |γ̇| is +∞.
     s.path.timing.coeffs[0][2] = 1e308;
-    let cmd = run_fresh(&fx.model, &fx.cfg, &s, b.now_ns);
+    let cmd = run_fresh(&fx.model, &fx.cfg, &s, b.now_ns, &b.stops);
     // Found: action Continue (0), reason verification_fallback, radii NaN,
     // min_clearance f64::MAX. Now: the law is rejected (a term beyond
     // MAX_TERM over its segment).

@@ -152,6 +152,20 @@ impl ControllerCore {
         StopPlan::new(t, s.gamma, s.gamma_dot, s.gamma_ddot, t_s)
     }
 
+    /// The timing state a stop `plan` puts the robot in at `t`: the
+    /// plan's, except that a stop reaching the end of the path rests there
+    /// (`γ = 1`, at rest). What [`Self::tick`] executes while stopping, and
+    /// what the service expects of a stopping robot.
+    pub fn stop_point(plan: &StopPlan, t: f64) -> TimingPoint {
+        match plan.eval(t) {
+            p if p.gamma >= 1.0 => TimingPoint {
+                gamma: 1.0,
+                ..Default::default()
+            },
+            p => p,
+        }
+    }
+
     fn own_stop(&mut self, t: f64, why: OwnStop) {
         if self.pending.is_none() && matches!(self.phase, Phase::Nominal | Phase::Restart) {
             let plan = Self::own_stop_plan(&self.law, t, self.t_wc);
@@ -189,13 +203,7 @@ impl ControllerCore {
             // A stop engaged just before the end of the path would carry γ
             // past 1, where the path ends (and holds its last point): the
             // robot is at the end, at rest.
-            Phase::Stop => match self.plan.eval(t) {
-                p if p.gamma >= 1.0 => TimingPoint {
-                    gamma: 1.0,
-                    ..Default::default()
-                },
-                p => p,
-            },
+            Phase::Stop => Self::stop_point(&self.plan, t),
             Phase::Rest => TimingPoint {
                 gamma: self.rest_gamma,
                 ..Default::default()

@@ -1,6 +1,8 @@
 //! The safety check itself (ARCHITECTURE.md timing contract, steps 1–5).
 
-use super::inputs::{CycleInputs, InputError, validate_inputs};
+use super::inputs::{
+    AcceptedRobot, CommandedStops, CycleInputs, History, InputError, validate_inputs,
+};
 use super::ns_to_s;
 use crate::config::ServiceConfig;
 use crate::kinematics::{forward_kinematics, ssl_end_points};
@@ -9,7 +11,8 @@ use crate::scalar::V3;
 use crate::stop::{SearchOutcome, VerifyWorkspace, min_stop_time};
 use crate::zones::{KinematicsWorkspace, closest_human, swept_distance};
 use ssm_shm_types::{
-    Action, CONTRACT_VERSION, FLAG_FALLBACK, NUM_SSL, Reason, SafetyCommand, StopPlan,
+    Action, CONTRACT_VERSION, DOF, FLAG_FALLBACK, NUM_SSL, Reason, RobotMode, SafetyCommand,
+    StopPlan,
 };
 
 /// Diagnostics of the last check (not part of the command).
@@ -40,12 +43,17 @@ pub struct CycleWorkspace {
     pub last_human_seq: Option<u64>,
     /// Stamp of the last accepted robot state, ns.
     pub last_robot_stamp: u64,
+    /// Joint positions of the last accepted robot state (continuity).
+    pub last_robot_q: [f64; DOF],
     /// Stamp of the last accepted human sample, ns.
     pub last_human_stamp: u64,
     /// Publisher restarts seen (sequence number back, stamp newer).
     pub sessions: u64,
     /// Sequence number of the last command.
     pub command_seq: u64,
+    /// The stop plans commanded recently (a stopping robot must be on one
+    /// of them, or on its own stop).
+    pub stops: CommandedStops,
     /// Diagnostics of the last check.
     pub report: CycleReport,
 }
@@ -60,10 +68,26 @@ impl CycleWorkspace {
             last_robot_seq: None,
             last_human_seq: None,
             last_robot_stamp: 0,
+            last_robot_q: [0.0; DOF],
             last_human_stamp: 0,
             sessions: 0,
             command_seq: 0,
+            stops: CommandedStops::new(),
             report: CycleReport::default(),
+        }
+    }
+
+    /// What validation needs from the earlier checks: the last accepted
+    /// robot state and human sample, the stop plans commanded.
+    pub fn history(&self) -> History<'_> {
+        History {
+            robot: self.last_robot_seq.map(|seq| AcceptedRobot {
+                seq,
+                stamp_ns: self.last_robot_stamp,
+                q: self.last_robot_q,
+            }),
+            human: self.last_human_seq.map(|s| (s, self.last_human_stamp)),
+            stops: &self.stops,
         }
     }
 }
@@ -87,15 +111,14 @@ pub fn cycle(
         stamp_ns: inp.now_ns,
         state_seq: inp.robot.map_or(0, |r| r.seq),
         t_wc: cfg.search.t_wc,
-        min_clearance: f64::MAX,
+        // Nothing computed (yet): no clearance claimed.
+        min_clearance: f64::NAN,
         ..Default::default()
     };
-    // The ordering state changes only when the inputs are accepted (a
-    // rejected sample, e.g. a restart with another input missing, must
-    // not let a replay through later).
-    let last_robot = ws.last_robot_seq.map(|s| (s, ws.last_robot_stamp));
-    let last_human = ws.last_human_seq.map(|s| (s, ws.last_human_stamp));
-    let v = match validate_inputs(model, cfg, inp, last_robot, last_human) {
+    // The ordering and continuity state changes only when the inputs are
+    // accepted (a rejected sample, e.g. a restart with another input
+    // missing, must not let a replay through later).
+    let v = match validate_inputs(model, cfg, inp, &ws.history()) {
         Ok(v) => v,
         Err(e) => {
             cmd.reason = e.reason() as u32;
@@ -106,19 +129,24 @@ pub fn cycle(
     ws.last_robot_seq = Some(v.robot.seq);
     ws.last_human_seq = Some(v.human.seq);
     ws.last_robot_stamp = v.robot.stamp_ns;
+    ws.last_robot_q = v.robot.q;
     ws.last_human_stamp = v.human.stamp_ns;
     ws.sessions += u64::from(v.robot_restarted) + u64::from(v.human_restarted);
     cmd.path_id = v.path.id;
 
     // 2. Predict the path state at t* on the law the robot would follow.
+    // The robot's geometry is that of its sample, up to max_robot_age
+    // before t0: its motion is predicted from the sample's stamp (or t0,
+    // if stamped slightly after it).
     let now = ns_to_s(inp.now_ns);
+    let t_sample = ns_to_s(v.robot.stamp_ns).min(now);
     let t_star = now + cfg.reaction_time;
     let law = &v.path.timing;
     let path = &v.path.path;
     let start = law.eval(t_star);
-    let moving = law.eval(now).gamma_dot > REST
-        || start.gamma_dot > REST
-        || start.gamma - law.eval(now).gamma > REST;
+    let sampled = law.eval(t_sample);
+    let moving =
+        sampled.gamma_dot > REST || start.gamma_dot > REST || start.gamma - sampled.gamma > REST;
     ws.report.moving = moving;
 
     // 3. Minimum verified stop time.
@@ -167,7 +195,7 @@ pub fn cycle(
             &mut ws.kin,
             path,
             |t| law.eval(t),
-            now,
+            t_sample,
             t_star,
             dt,
             &delta,
@@ -187,12 +215,15 @@ pub fn cycle(
         );
     }
     ws.report.swept = swept;
-    let s_h = cfg.human_speed * (cfg.reaction_time + t_s);
+    // The human may have walked since the sample: S_h = v_h (age + t_r + t_s).
+    let human_age = ns_to_s(inp.now_ns.saturating_sub(v.human.stamp_ns));
+    let s_h = cfg.human_speed * (human_age + cfg.reaction_time + t_s);
     let mut min_clearance = f64::INFINITY;
     for k in 0..NUM_SSL {
         cmd.radii[k] = model.ssl[k].radius + swept[k] + s_h + cfg.perception_error;
         min_clearance = min_clearance.min(gap[k] - cmd.radii[k]);
     }
+    // +∞ (no capsule in the sample) is encoded as f64::MAX.
     cmd.min_clearance = if min_clearance.is_finite() {
         min_clearance
     } else {
@@ -212,6 +243,7 @@ pub fn cycle(
         cmd.action = Action::Stop as u32;
         cmd.reason = e.reason() as u32;
         cmd.plan_valid = 0;
+        cmd.min_clearance = f64::NAN;
         ws.report.input_error = Some(e);
         return cmd;
     }
@@ -229,5 +261,13 @@ pub fn cycle(
     };
     cmd.action = action as u32;
     cmd.reason = reason as u32;
+    // A controller takes a stop only while following (the first it
+    // receives): remember every plan it may execute. One answering a
+    // stopping state cannot be (it ignores stops while stopping, and after
+    // the stop it follows a new path id), and would crowd out the one it
+    // executes.
+    if action == Action::Stop && v.mode != RobotMode::Stopping {
+        ws.stops.record(cmd.path_id, cmd.plan);
+    }
     cmd
 }

@@ -1,12 +1,39 @@
 //! Validation of the inputs of a check: every bad input becomes a typed
 //! error (and the check a stop).
+//!
+//! Besides form and range, a robot state is checked against what it
+//! claims, in this order (each failure an [`InputError::Inconsistent`]
+//! naming its [`Check`]; the tolerances are the `[inputs]` settings):
+//!
+//! * **continuity** with the previous accepted state (any session, any
+//!   path id: a robot cannot teleport): `|q_i − q_prev,i| ≤ q̇_max,i ·
+//!   (stamp − stamp_prev) + jump_tolerance` ([`Check::Jump`]);
+//! * `q` on the path at its `γ` (`path_tolerance`, [`InputError::OffPath`]);
+//! * `γ`, `γ̇` at the expected timing point `E` at its stamp `t_s`, which
+//!   depends on the mode:
+//!   * following: `E` = the path message's law at `t_s`;
+//!   * stopping: `E` = one of the stop plans this service commanded for
+//!     this path id ([`CommandedStops`]) at `t_s`, or the controller's own
+//!     stop ([`ControllerCore::own_stop_plan`]) engaged at some
+//!     `t_e ∈ [t_s − t_wc, t_s]` ([`Check::NotOnStopPlan`]);
+//!   * stopped: the state at rest (`|q̇_i| ≤ speed_tolerance`, `|γ̇| ≤
+//!     rate_tolerance`, [`Check::MovingAtRest`]) and the law holding at
+//!     the stamp (`|E.γ̇| ≤ rate_tolerance`, [`Check::LawDoesNotHold`]),
+//!     `E` = the law at `t_s`;
+//!
+//!   with `|γ − E.γ| ≤ gamma_tolerance + |E.γ̇| · timing_tolerance`
+//!   ([`Check::OffLaw`]) and `|γ̇ − E.γ̇| ≤ rate_tolerance + |E.γ̈| ·
+//!   timing_tolerance` ([`Check::RateOffLaw`]);
+//! * `q̇` along the path: `|q̇_i − q′_i(γ) γ̇| ≤ speed_tolerance`
+//!   ([`Check::SpeedOffPath`]).
 
 use super::ns_to_s;
 use crate::config::ServiceConfig;
 use crate::model::RobotModel;
+use ssm_client::controller::ControllerCore;
 use ssm_shm_types::{
-    CONTRACT_VERSION, DOF, HumanState, MAX_HUMAN_CAPSULES, PathError, PathMessage, Reason,
-    RobotMode, RobotState,
+    CONTRACT_VERSION, DOF, GAMMA_ROUNDING, HumanState, MAX_HUMAN_CAPSULES, PathError, PathMessage,
+    Reason, RobotMode, RobotState, StopPlan, TimingLaw, TimingPoint,
 };
 
 /// The inputs of one check: the newest sample of each channel (or none).
@@ -33,6 +60,52 @@ pub enum Source {
     Human,
 }
 
+/// Which consistency check of a robot state failed (see the module
+/// documentation for the rules and their tolerances).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+pub enum Check {
+    /// `γ` is not where the law it follows (or its stop plan, or the law
+    /// holding it) puts it at its stamp.
+    #[error("off law: gamma is not where its timing law, stop plan or hold puts it at the stamp")]
+    OffLaw,
+    /// `γ̇` disagrees with the law (or stop plan) at its stamp.
+    #[error("rate off law: gamma_dot disagrees with its timing law or stop plan at the stamp")]
+    RateOffLaw,
+    /// Mode stopping, but on no stop the robot can be executing: none of
+    /// the plans this service commanded for the path, nor the
+    /// controller's own `t_wc` stop engaged within `t_wc` before the stamp.
+    #[error(
+        "not on a stop plan: stopping, but neither on a commanded stop plan nor on its own t_wc stop"
+    )]
+    NotOnStopPlan,
+    /// Mode stopped, but the published law moves at the stamp.
+    #[error("law does not hold: stopped, but the published timing law moves at the stamp")]
+    LawDoesNotHold,
+    /// Mode stopped, but `q̇` or `γ̇` is not zero.
+    #[error("moving at rest: stopped, but joint speeds or gamma_dot are not zero")]
+    MovingAtRest,
+    /// `q̇` is not the path speed `q′(γ) γ̇`.
+    #[error("speed off path: joint speeds disagree with the path speed q'(gamma) * gamma_dot")]
+    SpeedOffPath,
+    /// `q` moved farther since the last accepted state than the joint
+    /// speed limits allow.
+    #[error("jump: joint positions moved farther since the last accepted state than qd_max allows")]
+    Jump,
+}
+
+impl Check {
+    /// All checks.
+    pub const ALL: [Check; 7] = [
+        Check::OffLaw,
+        Check::RateOffLaw,
+        Check::NotOnStopPlan,
+        Check::LawDoesNotHold,
+        Check::MovingAtRest,
+        Check::SpeedOffPath,
+        Check::Jump,
+    ];
+}
+
 /// Why the inputs were rejected.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
 pub enum InputError {
@@ -49,13 +122,18 @@ pub enum InputError {
     /// stamp (a replayed or reordered sample).
     #[error("{0:?} sample is out of order (stamp or sequence number went back)")]
     OutOfOrder(Source),
+    /// Sequence number 0: numbers start at 1 (a command's `state_seq` 0
+    /// means "no state").
+    #[error("{0:?} sample has sequence number 0 (sequence numbers start at 1)")]
+    ZeroSeq(Source),
     /// Another contract version.
     #[error("{0:?} sample has another contract version")]
     WrongVersion(Source),
     /// NaN or infinity.
     #[error("{0:?} sample holds NaN or infinity")]
     NotFinite(Source),
-    /// A joint position or speed beyond its limit, or a bad count/radius.
+    /// A joint position or speed beyond its limit, `γ` outside the path,
+    /// `γ̇` negative, or a bad count/radius/coordinate.
     #[error("{0:?} sample is out of range")]
     OutOfRange(Source),
     /// Unknown robot mode value.
@@ -70,9 +148,13 @@ pub enum InputError {
     /// The path message's timing law is malformed.
     #[error("timing law is malformed: {0}")]
     BadTiming(PathError),
-    /// The robot is not where its path and timing law say.
-    #[error("robot state is off its path or timing law")]
+    /// The robot's joint positions are not on its path at its `γ`.
+    #[error("robot state is off its path: q is not q(gamma)")]
     OffPath,
+    /// The robot state contradicts what it claims (its law, its stop, its
+    /// rest, its path speed, its previous state).
+    #[error("robot state inconsistent: {0}")]
+    Inconsistent(Check),
     /// The inputs passed every check, yet the safety check's numbers came
     /// out NaN or infinite (not expected: validation bounds every input).
     #[error("the inputs make the safety check's numbers non-finite")]
@@ -90,6 +172,90 @@ impl InputError {
             _ => Reason::InvalidInput,
         }
     }
+}
+
+/// How many commanded stop plans [`CommandedStops`] remembers: more than
+/// the stop commands a check rate up to 2 kHz issues between the one the
+/// controller executes and its first stopping state (`t_r` plus the round
+/// trip, 10 ms + a few periods: 12 at 1 kHz).
+pub const STOP_PLAN_MEMORY: usize = 32;
+
+/// The stop plans this service commanded recently, with their path ids:
+/// those of every command with action stop and a valid plan that answered
+/// a state not already stopping (a controller only takes a stop while
+/// following; which one it takes, the first it received, is not
+/// necessarily the last one sent). A fixed-capacity ring, newest first.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CommandedStops {
+    entries: [(u64, StopPlan); STOP_PLAN_MEMORY],
+    len: usize,
+    next: usize,
+}
+
+impl Default for CommandedStops {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl CommandedStops {
+    /// None remembered.
+    pub const fn new() -> Self {
+        Self {
+            entries: [(0, StopPlan::new(0.0, 0.0, 0.0, 0.0, 0.0)); STOP_PLAN_MEMORY],
+            len: 0,
+            next: 0,
+        }
+    }
+
+    /// Remember `plan`, commanded for path `path_id` (the oldest is
+    /// forgotten when full).
+    pub fn record(&mut self, path_id: u64, plan: StopPlan) {
+        self.entries[self.next] = (path_id, plan);
+        self.next = (self.next + 1) % STOP_PLAN_MEMORY;
+        self.len = (self.len + 1).min(STOP_PLAN_MEMORY);
+    }
+
+    /// Plans remembered.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Nothing remembered.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// The plans commanded for `path_id`, newest first.
+    pub fn for_path(&self, path_id: u64) -> impl Iterator<Item = &StopPlan> + '_ {
+        (1..=self.len)
+            .map(move |k| &self.entries[(self.next + STOP_PLAN_MEMORY - k) % STOP_PLAN_MEMORY])
+            .filter(move |(id, _)| *id == path_id)
+            .map(|(_, p)| p)
+    }
+}
+
+/// The last accepted robot state, as far as validation needs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AcceptedRobot {
+    /// Sequence number.
+    pub seq: u64,
+    /// Stamp, ns.
+    pub stamp_ns: u64,
+    /// Joint positions, rad.
+    pub q: [f64; DOF],
+}
+
+/// What validation knows from earlier checks (kept by the workspace,
+/// changed only by accepted inputs and the commands they led to).
+#[derive(Debug, Clone, Copy)]
+pub struct History<'a> {
+    /// The last accepted robot state.
+    pub robot: Option<AcceptedRobot>,
+    /// The last accepted human sample, `(sequence number, stamp_ns)`.
+    pub human: Option<(u64, u64)>,
+    /// The stop plans commanded recently.
+    pub stops: &'a CommandedStops,
 }
 
 /// Inputs that passed validation.
@@ -154,15 +320,105 @@ fn age_check(
     Ok(())
 }
 
-/// Validate the inputs against the model, the settings and the last
-/// accepted `(sequence number, stamp)` of the robot and human channels
-/// (see [`order`]).
+/// `γ`, `γ̇` of the state against the expected point `e`.
+fn on_point(r: &RobotState, e: &TimingPoint, cfg: &ServiceConfig) -> Result<(), Check> {
+    let dt = cfg.timing_tolerance;
+    if !((r.gamma - e.gamma).abs() <= cfg.gamma_tolerance + e.gamma_dot.abs() * dt) {
+        return Err(Check::OffLaw);
+    }
+    if !((r.gamma_dot - e.gamma_dot).abs() <= cfg.rate_tolerance + e.gamma_ddot.abs() * dt) {
+        return Err(Check::RateOffLaw);
+    }
+    Ok(())
+}
+
+/// The point at `t_s` of the controller's own stop engaged at the `t_e ∈
+/// [t_s − t_wc, t_s]` whose `γ` at `t_s` is closest to `gamma` (bisection
+/// on the `γ` residual, which is monotone in `t_e` for a law that does
+/// not decrease: engaged later, the stop starts further along).
+fn own_stop_point(law: &TimingLaw, t_s: f64, t_wc: f64, gamma: f64) -> TimingPoint {
+    let at =
+        |t_e: f64| ControllerCore::stop_point(&ControllerCore::own_stop_plan(law, t_e, t_wc), t_s);
+    let (mut lo, mut hi) = (t_s - t_wc, t_s);
+    let (mut p_lo, mut p_hi) = (at(lo), at(hi));
+    if !(gamma > p_lo.gamma) {
+        return p_lo;
+    }
+    if !(gamma < p_hi.gamma) {
+        return p_hi;
+    }
+    for _ in 0..64 {
+        let mid = 0.5 * (lo + hi);
+        if !(mid > lo && mid < hi) {
+            break;
+        }
+        let p = at(mid);
+        if p.gamma < gamma {
+            (lo, p_lo) = (mid, p);
+        } else {
+            (hi, p_hi) = (mid, p);
+        }
+    }
+    if gamma - p_lo.gamma <= p_hi.gamma - gamma {
+        p_lo
+    } else {
+        p_hi
+    }
+}
+
+/// The mode's expectation: `γ`, `γ̇` (and at rest `q̇`) against the law,
+/// the stop or the hold the state can be on.
+fn expectation(
+    r: &RobotState,
+    mode: RobotMode,
+    path: &PathMessage,
+    stops: &CommandedStops,
+    cfg: &ServiceConfig,
+) -> Result<(), Check> {
+    let t_s = ns_to_s(r.stamp_ns);
+    let law = &path.timing;
+    match mode {
+        RobotMode::Following => on_point(r, &law.eval(t_s), cfg),
+        RobotMode::Stopping => {
+            // A commanded plan is engaged at its t* (at the first tick at
+            // or after it).
+            let commanded = stops.for_path(path.id).any(|p| {
+                t_s >= p.t_star - cfg.timing_tolerance
+                    && on_point(r, &ControllerCore::stop_point(p, t_s), cfg).is_ok()
+            });
+            let own = || {
+                let e = own_stop_point(law, t_s, cfg.search.t_wc, r.gamma);
+                on_point(r, &e, cfg).is_ok()
+            };
+            if commanded || own() {
+                Ok(())
+            } else {
+                Err(Check::NotOnStopPlan)
+            }
+        }
+        RobotMode::Stopped => {
+            if r.qd.iter().any(|v| !(v.abs() <= cfg.speed_tolerance))
+                || !(r.gamma_dot.abs() <= cfg.rate_tolerance)
+            {
+                return Err(Check::MovingAtRest);
+            }
+            let e = law.eval(t_s);
+            if !(e.gamma_dot.abs() <= cfg.rate_tolerance) {
+                return Err(Check::LawDoesNotHold);
+            }
+            on_point(r, &e, cfg)
+        }
+    }
+}
+
+/// Validate the inputs against the model, the settings and what earlier
+/// checks accepted and commanded (`history`; see [`order`] and the module
+/// documentation).
 pub fn validate_inputs<'a>(
     model: &RobotModel,
     cfg: &ServiceConfig,
     inp: &CycleInputs<'a>,
-    last_robot: Option<(u64, u64)>,
-    last_human: Option<(u64, u64)>,
+    history: &History<'_>,
 ) -> Result<Validated<'a>, InputError> {
     let now = ns_to_s(inp.now_ns);
     let robot = inp.robot.ok_or(InputError::Missing(Source::Robot))?;
@@ -183,6 +439,10 @@ pub fn validate_inputs<'a>(
     {
         return Err(InputError::NotFinite(Source::Robot));
     }
+    if robot.seq == 0 {
+        return Err(InputError::ZeroSeq(Source::Robot));
+    }
+    let last_robot = history.robot.map(|r| (r.seq, r.stamp_ns));
     let robot_restarted = order(last_robot, robot.seq, robot.stamp_ns, Source::Robot)?;
     age_check(
         now,
@@ -201,11 +461,22 @@ pub fn validate_inputs<'a>(
             return Err(InputError::OutOfRange(Source::Robot));
         }
     }
-    if !(-1e-9..=1.0 + 1e-9).contains(&robot.gamma) || robot.gamma_dot < -1e-9 {
+    if !(-GAMMA_ROUNDING..=1.0 + GAMMA_ROUNDING).contains(&robot.gamma)
+        || robot.gamma_dot < -cfg.rate_tolerance
+    {
         return Err(InputError::OutOfRange(Source::Robot));
     }
+    if let Some(prev) = &history.robot {
+        // The stamp is not older (ordering above).
+        let dt = ns_to_s(robot.stamp_ns.saturating_sub(prev.stamp_ns));
+        if (0..DOF)
+            .any(|i| !((robot.q[i] - prev.q[i]).abs() <= l.qd_max[i] * dt + cfg.jump_tolerance))
+        {
+            return Err(InputError::Inconsistent(Check::Jump));
+        }
+    }
 
-    // Path message.
+    // Path message, and the robot state against it.
     if path.version != CONTRACT_VERSION {
         return Err(InputError::WrongVersion(Source::Path));
     }
@@ -215,21 +486,24 @@ pub fn validate_inputs<'a>(
     path.path.validate().map_err(InputError::BadPath)?;
     path.timing.validate().map_err(InputError::BadTiming)?;
     let on_path = path.path.eval(robot.gamma);
-    if (0..DOF).any(|i| (on_path.q[i] - robot.q[i]).abs() > cfg.path_tolerance) {
+    if (0..DOF).any(|i| !((on_path.q[i] - robot.q[i]).abs() <= cfg.path_tolerance)) {
         return Err(InputError::OffPath);
     }
-    if mode == RobotMode::Following {
-        let expected = path.timing.eval(ns_to_s(robot.stamp_ns));
-        if (expected.gamma - robot.gamma).abs() > 1e-6 + 1e-3 * expected.gamma_dot.abs() {
-            return Err(InputError::OffPath);
-        }
+    expectation(robot, mode, path, history.stops, cfg).map_err(InputError::Inconsistent)?;
+    if (0..DOF)
+        .any(|i| !((robot.qd[i] - on_path.dq[i] * robot.gamma_dot).abs() <= cfg.speed_tolerance))
+    {
+        return Err(InputError::Inconsistent(Check::SpeedOffPath));
     }
 
     // Human sample.
     if human.version != CONTRACT_VERSION {
         return Err(InputError::WrongVersion(Source::Human));
     }
-    let human_restarted = order(last_human, human.seq, human.stamp_ns, Source::Human)?;
+    if human.seq == 0 {
+        return Err(InputError::ZeroSeq(Source::Human));
+    }
+    let human_restarted = order(history.human, human.seq, human.stamp_ns, Source::Human)?;
     age_check(
         now,
         human.stamp_ns,
@@ -245,7 +519,11 @@ pub fn validate_inputs<'a>(
         if c.a.iter().chain(c.b.iter()).any(|x| !x.is_finite()) || !c.radius.is_finite() {
             return Err(InputError::NotFinite(Source::Human));
         }
-        if c.radius < 0.0 || c.radius > 2.0 || c.a.iter().chain(c.b.iter()).any(|x| x.abs() > 100.0)
+        if !(0.0..=cfg.max_human_radius).contains(&c.radius)
+            || c.a
+                .iter()
+                .chain(c.b.iter())
+                .any(|x| x.abs() > cfg.max_coordinate)
         {
             return Err(InputError::OutOfRange(Source::Human));
         }

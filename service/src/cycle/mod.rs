@@ -20,7 +20,10 @@ mod check;
 mod inputs;
 
 pub use check::{CycleReport, CycleWorkspace, cycle};
-pub use inputs::{CycleInputs, InputError, Source, Validated, order, validate_inputs};
+pub use inputs::{
+    AcceptedRobot, Check, CommandedStops, CycleInputs, History, InputError, STOP_PLAN_MEMORY,
+    Source, Validated, order, validate_inputs,
+};
 
 /// Nanoseconds of the monotonic clock to seconds.
 #[inline]

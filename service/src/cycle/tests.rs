@@ -231,7 +231,7 @@ fn every_bad_input_is_a_typed_stop() {
     );
     // The same for a restarted tracker.
     let mut tracker = next;
-    tracker.human.seq = 0;
+    tracker.human.seq = 1;
     tracker.human.stamp_ns += 1;
     let cmd = run(&model, &cfg, &mut ws, &tracker, t0);
     assert_eq!(cmd.action, Action::Continue as u32, "{:?}", ws.report);
@@ -288,4 +288,620 @@ fn a_stop_plan_commanded_is_the_shared_stop_law_from_the_predicted_state() {
     );
     assert_eq!(cmd.plan, expected);
     assert!(!cmd.plan.reverses());
+}
+
+// ---------------------------------------------------------------------------
+// The robot state against what it claims (inputs.rs), the human's age and
+// the robot's sample age in the zones (check.rs).
+
+/// A robot state at `point` of `path`, stamped `t`, consistent with it:
+/// `q = q(γ)`, `q̇ = q′(γ) γ̇`.
+fn state_at(
+    path: &ssm_shm_types::JointPath,
+    point: &ssm_shm_types::TimingPoint,
+    t: f64,
+    mode: ssm_shm_types::RobotMode,
+    seq: u64,
+    path_id: u64,
+) -> ssm_shm_types::RobotState {
+    let p = path.eval(point.gamma);
+    ssm_shm_types::RobotState {
+        version: CONTRACT_VERSION,
+        mode: mode as u32,
+        seq,
+        stamp_ns: (t * 1e9).round() as u64,
+        path_id,
+        q: p.q,
+        qd: core::array::from_fn(|i| p.dq[i] * point.gamma_dot),
+        gamma: point.gamma,
+        gamma_dot: point.gamma_dot,
+        gamma_ddot: point.gamma_ddot,
+    }
+}
+
+/// `s` with its robot state replaced by one at `point` (stamp `t`).
+fn with_state(
+    s: &ScenarioInputs,
+    point: &ssm_shm_types::TimingPoint,
+    t: f64,
+    mode: ssm_shm_types::RobotMode,
+) -> ScenarioInputs {
+    let mut out = *s;
+    out.robot = state_at(&s.path.path, point, t, mode, s.robot.seq, s.path.id);
+    out
+}
+
+/// A human forearm capsule `gap` m beyond the hand along x.
+fn human_near_hand(model: &RobotModel, s: &mut ScenarioInputs, gap: f64) {
+    let mut fr = crate::kinematics::Frames::new();
+    crate::kinematics::forward_kinematics(model, &s.robot.q, &mut fr);
+    let hand = fr.pos[8].0;
+    s.human.capsules[4] = Capsule {
+        a: [hand[0] + gap, hand[1], hand[2]],
+        b: [hand[0] + gap, hand[1], hand[2] + 0.2],
+        radius: 0.05,
+    };
+}
+
+fn at_rest(gamma: f64) -> ssm_shm_types::TimingPoint {
+    ssm_shm_types::TimingPoint {
+        gamma,
+        ..Default::default()
+    }
+}
+
+fn assert_invalid(
+    cmd: &ssm_shm_types::SafetyCommand,
+    ws: &CycleWorkspace,
+    err: InputError,
+    what: &str,
+) {
+    assert_eq!(
+        (cmd.action, cmd.reason),
+        (Action::Stop as u32, Reason::InvalidInput as u32),
+        "{what}: {:?}",
+        ws.report
+    );
+    assert_eq!(cmd.plan_valid, 0, "{what}");
+    assert_eq!(ws.report.input_error, Some(err), "{what}");
+}
+
+fn assert_accepted(cmd: &ssm_shm_types::SafetyCommand, ws: &CycleWorkspace, what: &str) {
+    assert!(
+        ws.report.input_error.is_none(),
+        "{what}: rejected {:?}",
+        ws.report.input_error
+    );
+    assert_eq!(cmd.plan_valid, 1, "{what}");
+}
+
+/// Measured case 1: at rest on a law that holds (before its start), but
+/// `q̇` = 2 rad/s on every joint, a human inside the zones: was
+/// continue/robot_at_rest.
+#[test]
+fn at_rest_with_joint_speeds_and_a_human_inside_the_zones_is_invalid_input() {
+    use ssm_shm_types::RobotMode::*;
+    let (model, cfg, task) = setup();
+    let t0 = 99.0; // the law holds γ = 0 until 100 s
+    for mode in [Following, Stopped] {
+        let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
+        s.robot.mode = mode as u32;
+        human_near_hand(&model, &mut s, 0.2);
+        let mut ws = CycleWorkspace::new(&cfg);
+        let honest = run(&model, &cfg, &mut ws, &s, t0);
+        assert_eq!(honest.reason, Reason::RobotAtRest as u32, "{mode:?}");
+        assert!(
+            (honest.min_clearance + 0.07).abs() < 0.002,
+            "the human is 7 cm inside the zones: {}",
+            honest.min_clearance
+        );
+        s.robot.qd = [2.0; 7];
+        let mut ws = CycleWorkspace::new(&cfg);
+        let cmd = run(&model, &cfg, &mut ws, &s, t0);
+        let check = match mode {
+            Following => Check::SpeedOffPath,
+            _ => Check::MovingAtRest,
+        };
+        assert_invalid(
+            &cmd,
+            &ws,
+            InputError::Inconsistent(check),
+            "q̇ = 2 rad/s at rest",
+        );
+    }
+}
+
+/// Measured case 2: at rest, `γ̇` claimed 0.05/s (with `q̇` consistent
+/// with it: at the path's start `q′ = 0`); and moving, `γ̇` off the law.
+#[test]
+fn a_gamma_dot_off_the_law_is_invalid_input() {
+    use ssm_shm_types::RobotMode::*;
+    let (model, cfg, task) = setup();
+    let t0 = 99.0;
+    for mode in [Following, Stopped] {
+        let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
+        s.robot.mode = mode as u32;
+        s.robot.gamma_dot = 0.05;
+        let mut ws = CycleWorkspace::new(&cfg);
+        let cmd = run(&model, &cfg, &mut ws, &s, t0);
+        let check = match mode {
+            Following => Check::RateOffLaw,
+            _ => Check::MovingAtRest,
+        };
+        assert_invalid(
+            &cmd,
+            &ws,
+            InputError::Inconsistent(check),
+            "γ̇ = 0.05/s at rest",
+        );
+    }
+    let t0 = 101.3;
+    let s = scenario_inputs(&task, &far_human(), t0, 1, 1);
+    let mut p = task.timing.eval(ns_to_s(s.robot.stamp_ns));
+    p.gamma_dot *= 1.2;
+    let bad = with_state(&s, &p, ns_to_s(s.robot.stamp_ns), Following);
+    let mut ws = CycleWorkspace::new(&cfg);
+    let cmd = run(&model, &cfg, &mut ws, &bad, t0);
+    assert_invalid(
+        &cmd,
+        &ws,
+        InputError::Inconsistent(Check::RateOffLaw),
+        "γ̇ 20 % above the law",
+    );
+}
+
+/// Measured case 3: two states 1 ms apart, each consistent with its own
+/// path message (a hold at one end of the path, then at the other): the
+/// robot cannot have moved that far.
+#[test]
+fn a_state_that_jumps_from_one_end_of_the_path_to_the_other_in_1_ms_is_invalid_input() {
+    let (model, cfg, task) = setup();
+    let mut ws = CycleWorkspace::new(&cfg);
+    let t0 = 200.0;
+    let mut a = scenario_inputs(&task, &far_human(), t0, 1, 1);
+    a.path.timing = ssm_shm_types::TimingLaw::hold(t0 - 1.0, 0.0).unwrap();
+    a.robot = state_at(
+        &a.path.path,
+        &at_rest(0.0),
+        t0,
+        ssm_shm_types::RobotMode::Stopped,
+        1,
+        1,
+    );
+    let cmd = run(&model, &cfg, &mut ws, &a, t0);
+    assert_accepted(&cmd, &ws, "at rest at γ = 0");
+    let t1 = t0 + 0.001;
+    let mut b = scenario_inputs(&task, &far_human(), t1, 2, 2);
+    b.path.timing = ssm_shm_types::TimingLaw::hold(t1 - 1.0, 1.0).unwrap();
+    b.robot = state_at(
+        &b.path.path,
+        &at_rest(1.0),
+        t1,
+        ssm_shm_types::RobotMode::Stopped,
+        2,
+        2,
+    );
+    // Alone, the second state is fine.
+    let mut fresh = CycleWorkspace::new(&cfg);
+    let cmd = run(&model, &cfg, &mut fresh, &b, t1);
+    assert_accepted(&cmd, &fresh, "at rest at γ = 1");
+    let cmd = run(&model, &cfg, &mut ws, &b, t1);
+    assert_invalid(
+        &cmd,
+        &ws,
+        InputError::Inconsistent(Check::Jump),
+        "γ 0 → 1 in 1 ms",
+    );
+    // Later, when the robot could have moved that far: accepted.
+    let t2 = t0 + 3.0;
+    let mut c = b;
+    c.robot.seq = 3;
+    c.robot.stamp_ns = (t2 * 1e9).round() as u64;
+    c.human.stamp_ns = c.robot.stamp_ns;
+    let cmd = run(&model, &cfg, &mut ws, &c, t2);
+    assert_accepted(&cmd, &ws, "γ 0 → 1 in 3 s");
+}
+
+/// Measured case 4: mode stopped at γ = 0.007 while the law says 0.057
+/// (moving there: was continue/clear; or holding there).
+#[test]
+fn stopped_where_the_law_is_not_is_invalid_input() {
+    let (model, cfg, task) = setup();
+    let t0 = 100.575;
+    let s = scenario_inputs(&task, &far_human(), t0, 1, 1);
+    let t_s = ns_to_s(s.robot.stamp_ns);
+    let law_gamma = task.timing.eval(t_s).gamma;
+    assert!((law_gamma - 0.057).abs() < 5e-4, "{law_gamma}");
+    let lie = with_state(&s, &at_rest(0.007), t_s, ssm_shm_types::RobotMode::Stopped);
+    let mut ws = CycleWorkspace::new(&cfg);
+    let cmd = run(&model, &cfg, &mut ws, &lie, t0);
+    assert_invalid(
+        &cmd,
+        &ws,
+        InputError::Inconsistent(Check::LawDoesNotHold),
+        "stopped at 0.007, law moving at 0.057",
+    );
+    // The law holds, but at 0.057.
+    let mut held = lie;
+    held.path.timing = ssm_shm_types::TimingLaw::hold(t_s, law_gamma).unwrap();
+    let mut ws = CycleWorkspace::new(&cfg);
+    let cmd = run(&model, &cfg, &mut ws, &held, t0);
+    assert_invalid(
+        &cmd,
+        &ws,
+        InputError::Inconsistent(Check::OffLaw),
+        "stopped at 0.007, law holding 0.057",
+    );
+    // Where the hold is: accepted.
+    held.path.timing = ssm_shm_types::TimingLaw::hold(t_s, 0.007).unwrap();
+    let mut ws = CycleWorkspace::new(&cfg);
+    let cmd = run(&model, &cfg, &mut ws, &held, t0);
+    assert_accepted(&cmd, &ws, "stopped on its hold");
+    assert_eq!(cmd.reason, Reason::RobotAtRest as u32);
+}
+
+/// Sequence numbers start at 1: 0 means "no state" in a command.
+#[test]
+fn sequence_number_zero_is_rejected() {
+    let (model, cfg, task) = setup();
+    let t0 = 100.9;
+    let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
+    s.robot.seq = 0;
+    let mut ws = CycleWorkspace::new(&cfg);
+    let cmd = run(&model, &cfg, &mut ws, &s, t0);
+    assert_invalid(&cmd, &ws, InputError::ZeroSeq(Source::Robot), "robot seq 0");
+    assert_eq!(cmd.state_seq, 0);
+    let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
+    s.human.seq = 0;
+    let mut ws = CycleWorkspace::new(&cfg);
+    let cmd = run(&model, &cfg, &mut ws, &s, t0);
+    assert_invalid(&cmd, &ws, InputError::ZeroSeq(Source::Human), "human seq 0");
+}
+
+/// A rejected check computed no clearance: NaN, not "no human seen".
+#[test]
+fn a_rejected_check_claims_no_clearance() {
+    let (model, cfg, task) = setup();
+    let t0 = 100.9;
+    let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
+    s.robot.q[0] = f64::NAN;
+    let mut ws = CycleWorkspace::new(&cfg);
+    let cmd = run(&model, &cfg, &mut ws, &s, t0);
+    assert_eq!(cmd.action, Action::Stop as u32);
+    assert!(cmd.min_clearance.is_nan(), "{}", cmd.min_clearance);
+    // No capsule in the sample: nothing to be near, f64::MAX.
+    let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
+    s.human.count = 0;
+    let mut ws = CycleWorkspace::new(&cfg);
+    let cmd = run(&model, &cfg, &mut ws, &s, t0);
+    assert_eq!(cmd.action, Action::Continue as u32);
+    assert_eq!(cmd.min_clearance, f64::MAX);
+}
+
+/// S_h covers the human's motion since the sample: a 300 ms old sample
+/// gives radii v_h · 0.3 s larger than a fresh one with the same capsules.
+#[test]
+fn an_old_human_sample_grows_the_zones_by_the_distance_walked_since() {
+    let (model, cfg, task) = setup();
+    assert!(cfg.max_human_age >= 0.3);
+    let t0 = 100.9;
+    let fresh = scenario_inputs(&task, &far_human(), t0, 1, 1);
+    let mut old = fresh;
+    old.human.stamp_ns -= 300_000_000;
+    let mut ws = CycleWorkspace::new(&cfg);
+    let a = run(&model, &cfg, &mut ws, &fresh, t0);
+    let mut ws = CycleWorkspace::new(&cfg);
+    let b = run(&model, &cfg, &mut ws, &old, t0);
+    assert_eq!(a.plan, b.plan);
+    for k in 0..4 {
+        let grown = b.radii[k] - a.radii[k];
+        assert!(
+            (grown - 1.6 * 0.3).abs() < 1e-12,
+            "zone {k} grew by {grown}"
+        );
+    }
+}
+
+/// S_r covers the robot's motion since its sample (its geometry is from
+/// the stamp): the swept distance is integrated from the stamp.
+#[test]
+fn the_swept_distance_starts_at_the_robot_state_s_stamp() {
+    let (model, cfg, task) = setup();
+    let t0 = 100.9;
+    let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
+    // A state 4 ms old (max_robot_age 5 ms), on the law at its stamp.
+    let t_state = t0 - 0.004;
+    let p = task.timing.eval(t_state);
+    s = with_state(&s, &p, t_state, ssm_shm_types::RobotMode::Following);
+    let mut ws = CycleWorkspace::new(&cfg);
+    let cmd = run(&model, &cfg, &mut ws, &s, t0);
+    assert_accepted(&cmd, &ws, "4 ms old state");
+    // Independently: δ from the sample's geometry, the law from the stamp
+    // to t*, then the plan.
+    let mut kin = crate::zones::KinematicsWorkspace::default();
+    crate::kinematics::forward_kinematics(&model, &s.robot.q, &mut kin.frames);
+    let ends = crate::kinematics::ssl_end_points(&model, &kin.frames);
+    let humans = &s.human.capsules[..s.human.count as usize];
+    let delta: [crate::scalar::V3<f64>; 4] = core::array::from_fn(|k| {
+        crate::zones::closest_human(&ends[k].0, &ends[k].1, humans)
+            .unwrap()
+            .delta
+    });
+    let mut sweep = |from: f64| {
+        let mut out = [0.0; 4];
+        let plan = cmd.plan;
+        let t_star = plan.t_star;
+        let (law, dt) = (&task.timing, cfg.controller_dt);
+        crate::zones::swept_distance(
+            &model,
+            &mut kin,
+            &task.path,
+            |t| law.eval(t),
+            from,
+            t_star,
+            dt,
+            &delta,
+            &mut out,
+        );
+        crate::zones::swept_distance(
+            &model,
+            &mut kin,
+            &task.path,
+            |t| plan.eval(t),
+            t_star,
+            t_star + plan.t_s,
+            dt,
+            &delta,
+            &mut out,
+        );
+        out
+    };
+    let (from_stamp, from_now) = (sweep(ns_to_s(s.robot.stamp_ns)), sweep(t0));
+    for k in 0..4 {
+        assert!(
+            (ws.report.swept[k] - from_stamp[k]).abs() < 1e-12,
+            "zone {k}: {} vs {}",
+            ws.report.swept[k],
+            from_stamp[k]
+        );
+        assert!(from_stamp[k] >= from_now[k]);
+    }
+    assert!((0..4).any(|k| from_stamp[k] > from_now[k] + 1e-4));
+}
+
+/// Stopping: a state on a stop plan this service commanded is accepted,
+/// also when later stop commands followed (the controller executes the
+/// first one it receives); one on no plan is not.
+#[test]
+fn a_stopping_state_must_be_on_a_commanded_plan_or_its_own_stop() {
+    use ssm_shm_types::RobotMode::*;
+    let (model, cfg, task) = setup();
+    let mut ws = CycleWorkspace::new(&cfg);
+    let mut plans = Vec::new();
+    // Three checks with a human at the hand: three stop commands.
+    for n in 0..3u64 {
+        let t0 = 101.0 + n as f64 * 0.005;
+        let mut s = scenario_inputs(&task, &far_human(), t0, n + 1, 1);
+        human_near_hand(&model, &mut s, 0.3);
+        let cmd = run(&model, &cfg, &mut ws, &s, t0);
+        assert_eq!(cmd.reason, Reason::Danger as u32);
+        plans.push(cmd.plan);
+    }
+    let first = plans[0];
+    // The robot executes the first plan; stopping states keep coming and
+    // the service keeps commanding stops (40 such commands, more than it
+    // remembers: those answering stopping states are not remembered).
+    assert!(super::STOP_PLAN_MEMORY < 40);
+    let mut seq = 10;
+    for k in 0..40u64 {
+        let t = first.t_star + first.t_s * k as f64 / 40.0;
+        let s0 = scenario_inputs(&task, &far_human(), t, seq, 1);
+        let mut s = with_state(&s0, &first.eval(t), t, Stopping);
+        s.robot.seq = seq;
+        human_near_hand(&model, &mut s, 0.3);
+        seq += 1;
+        let cmd = run(&model, &cfg, &mut ws, &s, t);
+        assert_accepted(&cmd, &ws, "on the first commanded plan");
+    }
+    // On no plan: a stopping state ahead of where any stop can be (γ
+    // beyond the law at its stamp; 1 s later, not a jump).
+    let t = first.t_star + 1.0;
+    let s0 = scenario_inputs(&task, &far_human(), t, seq, 1);
+    let mut ahead = task.timing.eval(t);
+    ahead.gamma += 0.01;
+    let s = with_state(&s0, &ahead, t, Stopping);
+    let cmd = run(&model, &cfg, &mut ws, &s, t);
+    assert_invalid(
+        &cmd,
+        &ws,
+        InputError::Inconsistent(Check::NotOnStopPlan),
+        "stopping ahead of the law",
+    );
+    // The first plan's state on a service that never commanded it (and
+    // not on the controller's own t_wc stop): rejected.
+    let t = first.t_star + 0.05;
+    let s0 = scenario_inputs(&task, &far_human(), t, 1, 1);
+    let s = with_state(&s0, &first.eval(t), t, Stopping);
+    let mut fresh = CycleWorkspace::new(&cfg);
+    let cmd = run(&model, &cfg, &mut fresh, &s, t);
+    assert_invalid(
+        &cmd,
+        &fresh,
+        InputError::Inconsistent(Check::NotOnStopPlan),
+        "a plan never commanded",
+    );
+}
+
+/// Stopping on the controller's own stop (watchdog, a stop without a
+/// plan, a late plan): from the law's state at some tick t_e within t_wc
+/// before the stamp, t_wc long (or shorter at the path's end).
+#[test]
+fn a_stopping_state_on_the_controller_s_own_stop_is_accepted() {
+    use ssm_client::controller::ControllerCore;
+    use ssm_shm_types::RobotMode::*;
+    let (model, cfg, task) = setup();
+    let t_wc = cfg.search.t_wc;
+    for (t_e, t) in [
+        (101.0, 101.0),
+        (101.0, 101.001),
+        (101.0, 101.2),
+        (101.0, 101.0 + t_wc - 0.001),
+        (103.9, 104.3),   // engaged just before a waypoint
+        (110.05, 110.06), // during the final brake: a shorter stop
+    ] {
+        let plan = ControllerCore::own_stop_plan(&task.timing, t_e, t_wc);
+        let p = ControllerCore::stop_point(&plan, t);
+        let s0 = scenario_inputs(&task, &far_human(), t, 1, 1);
+        let s = with_state(&s0, &p, t, Stopping);
+        let mut ws = CycleWorkspace::new(&cfg);
+        let cmd = run(&model, &cfg, &mut ws, &s, t);
+        assert_accepted(&cmd, &ws, &format!("own stop at {t_e}, state at {t}"));
+        // The same γ with a rate the stop does not have.
+        let mut off = s;
+        off.robot.gamma_dot = p.gamma_dot * 0.5 + 0.01;
+        let q1 = task.path.eval(off.robot.gamma).dq;
+        off.robot.qd = core::array::from_fn(|i| q1[i] * off.robot.gamma_dot);
+        let mut ws = CycleWorkspace::new(&cfg);
+        let cmd = run(&model, &cfg, &mut ws, &off, t);
+        assert_invalid(
+            &cmd,
+            &ws,
+            InputError::Inconsistent(Check::NotOnStopPlan),
+            &format!("own stop at {t_e}, rate off"),
+        );
+    }
+}
+
+/// Each consistency check at its tolerance: 1 % inside is accepted, 1 %
+/// outside is rejected, naming the check.
+#[test]
+fn every_consistency_check_accepts_just_inside_its_tolerance_and_rejects_just_outside() {
+    use ssm_shm_types::RobotMode::*;
+    let (model, cfg, task) = setup();
+    let moving_t = 101.3; // cruising
+    let rest_t = 99.0; // before the law's start: it holds γ = 0
+    type Case = (Check, f64, ScenarioInputs, Option<ScenarioInputs>);
+    let cases = |f: f64| -> Vec<Case> {
+        let mut out: Vec<Case> = Vec::new();
+        let base = scenario_inputs(&task, &far_human(), moving_t, 2, 1);
+        let t_s = ns_to_s(base.robot.stamp_ns);
+        let e = task.timing.eval(t_s);
+        // γ off the law.
+        let mut p = e;
+        p.gamma += f * (cfg.gamma_tolerance + e.gamma_dot * cfg.timing_tolerance);
+        out.push((
+            Check::OffLaw,
+            moving_t,
+            with_state(&base, &p, t_s, Following),
+            None,
+        ));
+        // γ̇ off the law (q̇ consistent with it).
+        let mut p = e;
+        p.gamma_dot += f * (cfg.rate_tolerance + e.gamma_ddot.abs() * cfg.timing_tolerance);
+        out.push((
+            Check::RateOffLaw,
+            moving_t,
+            with_state(&base, &p, t_s, Following),
+            None,
+        ));
+        // q̇ off the path speed.
+        let mut s = base;
+        s.robot.qd[3] += f * cfg.speed_tolerance;
+        out.push((Check::SpeedOffPath, moving_t, s, None));
+        // Stopping ahead of the law (no stop gets there; at t_e = t_s the
+        // own stop is the law).
+        let mut p = e;
+        p.gamma += f * (cfg.gamma_tolerance + e.gamma_dot * cfg.timing_tolerance);
+        out.push((
+            Check::NotOnStopPlan,
+            moving_t,
+            with_state(&base, &p, t_s, Stopping),
+            None,
+        ));
+        // At rest: γ̇ and one joint speed.
+        let rest = scenario_inputs(&task, &far_human(), rest_t, 2, 1);
+        let r_s = ns_to_s(rest.robot.stamp_ns);
+        let mut s = with_state(&rest, &at_rest(0.0), r_s, Stopped);
+        s.robot.gamma_dot = f * cfg.rate_tolerance;
+        out.push((Check::MovingAtRest, rest_t, s, None));
+        let mut s = with_state(&rest, &at_rest(0.0), r_s, Stopped);
+        s.robot.qd[5] = -f * cfg.speed_tolerance;
+        out.push((Check::MovingAtRest, rest_t, s, None));
+        // A law creeping at f · rate_tolerance.
+        let mut s = with_state(&rest, &at_rest(0.0), r_s, Stopped);
+        let v = f * cfg.rate_tolerance;
+        s.path.timing = ssm_shm_types::TimingLaw::new(
+            &[r_s - 1.0, r_s + 1.0, r_s + 2.0],
+            &[
+                [0.0, v, 0.0, 0.0, 0.0, 0.0],
+                [2.0 * v, v, 0.0, -v, 0.5 * v, 0.0],
+            ],
+        )
+        .unwrap();
+        s.robot = state_at(
+            &s.path.path,
+            &at_rest(s.path.timing.eval(r_s).gamma),
+            r_s,
+            Stopped,
+            2,
+            1,
+        );
+        out.push((Check::LawDoesNotHold, rest_t, s, None));
+        // A joint moved q̇_max · 1 ms + jump_tolerance since the last
+        // accepted state, 1 ms earlier (at rest, off the path by less
+        // than path_tolerance).
+        let prev = with_state(
+            &scenario_inputs(&task, &far_human(), rest_t - 0.001, 1, 1),
+            &at_rest(0.0),
+            r_s - 0.001,
+            Stopped,
+        );
+        let mut s = with_state(&rest, &at_rest(0.0), r_s, Stopped);
+        s.robot.q[1] += f * (model.limits.qd_max[1] * 0.001 + cfg.jump_tolerance);
+        out.push((Check::Jump, rest_t, s, Some(prev)));
+        out
+    };
+    for (f, inside) in [(0.99, true), (1.01, false)] {
+        for (check, t0, s, prev) in cases(f) {
+            let mut ws = CycleWorkspace::new(&cfg);
+            if let Some(p) = prev {
+                let t = ns_to_s(p.robot.stamp_ns);
+                let cmd = run(&model, &cfg, &mut ws, &p, t);
+                assert_accepted(&cmd, &ws, "the state before");
+            }
+            let cmd = run(&model, &cfg, &mut ws, &s, t0);
+            let what = format!("{check:?} at {f} of its tolerance");
+            if inside {
+                assert_accepted(&cmd, &ws, &what);
+            } else {
+                assert_invalid(&cmd, &ws, InputError::Inconsistent(check), &what);
+            }
+        }
+    }
+}
+
+/// The daemon logs the error's Display: it names the check in words.
+#[test]
+fn an_inconsistent_state_s_error_names_its_check() {
+    let words = |c: Check| match c {
+        Check::OffLaw => "off law",
+        Check::RateOffLaw => "rate off law",
+        Check::NotOnStopPlan => "not on a stop plan",
+        Check::LawDoesNotHold => "law does not hold",
+        Check::MovingAtRest => "moving at rest",
+        Check::SpeedOffPath => "speed off path",
+        Check::Jump => "jump",
+    };
+    for c in Check::ALL {
+        let e = InputError::Inconsistent(c);
+        let text = e.to_string();
+        assert!(text.contains(words(c)), "{text}");
+        assert!(text.starts_with("robot state inconsistent: "), "{text}");
+        assert_eq!(e.reason(), Reason::InvalidInput);
+    }
+    assert!(
+        InputError::ZeroSeq(Source::Human)
+            .to_string()
+            .contains("sequence number 0")
+    );
 }

@@ -10,7 +10,7 @@
 //! [`RAMP_CANDIDATES`] whose robust torques are feasible at every setpoint.
 
 use crate::config::ServiceConfig;
-use crate::cycle::{CycleInputs, CycleWorkspace, cycle};
+use crate::cycle::{CycleInputs, CycleWorkspace, InputError, cycle};
 use crate::model::RobotModel;
 use crate::stop::{VerifyWorkspace, joint_state, min_stop_time, torque_utilization};
 use ssm_client::controller::ControllerCore;
@@ -81,6 +81,11 @@ pub struct SimResult {
     pub samples: Vec<Sample>,
     /// Times (since start) at which stops were engaged, and their ends.
     pub stop_intervals: Vec<(f64, f64)>,
+    /// Checks whose inputs the service rejected (the simulated controller
+    /// must send consistent states in every phase: 0).
+    pub rejected: u32,
+    /// The first rejection: time since start and the error.
+    pub first_rejection: Option<(f64, InputError)>,
 }
 
 fn ramp_feasible(
@@ -228,6 +233,10 @@ pub fn simulate(
         };
         let cmd = cycle(check_model, cfg, &mut ws, &inp);
         res.checks += 1;
+        if let Some(e) = ws.report.input_error {
+            res.rejected += 1;
+            res.first_rejection.get_or_insert((t - t0, e));
+        }
         let following = matches!(ctl.phase(), Phase::Nominal | Phase::Restart);
         if following && let Some(s) = ws.report.search {
             res.stop_times.push(s.t_s);

@@ -31,6 +31,7 @@ fn with_the_human_far_away_the_task_takes_its_nominal_time_without_stops() {
         },
     );
     assert_eq!(sut.stops, 0);
+    assert_eq!((sut.rejected, sut.first_rejection), (0, None));
     let tt = sut.task_time.unwrap();
     assert!((tt - 10.0).abs() < 1.5e-3, "{tt}");
     // One check every 5 ms while moving, the final 0.1 s brake of γ over
@@ -60,6 +61,8 @@ fn the_walking_human_causes_stops_and_restarts_and_the_task_still_ends() {
         },
     );
     assert!(sut.stops > 0, "{sut:?}");
+    // Following, stopping, at rest, restarting: every state consistent.
+    assert_eq!((sut.rejected, sut.first_rejection), (0, None));
     let tt = sut.task_time.expect("finishes");
     assert!(tt > 10.0);
     assert!(sut.samples.iter().any(|s| s.phase == Phase::Restart));
@@ -106,6 +109,7 @@ fn same_inputs_same_run() {
             max_time: 40.0,
         },
     );
+    assert_eq!((a.rejected, a.first_rejection), (0, None));
     assert_eq!(a.task_time, b.task_time);
     assert_eq!(a.stops, b.stops);
     assert_eq!(a.stop_times, b.stop_times);
