@@ -210,7 +210,10 @@ pub struct SafetyCommand {
     /// Safety-zone radii `r_SZ,k`, m.
     pub radii: [f64; NUM_SSL],
     /// Smallest `d − r_SZ,k − r_h,j` over all capsule pairs, m (negative:
-    /// inside a zone; +∞ encoded as `f64::MAX` when no human is seen).
+    /// inside a zone). `f64::MAX` when the human sample holds no capsule
+    /// (nobody to be near); NaN when the check computed none (its inputs
+    /// were rejected, or its numbers came out non-finite): no clearance is
+    /// claimed, which is not "no human seen".
     pub min_clearance: f64,
     /// Bit 0: the stop time is the unverified fallback `t_wc`.
     pub flags: u32,

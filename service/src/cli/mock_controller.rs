@@ -227,8 +227,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             // of the old one.
             tk = ctl.tick(t);
         }
+        // At rest the published law must hold at every state's stamp: the
+        // restart law (its ramp half a reaction time ahead) is re-timed at
+        // every check period, and at once should a late tick find its ramp
+        // started (the state would say at rest on a law that moves).
+        let ramp_started = ctl.published().0.eval(t).gamma_dot > 0.0;
         if ctl.phase() == Phase::Rest
-            && tick % per_check == 0
+            && (tick % per_check == 0 || ramp_started)
             && let Some(l) = choose_restart(
                 &model,
                 &mut vws,
@@ -247,10 +252,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         {
             published_id = id;
         }
-        seq += 1;
-        let st = robot_state(ctl.phase(), seq, now_ns, id, &task.path, &tk.point);
-        if ports.state.send(st) {
-            rtt.sent(seq, now_ns);
+        // A state names only a path the service can have (else it is an
+        // unknown path to it); until the path message goes out, none.
+        if published_id == id {
+            seq += 1;
+            let st = robot_state(ctl.phase(), seq, now_ns, id, &task.path, &tk.point);
+            if ports.state.send(st) {
+                rtt.sent(seq, now_ns);
+            }
         }
         tick += 1;
         deadline += dt_ns;
