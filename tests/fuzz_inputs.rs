@@ -30,7 +30,8 @@
 //! accepted state, `q` on the path, `γ`/`γ̇` at the point the mode expects
 //! (following: the law at the stamp; stopping: a stop plan the service
 //! commanded for the path, or the controller's own `t_wc` stop engaged
-//! within `t_wc` before the stamp, found here by a scan and regula falsi;
+//! within `t_wc` before the stamp, found here by a scan, regula falsi and
+//! ternary searches;
 //! stopped: at rest on a law that holds), `q̇` the path speed, sequence
 //! numbers from 1. Where the oracle's own numbers come within a hair of a
 //! tolerance it accepts either verdict.
@@ -221,7 +222,7 @@ static FIXTURE: LazyLock<Fixture> = LazyLock::new(|| {
     let tasks = vec![linear, smooth];
     use Kind::*;
     use RobotMode::*;
-    let points: [(usize, f64, Kind); 14] = [
+    let points: [(usize, f64, Kind); 15] = [
         (0, 100.9, Law(Following)),
         (0, 102.35, Law(Following)),
         (0, 104.0, Law(Following)), // at a waypoint
@@ -236,6 +237,9 @@ static FIXTURE: LazyLock<Fixture> = LazyLock::new(|| {
         (1, 105.03, Law(Following)),
         (1, 109.9, Law(Following)),  // ramp down
         (1, 109.95, OwnStop(109.8)), // own stop on the ramp down
+        // Engaged as the ramp up ends (its acceleration falling): a later
+        // stop can end short of an earlier one.
+        (1, 100.45, OwnStop(100.33)),
     ];
     let baselines = points
         .iter()
@@ -1163,18 +1167,6 @@ impl Tri {
             _ => Tri::Unsure,
         })
     }
-    /// The same verdict from every candidate, else unsure.
-    fn agree(it: impl IntoIterator<Item = Tri>) -> Tri {
-        let mut out = None;
-        for t in it {
-            out = match out {
-                None => Some(t),
-                Some(o) if o == t => Some(o),
-                Some(_) => Some(Tri::Unsure),
-            };
-        }
-        out.unwrap_or(Tri::No)
-    }
 }
 
 /// `|residual| ≤ tol`, unsure within 1e-4 of the tolerance (plus 1e-12).
@@ -1208,10 +1200,43 @@ fn own_stop_at(law: &TimingLaw, t_e: f64, t_s: f64, t_wc: f64) -> TimingPoint {
     ControllerCore::stop_point(&ControllerCore::own_stop_plan(law, t_e, t_wc), t_s)
 }
 
-/// The points at `t_s` of the own stops engaged at `t_e ∈ [t_s − t_wc,
-/// t_s]` that put `γ` where the state says: a scan of 256 steps, each
-/// sign change refined by regula falsi (Illinois); if `γ` is beyond every
-/// stop, the nearer end of the interval.
+/// Regula falsi (Illinois) for the root of `f` in `[a, b]`, `f(a) = fa`
+/// and `f(b) = fb` of opposite signs: the end with the smaller residual.
+fn regula_falsi(f: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64, mut fa: f64, mut fb: f64) -> f64 {
+    let mut side = 0;
+    for _ in 0..200 {
+        let c = (a * fb - b * fa) / (fb - fa);
+        if !(c > a && c < b) {
+            break;
+        }
+        let fc = f(c);
+        if fc == 0.0 {
+            return c;
+        }
+        if (fc < 0.0) == (fa < 0.0) {
+            (a, fa) = (c, fc);
+            if side == -1 {
+                fb *= 0.5;
+            }
+            side = -1;
+        } else {
+            (b, fb) = (c, fc);
+            if side == 1 {
+                fa *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    if f(a).abs() <= f(b).abs() { a } else { b }
+}
+
+/// The candidate points at `t_s` of the own stops engaged at `t_e ∈ [t_s
+/// − t_wc, t_s]`: the two ends of the interval, and every engagement time
+/// that puts `γ` where the state says (the residual need not be monotone
+/// in `t_e`): a scan of 256 steps, each sign change refined by regula
+/// falsi, and near each sampled extremum of the residual a ternary search
+/// for its value closest to zero, and the roots on both sides if it
+/// crosses.
 fn own_stop_candidates(law: &TimingLaw, t_s: f64, t_wc: f64, gamma: f64) -> Vec<TimingPoint> {
     const N: usize = 256;
     let te: Vec<f64> = (0..=N)
@@ -1223,47 +1248,33 @@ fn own_stop_candidates(law: &TimingLaw, t_s: f64, t_wc: f64, gamma: f64) -> Vec<
         .collect();
     let res = |t: f64| own_stop_at(law, t, t_s, t_wc).gamma - gamma;
     let g: Vec<f64> = te.iter().map(|&t| res(t)).collect();
-    if g.iter().all(|x| *x > 0.0) {
-        return vec![own_stop_at(law, te[0], t_s, t_wc)];
-    }
-    if g.iter().all(|x| *x < 0.0) {
-        return vec![own_stop_at(law, te[N], t_s, t_wc)];
-    }
-    let mut out = Vec::new();
-    for k in 0..=N {
+    let mut at = vec![te[0], te[N]];
+    for k in 0..N {
         if g[k] == 0.0 {
-            out.push(own_stop_at(law, te[k], t_s, t_wc));
-        } else if k < N && g[k + 1] != 0.0 && (g[k] < 0.0) != (g[k + 1] < 0.0) {
-            let (mut a, mut b, mut fa, mut fb) = (te[k], te[k + 1], g[k], g[k + 1]);
-            let mut side = 0;
-            for _ in 0..200 {
-                let c = (a * fb - b * fa) / (fb - fa);
-                if !(c > a && c < b) {
-                    break;
-                }
-                let fc = res(c);
-                if fc == 0.0 {
-                    (a, b) = (c, c);
-                    break;
-                }
-                if (fc < 0.0) == (fa < 0.0) {
-                    (a, fa) = (c, fc);
-                    if side == -1 {
-                        fb *= 0.5;
-                    }
-                    side = -1;
+            at.push(te[k]);
+        } else if g[k + 1] != 0.0 && (g[k] < 0.0) != (g[k + 1] < 0.0) {
+            at.push(regula_falsi(&res, te[k], te[k + 1], g[k], g[k + 1]));
+        }
+        if k >= 1 && (g[k] - g[k - 1]) * (g[k + 1] - g[k]) < 0.0 && g[k].abs() < g[k - 1].abs() {
+            let (mut a, mut b) = (te[k - 1], te[k + 1]);
+            for _ in 0..100 {
+                let (c, d) = (a + (b - a) / 3.0, b - (b - a) / 3.0);
+                if res(c).abs() < res(d).abs() {
+                    b = d;
                 } else {
-                    (b, fb) = (c, fc);
-                    if side == 1 {
-                        fa *= 0.5;
-                    }
-                    side = 1;
+                    a = c;
                 }
             }
-            let best = if res(a).abs() <= res(b).abs() { a } else { b };
-            out.push(own_stop_at(law, best, t_s, t_wc));
+            let m = 0.5 * (a + b);
+            at.push(m);
+            let gm = res(m);
+            if gm != 0.0 && (gm < 0.0) != (g[k] < 0.0) {
+                at.push(regula_falsi(&res, te[k - 1], m, g[k - 1], gm));
+                at.push(regula_falsi(&res, m, te[k + 1], gm, g[k + 1]));
+            }
         }
     }
+    let mut out: Vec<TimingPoint> = at.iter().map(|&t| own_stop_at(law, t, t_s, t_wc)).collect();
     // A flat stretch (the law at rest) gives many equal candidates.
     out.dedup_by(|x, y| x == y);
     out
@@ -1289,12 +1300,11 @@ fn expectation(
                 .for_path(p.id)
                 .filter(|plan| t_s >= plan.t_star - cfg.timing_tolerance)
                 .map(|plan| at_point(cfg, r, &ControllerCore::stop_point(plan, t_s)));
-            let own = Tri::agree(
-                own_stop_candidates(law, t_s, cfg.search.t_wc, r.gamma)
-                    .iter()
-                    .map(|e| at_point(cfg, r, e)),
-            );
-            Tri::any(commanded.chain([own]))
+            let own = own_stop_candidates(law, t_s, cfg.search.t_wc, r.gamma)
+                .into_iter()
+                .map(|e| at_point(cfg, r, &e))
+                .collect::<Vec<_>>();
+            Tri::any(commanded.chain(own))
         }
         Some(RobotMode::Stopped) => {
             let e = law.eval(t_s);

@@ -230,10 +230,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         // At rest the published law must hold at every state's stamp: the
         // restart law (its ramp half a reaction time ahead) is re-timed at
         // every check period, and at once should a late tick find its ramp
-        // started (the state would say at rest on a law that moves).
+        // started (the state would say at rest on a law that moves). On
+        // coming to rest it replaces the hold law the controller published
+        // in the same tick: a hold sent and replaced within one check
+        // period may never be read by the service, yet name the states
+        // it reads (an unknown path).
         let ramp_started = ctl.published().0.eval(t).gamma_dot > 0.0;
+        let came_to_rest = tk.phase == Phase::Stop;
         if ctl.phase() == Phase::Rest
-            && (tick % per_check == 0 || ramp_started)
+            && (tick % per_check == 0 || ramp_started || came_to_rest)
             && let Some(l) = choose_restart(
                 &model,
                 &mut vws,

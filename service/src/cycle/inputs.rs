@@ -13,9 +13,11 @@
 //!   depends on the mode:
 //!   * following: `E` = the path message's law at `t_s`;
 //!   * stopping: `E` = one of the stop plans this service commanded for
-//!     this path id ([`CommandedStops`]) at `t_s`, or the controller's own
-//!     stop ([`ControllerCore::own_stop_plan`]) engaged at some
-//!     `t_e ∈ [t_s − t_wc, t_s]` ([`Check::NotOnStopPlan`]);
+//!     this path id ([`CommandedStops`], engaged at its `t*`) at `t_s`, or
+//!     the controller's own stop ([`ControllerCore::own_stop_plan`])
+//!     engaged at some `t_e ∈ [t_s − t_wc, t_s]` (see `on_own_stop`) at
+//!     `t_s`; each at the point the controller executes
+//!     ([`ControllerCore::stop_point`]) ([`Check::NotOnStopPlan`]);
 //!   * stopped: the state at rest (`|q̇_i| ≤ speed_tolerance`, `|γ̇| ≤
 //!     rate_tolerance`, [`Check::MovingAtRest`]) and the law holding at
 //!     the stamp (`|E.γ̇| ≤ rate_tolerance`, [`Check::LawDoesNotHold`]),
@@ -332,38 +334,109 @@ fn on_point(r: &RobotState, e: &TimingPoint, cfg: &ServiceConfig) -> Result<(), 
     Ok(())
 }
 
-/// The point at `t_s` of the controller's own stop engaged at the `t_e ∈
-/// [t_s − t_wc, t_s]` whose `γ` at `t_s` is closest to `gamma` (bisection
-/// on the `γ` residual, which is monotone in `t_e` for a law that does
-/// not decrease: engaged later, the stop starts further along).
-fn own_stop_point(law: &TimingLaw, t_s: f64, t_wc: f64, gamma: f64) -> TimingPoint {
-    let at =
-        |t_e: f64| ControllerCore::stop_point(&ControllerCore::own_stop_plan(law, t_e, t_wc), t_s);
-    let (mut lo, mut hi) = (t_s - t_wc, t_s);
-    let (mut p_lo, mut p_hi) = (at(lo), at(hi));
-    if !(gamma > p_lo.gamma) {
-        return p_lo;
-    }
-    if !(gamma < p_hi.gamma) {
-        return p_hi;
-    }
-    for _ in 0..64 {
-        let mid = 0.5 * (lo + hi);
-        if !(mid > lo && mid < hi) {
+/// Samples of the engagement-time scan of `on_own_stop` over `[t_s −
+/// t_wc, t_s]` (3.9 ms apart with the shipped `t_wc` = 0.5 s).
+pub const OWN_STOP_SCAN: usize = 128;
+
+/// Bisection for the root of `f` in `[a, b]` (`f(a)`, `f(b)` of opposite
+/// signs, `fa = f(a)`), to the last representable time: the final bracket
+/// (its ends straddle the root, or a jump of `f`: a law that starts
+/// moving at once).
+fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, fa: f64) -> (f64, f64) {
+    let neg = fa < 0.0;
+    for _ in 0..80 {
+        let m = 0.5 * (a + b);
+        if !(m > a && m < b) {
             break;
         }
-        let p = at(mid);
-        if p.gamma < gamma {
-            (lo, p_lo) = (mid, p);
+        if (f(m) < 0.0) == neg {
+            a = m;
         } else {
-            (hi, p_hi) = (mid, p);
+            b = m;
         }
     }
-    if gamma - p_lo.gamma <= p_hi.gamma - gamma {
-        p_lo
-    } else {
-        p_hi
+    (a, b)
+}
+
+/// Golden-section search for the minimum of `|f|` in `[a, b]`.
+fn closest_to_zero(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+    const G: f64 = 0.618_033_988_749_894_8;
+    let (mut c, mut d) = (b - G * (b - a), a + G * (b - a));
+    let (mut fc, mut fd) = (f(c).abs(), f(d).abs());
+    for _ in 0..48 {
+        if fc < fd {
+            (b, d, fd) = (d, c, fc);
+            c = b - G * (b - a);
+            fc = f(c).abs();
+        } else {
+            (a, c, fc) = (c, d, fd);
+            d = a + G * (b - a);
+            fd = f(d).abs();
+        }
     }
+    0.5 * (a + b)
+}
+
+/// Whether the state is on the controller's own stop
+/// ([`ControllerCore::own_stop_plan`]) engaged at some `t_e ∈ [t_s − t_wc,
+/// t_s]`: among the engagement times that put `γ` at `t_s` where the state
+/// says (the roots of the `γ` residual, which need not be monotone in
+/// `t_e`: a law whose acceleration falls, e.g. at the end of a ramp,
+/// makes a later stop end short of an earlier one) and the two ends of
+/// the interval, one whose stop also matches within the tolerances. The
+/// roots: a scan of [`OWN_STOP_SCAN`] steps, each sign change refined by
+/// bisection, and around each sampled extremum of the residual a
+/// golden-section search for where it comes closest to zero (two roots
+/// closer than a step).
+fn on_own_stop(r: &RobotState, law: &TimingLaw, t_s: f64, cfg: &ServiceConfig) -> bool {
+    let t_wc = cfg.search.t_wc;
+    let at =
+        |t_e: f64| ControllerCore::stop_point(&ControllerCore::own_stop_plan(law, t_e, t_wc), t_s);
+    let res = |t_e: f64| at(t_e).gamma - r.gamma;
+    let ok = |t_e: f64| on_point(r, &at(t_e), cfg).is_ok();
+    let ok_either = |(a, b): (f64, f64)| ok(a) || ok(b);
+    let step = t_wc / OWN_STOP_SCAN as f64;
+    let te = |k: usize| {
+        if k == OWN_STOP_SCAN {
+            t_s
+        } else {
+            t_s - t_wc + step * k as f64
+        }
+    };
+    if ok(te(0)) || ok(t_s) {
+        return true;
+    }
+    // (time, residual) of the last two samples.
+    let mut back = [(te(0), res(te(0))); 2];
+    for k in 1..=OWN_STOP_SCAN {
+        let (t, g) = (te(k), res(te(k)));
+        let (t1, g1) = back[1];
+        if g == 0.0 {
+            if ok(t) {
+                return true;
+            }
+        } else if g1 != 0.0 && (g < 0.0) != (g1 < 0.0) {
+            if ok_either(bisect(res, t1, t, g1)) {
+                return true;
+            }
+        } else if k >= 2 {
+            // An extremum of the residual at the middle sample: its two
+            // roots may lie within these two steps.
+            let (t0, g0) = back[0];
+            if (g1 - g0) * (g - g1) < 0.0 && g1.abs() < g0.abs() && g1.abs() < g.abs() {
+                let m = closest_to_zero(res, t0, t);
+                let gm = res(m);
+                if ok(m)
+                    || ((gm < 0.0) != (g1 < 0.0)
+                        && (ok_either(bisect(res, t0, m, g0)) || ok_either(bisect(res, m, t, gm))))
+                {
+                    return true;
+                }
+            }
+        }
+        back = [back[1], (t, g)];
+    }
+    false
 }
 
 /// The mode's expectation: `γ`, `γ̇` (and at rest `q̇`) against the law,
@@ -386,11 +459,7 @@ fn expectation(
                 t_s >= p.t_star - cfg.timing_tolerance
                     && on_point(r, &ControllerCore::stop_point(p, t_s), cfg).is_ok()
             });
-            let own = || {
-                let e = own_stop_point(law, t_s, cfg.search.t_wc, r.gamma);
-                on_point(r, &e, cfg).is_ok()
-            };
-            if commanded || own() {
+            if commanded || on_own_stop(r, law, t_s, cfg) {
                 Ok(())
             } else {
                 Err(Check::NotOnStopPlan)

@@ -691,7 +691,7 @@ fn a_stopping_state_must_be_on_a_commanded_plan_or_its_own_stop() {
     // The robot executes the first plan; stopping states keep coming and
     // the service keeps commanding stops (40 such commands, more than it
     // remembers: those answering stopping states are not remembered).
-    assert!(super::STOP_PLAN_MEMORY < 40);
+    const { assert!(super::STOP_PLAN_MEMORY < 40) };
     let mut seq = 10;
     for k in 0..40u64 {
         let t = first.t_star + first.t_s * k as f64 / 40.0;
@@ -748,6 +748,11 @@ fn a_stopping_state_on_the_controller_s_own_stop_is_accepted() {
         (101.0, 101.0 + t_wc - 0.001),
         (103.9, 104.3),   // engaged just before a waypoint
         (110.05, 110.06), // during the final brake: a shorter stop
+        // At the law's start, where γ̇ jumps from 0 to the path rate: a
+        // stop from rest, and one from the rate (the fuzzer's finding: the
+        // engagement time is at the jump of the γ residual).
+        (100.0, 100.005),
+        (100.0f64.next_up(), 100.005),
     ] {
         let plan = ControllerCore::own_stop_plan(&task.timing, t_e, t_wc);
         let p = ControllerCore::stop_point(&plan, t);
@@ -904,4 +909,73 @@ fn an_inconsistent_state_s_error_names_its_check() {
             .to_string()
             .contains("sequence number 0")
     );
+}
+
+/// Every state on an own stop the controller can take is recognised: on
+/// the nominal law and on restart laws (ramp, cruise, brake, the quintic
+/// near the end), engaged at any time, sampled all along the stop.
+#[test]
+fn every_own_stop_state_is_recognised() {
+    use ssm_client::controller::ControllerCore;
+    use ssm_client::scenario::restart_law;
+    use ssm_shm_types::RobotMode::*;
+    let (model, cfg, task) = setup();
+    let t_wc = cfg.search.t_wc;
+    let mut laws = vec![(task.timing, 99.5, 110.2)];
+    for (t0, g0, ramp) in [
+        (200.0, 0.3, 0.25),
+        (250.0, 0.6, 0.5),
+        (270.0, 0.8, 2.5),
+        (300.0, 0.97, 0.25),
+        (400.0, 0.999, 0.25),
+    ] {
+        let law = restart_law(t0, g0, task.rate(), ramp, task.brake).unwrap();
+        laws.push((law, t0 - 0.1, (t0 + ramp + 0.6).min(law.end() + 0.1)));
+        if law.end() > t0 + ramp + 0.6 {
+            laws.push((law, law.end() - 0.7, law.end() + 0.1));
+        }
+    }
+    let mut checked = 0;
+    for (law, from, to) in laws {
+        let mut s = scenario_inputs(&task, &far_human(), 100.0, 1, 1);
+        s.path.timing = law;
+        let mut t_e = from;
+        while t_e < to {
+            let plan = ControllerCore::own_stop_plan(&law, t_e, t_wc);
+            let taus = (0..=25)
+                .map(|k| plan.t_s.max(1e-3) * k as f64 / 25.0)
+                .chain([1e-4, 1e-3, 2e-3, 5e-3]);
+            for tau in taus {
+                let t = t_e + tau;
+                // Ticks are whole ns.
+                let t = (t * 1e9).round() * 1e-9;
+                let p = ControllerCore::stop_point(&plan, t);
+                let mut r = state_at(&s.path.path, &p, t, Stopping, 1, 1);
+                r.stamp_ns = (t * 1e9).round() as u64;
+                let mut h = s.human;
+                h.stamp_ns = r.stamp_ns;
+                let inp = CycleInputs {
+                    now_ns: r.stamp_ns,
+                    robot: Some(&r),
+                    path: Some(&s.path),
+                    human: Some(&h),
+                };
+                let stops = super::CommandedStops::new();
+                let history = super::History {
+                    robot: None,
+                    human: None,
+                    stops: &stops,
+                };
+                let v = validate_inputs(&model, &cfg, &inp, &history);
+                assert!(
+                    v.is_ok(),
+                    "own stop at {t_e} (plan {plan:?}), state at {t}: {:?}",
+                    v.err()
+                );
+                checked += 1;
+            }
+            t_e += 0.0071;
+        }
+    }
+    assert!(checked > 50_000, "{checked}");
 }
