@@ -8,7 +8,8 @@
 //!    the thread's timer slack is set to 1 ns, else the kernel may add
 //!    up to 50 µs to every wake-up);
 //! 2. drain the three input subscribers, keeping the newest sample of
-//!    each (buffer 1 and safe overflow: there is at most one);
+//!    each (buffer 1 and safe overflow: there is at most one), and the
+//!    robot's once more if its state names neither of the two paths kept;
 //! 3. run [`cycle`] with `now_ns` = the clock read right after the inputs
 //!    (so every sample used was stamped at or before it);
 //! 4. publish exactly one [`SafetyCommand`], also when inputs are missing
@@ -178,6 +179,13 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
                 stats.receive_errors += 1;
             }
         }
+        // A state naming a path older than both kept: read before a path
+        // switch, the path after the next one (this thread preempted in
+        // between while the controller, at rest, re-timed its restart law
+        // twice). The newest state names a path read.
+        if paths.behind(robot.as_ref()) && ports.robot.update(&mut robot).is_err() {
+            stats.receive_errors += 1;
+        }
         // The check's time is read after the inputs (timing contract: every
         // sample it uses was stamped at or before it). Read before them, a
         // sample published while this thread was preempted in between
@@ -288,6 +296,12 @@ impl PathPair {
         Ok(fresh)
     }
 
+    /// The robot state names a path other than both kept (an unknown one,
+    /// or one this reader skipped).
+    fn behind(&self, robot: Option<&RobotState>) -> bool {
+        robot.is_some_and(|r| self.for_robot(Some(r)).is_some_and(|p| p.id != r.path_id))
+    }
+
     /// The path the robot state refers to, else the newest.
     fn for_robot(&self, robot: Option<&RobotState>) -> Option<&PathMessage> {
         match (robot, &self.previous) {
@@ -361,5 +375,9 @@ mod tests {
         assert_eq!(pair.for_robot(Some(&state(3))).map(|p| p.id), Some(8));
         assert_eq!(pair.for_robot(None).map(|p| p.id), Some(8));
         assert!(PathPair::default().for_robot(Some(&state(1))).is_none());
+        // Read again only for a state on neither.
+        assert!(!pair.behind(Some(&state(7))) && !pair.behind(Some(&state(8))));
+        assert!(pair.behind(Some(&state(3))));
+        assert!(!pair.behind(None) && !PathPair::default().behind(Some(&state(1))));
     }
 }
