@@ -1235,8 +1235,7 @@ fn regula_falsi(f: &dyn Fn(f64) -> f64, mut a: f64, mut b: f64, mut fa: f64, mut
 /// that puts `γ` where the state says (the residual need not be monotone
 /// in `t_e`): a scan of 256 steps, each sign change refined by regula
 /// falsi, and near each sampled extremum of the residual a ternary search
-/// for its value closest to zero, and the roots on both sides if it
-/// crosses.
+/// for that extremum, and the roots on both sides if it crosses zero.
 fn own_stop_candidates(law: &TimingLaw, t_s: f64, t_wc: f64, gamma: f64) -> Vec<TimingPoint> {
     const N: usize = 256;
     let te: Vec<f64> = (0..=N)
@@ -1256,10 +1255,11 @@ fn own_stop_candidates(law: &TimingLaw, t_s: f64, t_wc: f64, gamma: f64) -> Vec<
             at.push(regula_falsi(&res, te[k], te[k + 1], g[k], g[k + 1]));
         }
         if k >= 1 && (g[k] - g[k - 1]) * (g[k + 1] - g[k]) < 0.0 && g[k].abs() < g[k - 1].abs() {
-            let (mut a, mut b) = (te[k - 1], te[k + 1]);
+            // The extremum itself (towards zero), not a root.
+            let (mut a, mut b, sign) = (te[k - 1], te[k + 1], g[k].signum());
             for _ in 0..100 {
                 let (c, d) = (a + (b - a) / 3.0, b - (b - a) / 3.0);
-                if res(c).abs() < res(d).abs() {
+                if sign * res(c) < sign * res(d) {
                     b = d;
                 } else {
                     a = c;

@@ -2,16 +2,17 @@
 //!
 //! Run: `cargo bench -p ssm-service --bench cycle`.
 //!
-//! Each benchmark walks through 2,000 checks 5 ms apart and starts a fresh
-//! workspace when it wraps around (else every later check would see its
-//! states go back in time and measure only the out-of-order rejection).
+//! Each `cycle/*` benchmark walks through 2,000 checks 5 ms apart and
+//! starts a fresh workspace when it wraps around (else every later check
+//! would see its states go back in time and measure only the out-of-order
+//! rejection); `validate/*` times the input validation alone.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use ssm_client::controller::ControllerCore;
 use ssm_client::scenario::HumanModel;
 use ssm_service::RobotModel;
 use ssm_service::config::ServiceConfig;
-use ssm_service::cycle::{CycleInputs, CycleWorkspace, cycle};
+use ssm_service::cycle::{CycleInputs, CycleWorkspace, cycle, validate_inputs};
 use ssm_service::scenario::{ScenarioInputs, reference_task, scenario_inputs};
 use ssm_shm_types::RobotMode;
 use std::hint::black_box;
@@ -78,6 +79,28 @@ fn bench(c: &mut Criterion) {
         })
         .collect();
     walk(c, "cycle/stopping_own_stop", &model, &cfg, &stopping);
+    // The validation alone (a fresh history: no continuity check, no
+    // commanded plan; the stopping states are found on their own stop).
+    let fresh = CycleWorkspace::new(&cfg);
+    for (name, set) in [
+        ("validate/following", &following),
+        ("validate/stopping_own_stop", &stopping),
+    ] {
+        let mut k = 0usize;
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                k = (k + 1) % set.len();
+                let (now_ns, s) = &set[k];
+                let inp = CycleInputs {
+                    now_ns: *now_ns,
+                    robot: Some(&s.robot),
+                    path: Some(&s.path),
+                    human: Some(&s.human),
+                };
+                black_box(validate_inputs(&model, &cfg, &inp, &fresh.history()).is_ok())
+            })
+        });
+    }
 }
 
 criterion_group!(benches, bench);

@@ -338,6 +338,11 @@ fn on_point(r: &RobotState, e: &TimingPoint, cfg: &ServiceConfig) -> Result<(), 
 /// t_wc, t_s]` (3.9 ms apart with the shipped `t_wc` = 0.5 s).
 pub const OWN_STOP_SCAN: usize = 128;
 
+/// Most roots and extrema of the `γ` residual `on_own_stop` refines: a
+/// bound on its time (sane laws give at most 3; a path message crafted to
+/// wiggle gets a stop, not milliseconds of search).
+pub const OWN_STOP_REFINEMENTS: usize = 8;
+
 /// Bisection for the root of `f` in `[a, b]` (`f(a)`, `f(b)` of opposite
 /// signs, `fa = f(a)`), to the last representable time: the final bracket
 /// (its ends straddle the root, or a jump of `f`: a law that starts
@@ -358,20 +363,21 @@ fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, fa: f64) -> (f64, f64)
     (a, b)
 }
 
-/// Golden-section search for the minimum of `|f|` in `[a, b]`.
-fn closest_to_zero(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
+/// Golden-section search for the minimum of `s · f` in `[a, b]` (`s` =
+/// ±1: the extremum of `f` towards zero, not a root of it).
+fn extremum(f: impl Fn(f64) -> f64, s: f64, mut a: f64, mut b: f64) -> f64 {
     const G: f64 = 0.618_033_988_749_894_8;
     let (mut c, mut d) = (b - G * (b - a), a + G * (b - a));
-    let (mut fc, mut fd) = (f(c).abs(), f(d).abs());
+    let (mut fc, mut fd) = (s * f(c), s * f(d));
     for _ in 0..48 {
         if fc < fd {
             (b, d, fd) = (d, c, fc);
             c = b - G * (b - a);
-            fc = f(c).abs();
+            fc = s * f(c);
         } else {
             (a, c, fc) = (c, d, fd);
             d = a + G * (b - a);
-            fd = f(d).abs();
+            fd = s * f(d);
         }
     }
     0.5 * (a + b)
@@ -386,8 +392,8 @@ fn closest_to_zero(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64) -> f64 {
 /// the interval, one whose stop also matches within the tolerances. The
 /// roots: a scan of [`OWN_STOP_SCAN`] steps, each sign change refined by
 /// bisection, and around each sampled extremum of the residual a
-/// golden-section search for where it comes closest to zero (two roots
-/// closer than a step).
+/// golden-section search for that extremum, and if it crosses zero, for
+/// the roots on both sides (two roots closer than a step); at most [`OWN_STOP_REFINEMENTS`] of them.
 fn on_own_stop(r: &RobotState, law: &TimingLaw, t_s: f64, cfg: &ServiceConfig) -> bool {
     let t_wc = cfg.search.t_wc;
     let at =
@@ -408,7 +414,11 @@ fn on_own_stop(r: &RobotState, law: &TimingLaw, t_s: f64, cfg: &ServiceConfig) -
     }
     // (time, residual) of the last two samples.
     let mut back = [(te(0), res(te(0))); 2];
+    let mut refined = 0;
     for k in 1..=OWN_STOP_SCAN {
+        if refined >= OWN_STOP_REFINEMENTS {
+            return false;
+        }
         let (t, g) = (te(k), res(te(k)));
         let (t1, g1) = back[1];
         if g == 0.0 {
@@ -416,15 +426,22 @@ fn on_own_stop(r: &RobotState, law: &TimingLaw, t_s: f64, cfg: &ServiceConfig) -
                 return true;
             }
         } else if g1 != 0.0 && (g < 0.0) != (g1 < 0.0) {
+            refined += 1;
             if ok_either(bisect(res, t1, t, g1)) {
                 return true;
             }
         } else if k >= 2 {
-            // An extremum of the residual at the middle sample: its two
-            // roots may lie within these two steps.
             let (t0, g0) = back[0];
-            if (g1 - g0) * (g - g1) < 0.0 && g1.abs() < g0.abs() && g1.abs() < g.abs() {
-                let m = closest_to_zero(res, t0, t);
+            // An extremum of the residual at the middle sample, near
+            // enough to zero that its two roots may lie within these two
+            // steps.
+            if (g1 - g0) * (g - g1) < 0.0
+                && g1.abs() < g0.abs()
+                && g1.abs() < g.abs()
+                && g1.abs() <= (g1 - g0).abs() + (g - g1).abs()
+            {
+                refined += 1;
+                let m = extremum(res, g1.signum(), t0, t);
                 let gm = res(m);
                 if ok(m)
                     || ((gm < 0.0) != (g1 < 0.0)

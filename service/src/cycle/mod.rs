@@ -21,8 +21,8 @@ mod inputs;
 
 pub use check::{CycleReport, CycleWorkspace, cycle};
 pub use inputs::{
-    AcceptedRobot, Check, CommandedStops, CycleInputs, History, InputError, STOP_PLAN_MEMORY,
-    Source, Validated, order, validate_inputs,
+    AcceptedRobot, Check, CommandedStops, CycleInputs, History, InputError, OWN_STOP_REFINEMENTS,
+    OWN_STOP_SCAN, STOP_PLAN_MEMORY, Source, Validated, order, validate_inputs,
 };
 
 /// Nanoseconds of the monotonic clock to seconds.

@@ -979,3 +979,62 @@ fn every_own_stop_state_is_recognised() {
     }
     assert!(checked > 50_000, "{checked}");
 }
+
+/// Two engagement times closer than a scan step put `γ` at the same
+/// place (the residual turns at the end of a restart ramp): the state on
+/// either one is still recognised (the search refines sampled extrema).
+#[test]
+fn an_own_stop_next_to_a_turn_of_the_residual_is_recognised() {
+    use ssm_client::controller::ControllerCore;
+    use ssm_client::scenario::restart_law;
+    use ssm_shm_types::RobotMode::*;
+    let (model, cfg, task) = setup();
+    // No timing tolerance: the γ residual's other root, 40 ms earlier on
+    // the ramp, is then no match (its γ̇ is 2.6e-4/s off).
+    let cfg = ServiceConfig {
+        timing_tolerance: 0.0,
+        ..cfg
+    };
+    let t_wc = cfg.search.t_wc;
+    let law = restart_law(200.0, 0.3, task.rate(), 0.25, task.brake).unwrap();
+    let at = |t_e: f64, t_s: f64| {
+        ControllerCore::stop_point(&ControllerCore::own_stop_plan(&law, t_e, t_wc), t_s)
+    };
+    let step = t_wc / super::OWN_STOP_SCAN as f64;
+    let mut found = false;
+    for n in 0..400 {
+        let t_s = ((200.3114 + n as f64 * 1e-5) * 1e9).round() * 1e-9;
+        // The residual's turn near the ramp's end (t_e ≈ 200.25 s).
+        let (t_m, _) = (0..4000)
+            .map(|k| 200.24 + k as f64 * 5e-6)
+            .map(|t| (t, at(t, t_s).gamma))
+            .fold((0.0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+        let t_e = t_m - 3e-4;
+        let target = at(t_e, t_s).gamma;
+        // Its twin: the other side of the turn.
+        let Some(twin) = (0..2000)
+            .map(|k| t_m + k as f64 * 1e-6)
+            .find(|t| at(*t, t_s).gamma >= target)
+        else {
+            continue;
+        };
+        // No scan sample between the two.
+        let k = ((t_e - (t_s - t_wc)) / step).floor();
+        if twin >= t_s - t_wc + (k + 1.0) * step {
+            continue;
+        }
+        found = true;
+        let s0 = scenario_inputs(&task, &far_human(), t_s, 1, 1);
+        let mut s = with_state(&s0, &at(t_e, t_s), t_s, Stopping);
+        s.path.timing = law;
+        let mut ws = CycleWorkspace::new(&cfg);
+        let cmd = run(&model, &cfg, &mut ws, &s, t_s);
+        assert_accepted(
+            &cmd,
+            &ws,
+            &format!("own stop at {t_e}, twin {twin}, state at {t_s}"),
+        );
+        break;
+    }
+    assert!(found, "no case with both roots within one scan step");
+}
