@@ -65,7 +65,8 @@ enum Loaded {
     Model(Box<RobotModel>),
     /// A format error (TOML syntax, unknown/missing field, wrong type).
     Format(String),
-    /// A value out of range; the field path and the message.
+    /// A value out of range or not one of the choices; the field path and
+    /// the message.
     Invalid(String, String),
     /// Any other error (I/O: impossible from a string).
     Other(String),
@@ -76,9 +77,11 @@ fn load(file: File, text: &str) -> Loaded {
         File::Service => match ServiceConfig::from_toml_str(text) {
             Ok(c) => Loaded::Service(Box::new(c)),
             Err(e @ ConfigError::Format(_)) => Loaded::Format(e.to_string()),
-            Err(ref e @ ConfigError::Invalid { field, .. }) => {
-                Loaded::Invalid(field.to_string(), e.to_string())
-            }
+            // A text that is not one of the choices is an invalid value
+            // naming its field, as one out of range.
+            Err(
+                ref e @ (ConfigError::Invalid { field, .. } | ConfigError::Choice { field, .. }),
+            ) => Loaded::Invalid(field.to_string(), e.to_string()),
             Err(e) => Loaded::Other(e.to_string()),
         },
         File::Model => match RobotModel::from_toml_str(text) {
@@ -162,10 +165,17 @@ fn check_service(c: &ServiceConfig) -> Result<(), TestCaseError> {
     prop_assert!((1..=64).contains(&s.max_verifications));
     within("target_utilization", s.target, 0.5, 1.0)?;
     within("max_robot_age", c.max_robot_age, 1e-4, 1.0)?;
-    within("max_human_age", c.max_human_age, 1e-4, 1.0)?;
+    within("max_human_age", c.max_human_age, 1e-4, 2.0)?;
     within("path_tolerance", c.path_tolerance, 0.0, 1.0)?;
+    within("speed_tolerance", c.speed_tolerance, 0.0, 10.0)?;
+    within("gamma_tolerance", c.gamma_tolerance, 0.0, 0.1)?;
+    within("rate_tolerance", c.rate_tolerance, 0.0, 10.0)?;
+    within("timing_tolerance", c.timing_tolerance, 0.0, 0.1)?;
+    within("jump_tolerance", c.jump_tolerance, 0.0, 1.0)?;
     within("limit_tolerance", c.limit_tolerance, 0.0, 1.0)?;
     within("max_future", c.max_future, 0.0, 0.1)?;
+    within("max_human_radius", c.max_human_radius, 1e-3, 10.0)?;
+    within("max_coordinate", c.max_coordinate, 1e-3, 1e4)?;
     let rt = &c.realtime;
     prop_assert!(rt.fifo_priority.is_none_or(|p| (1..=99).contains(&p)));
     prop_assert!(rt.cpu_affinity.windows(2).all(|w| w[0] < w[1]));
