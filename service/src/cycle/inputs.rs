@@ -393,7 +393,8 @@ fn extremum(f: impl Fn(f64) -> f64, s: f64, mut a: f64, mut b: f64) -> f64 {
 /// roots: a scan of [`OWN_STOP_SCAN`] steps, each sign change refined by
 /// bisection, and around each sampled extremum of the residual a
 /// golden-section search for that extremum, and if it crosses zero, for
-/// the roots on both sides (two roots closer than a step); at most [`OWN_STOP_REFINEMENTS`] of them.
+/// the roots on both sides (two roots closer than a step); at most
+/// [`OWN_STOP_REFINEMENTS`] of them.
 fn on_own_stop(r: &RobotState, law: &TimingLaw, t_s: f64, cfg: &ServiceConfig) -> bool {
     let t_wc = cfg.search.t_wc;
     let at =
