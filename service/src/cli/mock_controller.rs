@@ -227,8 +227,18 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             // of the old one.
             tk = ctl.tick(t);
         }
+        // At rest the published law must hold at every state's stamp: the
+        // restart law (its ramp half a reaction time ahead) is re-timed at
+        // every check period, and at once should a late tick find its ramp
+        // started (the state would say at rest on a law that moves). On
+        // coming to rest it replaces the hold law the controller published
+        // in the same tick: a hold sent and replaced within one check
+        // period may never be read by the service, yet name the states
+        // it reads (an unknown path).
+        let ramp_started = ctl.published().0.eval(t).gamma_dot > 0.0;
+        let came_to_rest = tk.phase == Phase::Stop;
         if ctl.phase() == Phase::Rest
-            && tick % per_check == 0
+            && (tick % per_check == 0 || ramp_started || came_to_rest)
             && let Some(l) = choose_restart(
                 &model,
                 &mut vws,
@@ -247,10 +257,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         {
             published_id = id;
         }
-        seq += 1;
-        let st = robot_state(ctl.phase(), seq, now_ns, id, &task.path, &tk.point);
-        if ports.state.send(st) {
-            rtt.sent(seq, now_ns);
+        // A state names only a path the service can have (else it is an
+        // unknown path to it); until the path message goes out, none.
+        if published_id == id {
+            seq += 1;
+            let st = robot_state(ctl.phase(), seq, now_ns, id, &task.path, &tk.point);
+            if ports.state.send(st) {
+                rtt.sent(seq, now_ns);
+            }
         }
         tick += 1;
         deadline += dt_ns;
