@@ -1,17 +1,78 @@
 //! The reference scenario as inputs of the check (open loop): a random
 //! Panda task (start pose, five waypoints, 2 s rest-to-rest quintic legs,
-//! each leg also robustly torque-feasible at the payload bound) and the
-//! walking human, sampled into the messages the service receives.
+//! each leg also robustly torque-feasible at the payload bound and clear
+//! of the floor and of the robot's base column) and the walking human,
+//! sampled into the messages the service receives.
+//!
+//! Waypoints are drawn over the joint range ([`REFERENCE_SPREAD`]: each
+//! joint uniform within its position limits, 5 % of its range inside
+//! both), so that the arm reaches the human's line; the former draw,
+//! within 1 rad of the ready pose, stays available
+//! ([`Spread::around_ready`], [`reference_task_with`]).
+//!
+//! Clearance (our choice, [`leg_clear`]): at [`CLEARANCE_POINTS`] evenly
+//! spaced points of each leg (in joint space, the leg is a straight line),
+//! every capsule stays above the floor `z = 0` (the robot stands on it),
+//! and the capsules not attached to the shoulder (all but the first) stay
+//! out of the base column, a capsule of radius [`BASE_COLUMN_RADIUS`]
+//! from the floor to the shoulder (frame 2). Between two check points an
+//! end of a capsule moves a few centimetres at most; the check does not
+//! look at collisions between the arm's own links beyond that.
 
 use crate::dynamics::{DynamicsWorkspace, robust_torque_bounds};
+use crate::kinematics::{Frames, forward_kinematics, ssl_end_points};
 use crate::model::RobotModel;
+use crate::scalar::V3;
+use crate::zones::segment_distance;
 use rand::SeedableRng;
+pub use ssm_client::scenario::Spread;
 use ssm_client::scenario::{
     HumanModel, KinematicLimits, READY_POSE, Task, TaskError, random_task, walking_human,
 };
 use ssm_shm_types::{
     CONTRACT_VERSION, DOF, HumanState, PathMessage, RobotMode, RobotState, TimingPoint,
 };
+
+/// Where the reference task's waypoints are drawn: over the joint range.
+pub const REFERENCE_SPREAD: Spread = Spread::joint_range();
+
+/// Radius of the base column (the Panda's link 0 and the shoulder
+/// housing, from the floor up to the shoulder), m: our choice, about the
+/// housing's half width.
+pub const BASE_COLUMN_RADIUS: f64 = 0.10;
+
+/// Points of a leg (both ends included) at which [`leg_clear`] checks.
+pub const CLEARANCE_POINTS: usize = 21;
+
+/// Whether the capsules at `q` are above the floor (`z ≥ 0` everywhere)
+/// and, but for the first one (attached at the shoulder), out of the base
+/// column. `frames` is a buffer.
+pub fn pose_clear(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; DOF]) -> bool {
+    forward_kinematics(model, q, frames);
+    let ends = ssl_end_points(model, frames);
+    let (foot, shoulder) = (V3::zero(), frames.pos[2]);
+    ends.iter()
+        .zip(&model.ssl)
+        .enumerate()
+        .all(|(k, ((a, b), s))| {
+            let above = a.0[2].min(b.0[2]) - s.radius >= 0.0;
+            above
+                && (k == 0
+                    || segment_distance(a, b, &foot, &shoulder).0 >= s.radius + BASE_COLUMN_RADIUS)
+        })
+}
+
+/// Whether the straight joint-space leg `from → to` passes
+/// [`pose_clear`] at [`CLEARANCE_POINTS`] evenly spaced points.
+pub fn leg_clear(model: &RobotModel, from: &[f64; DOF], to: &[f64; DOF]) -> bool {
+    let mut frames = Frames::new();
+    let n = CLEARANCE_POINTS.max(2) - 1;
+    (0..=n).all(|k| {
+        let s = k as f64 / n as f64;
+        let q = core::array::from_fn(|i| from[i] + (to[i] - from[i]) * s);
+        pose_clear(model, &mut frames, &q)
+    })
+}
 
 /// The kinematic limits of a model.
 pub fn kinematic_limits(model: &RobotModel) -> KinematicLimits {
@@ -50,13 +111,27 @@ pub fn leg_torque_feasible(
     })
 }
 
-/// The reference task for `seed`, starting at `t0` s.
+/// The reference task for `seed`, starting at `t0` s: from the ready
+/// pose through five waypoints drawn as [`REFERENCE_SPREAD`] says.
 pub fn reference_task(model: &RobotModel, seed: u64, t0: f64) -> Result<Task, TaskError> {
+    reference_task_with(model, seed, t0, REFERENCE_SPREAD)
+}
+
+/// The reference task for `seed`, starting at `t0` s, waypoints drawn as
+/// `spread` says; every leg kinematically feasible, clear
+/// ([`leg_clear`]) and robustly torque-feasible
+/// ([`leg_torque_feasible`]).
+pub fn reference_task_with(
+    model: &RobotModel,
+    seed: u64,
+    t0: f64,
+    spread: Spread,
+) -> Result<Task, TaskError> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut ws = DynamicsWorkspace::new();
     let lim = kinematic_limits(model);
-    random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, 1.0, t0, |a, b| {
-        leg_torque_feasible(model, &mut ws, a, b, 2.0)
+    random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, spread, t0, |a, b| {
+        leg_clear(model, a, b) && leg_torque_feasible(model, &mut ws, a, b, 2.0)
     })
 }
 
@@ -116,5 +191,76 @@ pub fn scenario_inputs(
         robot,
         path,
         human: hs,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lowest_point(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; DOF]) -> f64 {
+        forward_kinematics(model, q, frames);
+        ssl_end_points(model, frames)
+            .iter()
+            .zip(&model.ssl)
+            .map(|((a, b), s)| a.0[2].min(b.0[2]) - s.radius)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn the_floor_and_the_base_column_are_refused_the_ready_pose_is_not() {
+        let model = RobotModel::panda().unwrap();
+        let mut frames = Frames::new();
+        assert!(pose_clear(&model, &mut frames, &READY_POSE));
+        // Shoulder tilted far forward, elbow bent: the hand goes under
+        // the floor.
+        let down = [0.0, 1.7, 0.0, -1.6, 0.0, 1.6, 0.0];
+        assert!(lowest_point(&model, &mut frames, &down) < 0.0);
+        assert!(!pose_clear(&model, &mut frames, &down));
+        // Elbow folded back and down along the column.
+        let folded = [0.0, -0.2, 0.0, -3.0, 0.0, 0.5, 0.0];
+        forward_kinematics(&model, &folded, &mut frames);
+        let ends = ssl_end_points(&model, &frames);
+        let column = segment_distance(&ends[3].0, &ends[3].1, &V3::zero(), &frames.pos[2]).0;
+        assert!(
+            column < model.ssl[3].radius + BASE_COLUMN_RADIUS,
+            "{column}"
+        );
+        assert!(!pose_clear(&model, &mut frames, &folded));
+        // A leg is refused if any point of it is, not only its ends.
+        assert!(!leg_clear(&model, &READY_POSE, &down));
+    }
+
+    #[test]
+    fn reference_legs_stay_above_the_floor_between_the_check_points_and_reach_out() {
+        let model = RobotModel::panda().unwrap();
+        let mut frames = Frames::new();
+        let (mut dip, mut far): (f64, f64) = (f64::INFINITY, 0.0);
+        for seed in 0..10 {
+            let task = reference_task(&model, seed, 0.0).unwrap();
+            for leg in task.waypoints.windows(2) {
+                // 10 times finer than the check.
+                for k in 0..=200 {
+                    let s = k as f64 / 200.0;
+                    let q = core::array::from_fn(|i| leg[0][i] + (leg[1][i] - leg[0][i]) * s);
+                    dip = dip.min(lowest_point(&model, &mut frames, &q));
+                    let hand = frames.pos[8];
+                    far = far.max(hand.0[1].abs().max(hand.0[0].abs()));
+                }
+            }
+        }
+        assert!(dip > -0.01, "a capsule dips {dip} m below the floor");
+        // The flange gets at least as far from the base as the human's line.
+        assert!(far > 0.5, "{far}");
+    }
+
+    #[test]
+    fn the_former_draw_stays_near_the_ready_pose() {
+        let model = RobotModel::panda().unwrap();
+        let task = reference_task_with(&model, 3, 0.0, Spread::around_ready(1.0)).unwrap();
+        for w in &task.waypoints {
+            assert!((0..DOF).all(|i| (w[i] - READY_POSE[i]).abs() <= 1.0));
+        }
+        assert_ne!(task, reference_task(&model, 3, 0.0).unwrap());
     }
 }

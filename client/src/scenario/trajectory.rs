@@ -9,7 +9,10 @@
 //! the arm already stands at its last waypoint. A leg is redrawn
 //! until it is kinematically feasible (peak speed `1.875|Δ|/T`, peak
 //! acceleration `5.7735|Δ|/T²`, peak jerk `60|Δ|/T³` within the limits)
-//! and accepted by the caller's `accept` test (e.g. robust torques).
+//! and accepted by the caller's `accept` test (e.g. robust torques, the
+//! floor). Waypoints are drawn as a [`Spread`] says: over the joint range
+//! (the reference: arbitrary points of the joint space) or near the start
+//! pose.
 
 use rand::{Rng, RngExt};
 use ssm_shm_types::{DOF, JointPath, PathError, TimingLaw};
@@ -126,11 +129,67 @@ fn leg_ok(a: &[f64; DOF], b: &[f64; DOF], t: f64, lim: &KinematicLimits) -> bool
     })
 }
 
+/// Where the waypoints of a task are drawn (each joint independently,
+/// uniformly).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Spread {
+    /// Within `±radius` rad of the start pose, clamped `margin` (a
+    /// fraction of the joint's range) inside the position limits: the
+    /// arm stays near its start pose.
+    AroundStart {
+        /// Half-width of the interval around the start pose, rad.
+        radius: f64,
+        /// Fraction of each joint's range kept free at both limits.
+        margin: f64,
+    },
+    /// Over the whole position range, `margin` (a fraction of the joint's
+    /// range) inside both limits: arbitrary points of the joint space.
+    JointRange {
+        /// Fraction of each joint's range kept free at both limits.
+        margin: f64,
+    },
+}
+
+impl Spread {
+    /// Within `radius` rad of the start pose (the Panda's ready pose for
+    /// the reference task), 5 % inside the limits: the draw of the
+    /// reference task before the joint-range draw.
+    pub const fn around_ready(radius: f64) -> Self {
+        Self::AroundStart {
+            radius,
+            margin: 0.05,
+        }
+    }
+
+    /// Over the joint range, 5 % inside the limits: the reference draw.
+    pub const fn joint_range() -> Self {
+        Self::JointRange { margin: 0.05 }
+    }
+
+    /// The interval joint `i` is drawn in, given the start pose.
+    fn interval(&self, lim: &KinematicLimits, start: &[f64; DOF], i: usize) -> (f64, f64) {
+        let range = lim.q_max[i] - lim.q_min[i];
+        match *self {
+            Spread::AroundStart { radius, margin } => (
+                (start[i] - radius).max(lim.q_min[i] + margin * range),
+                (start[i] + radius).min(lim.q_max[i] - margin * range),
+            ),
+            Spread::JointRange { margin } => {
+                (lim.q_min[i] + margin * range, lim.q_max[i] - margin * range)
+            }
+        }
+    }
+}
+
+/// How often a leg is redrawn before [`random_task`] gives up.
+pub const MAX_LEG_DRAWS: usize = 1000;
+
 /// Draw a task of `legs` legs of `leg_duration` s starting at `start` at
-/// time `t0`. Waypoints are drawn uniformly within `spread` rad of the
-/// start pose in each joint (clamped 5 % inside the position limits).
-/// `accept(from, to)` may reject a leg (e.g. on robust torques); each leg
-/// is drawn at most 200 times.
+/// time `t0`. Waypoints are drawn uniformly as `spread` says (a joint
+/// whose interval is empty sits at the middle of its range).
+/// `accept(from, to)` may reject a leg (e.g. on robust torques or on
+/// collisions with the floor); each leg is drawn at most
+/// [`MAX_LEG_DRAWS`] times.
 #[allow(clippy::too_many_arguments)]
 pub fn random_task<R: Rng + ?Sized>(
     rng: &mut R,
@@ -138,7 +197,7 @@ pub fn random_task<R: Rng + ?Sized>(
     start: &[f64; DOF],
     legs: usize,
     leg_duration: f64,
-    spread: f64,
+    spread: Spread,
     t0: f64,
     mut accept: impl FnMut(&[f64; DOF], &[f64; DOF]) -> bool,
 ) -> Result<Task, TaskError> {
@@ -147,11 +206,9 @@ pub fn random_task<R: Rng + ?Sized>(
     for leg in 0..legs {
         let from = waypoints[leg];
         let mut found = None;
-        for _ in 0..200 {
+        for _ in 0..MAX_LEG_DRAWS {
             let to: [f64; DOF] = core::array::from_fn(|i| {
-                let m = 0.05 * (lim.q_max[i] - lim.q_min[i]);
-                let lo = (start[i] - spread).max(lim.q_min[i] + m);
-                let hi = (start[i] + spread).min(lim.q_max[i] - m);
+                let (lo, hi) = spread.interval(lim, start, i);
                 if lo < hi {
                     rng.random_range(lo..hi)
                 } else {
@@ -189,7 +246,17 @@ mod tests {
     fn legs_are_rest_to_rest_quintics_within_limits() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let lim = panda();
-        let task = random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, 1.0, 0.0, |_, _| true).unwrap();
+        let task = random_task(
+            &mut rng,
+            &lim,
+            &READY_POSE,
+            5,
+            2.0,
+            Spread::around_ready(1.0),
+            0.0,
+            |_, _| true,
+        )
+        .unwrap();
         assert_eq!(task.waypoints.len(), 6);
         assert_eq!(task.timing.end(), 10.0 + BRAKE_TIME);
         assert!(task.timing.validate().is_ok() && task.path.validate().is_ok());
@@ -215,17 +282,90 @@ mod tests {
     }
 
     #[test]
+    fn the_joint_range_draw_covers_the_range_within_the_margin() {
+        let lim = panda();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        let (mut lo, mut hi) = ([f64::INFINITY; DOF], [f64::NEG_INFINITY; DOF]);
+        for _ in 0..40 {
+            let task = random_task(
+                &mut rng,
+                &lim,
+                &READY_POSE,
+                5,
+                2.0,
+                Spread::joint_range(),
+                0.0,
+                |_, _| true,
+            )
+            .unwrap();
+            assert!(task.timing.validate().is_ok() && task.path.validate().is_ok());
+            for w in &task.waypoints[1..] {
+                for i in 0..DOF {
+                    let m = 0.05 * (lim.q_max[i] - lim.q_min[i]);
+                    assert!(w[i] >= lim.q_min[i] + m && w[i] <= lim.q_max[i] - m);
+                    lo[i] = lo[i].min(w[i]);
+                    hi[i] = hi[i].max(w[i]);
+                }
+            }
+            for leg in task.waypoints.windows(2) {
+                assert!(leg_ok(&leg[0], &leg[1], 2.0, &lim));
+            }
+        }
+        // 200 waypoints reach far beyond ±1 rad of the ready pose, to
+        // within 15 % of the range of both ends, in every joint.
+        for i in 0..DOF {
+            let r = lim.q_max[i] - lim.q_min[i];
+            assert!(lo[i] < lim.q_min[i] + 0.2 * r, "joint {i}: {}", lo[i]);
+            assert!(hi[i] > lim.q_max[i] - 0.2 * r, "joint {i}: {}", hi[i]);
+        }
+        // The old draw stays within 1 rad of the ready pose.
+        let near = random_task(
+            &mut rng,
+            &lim,
+            &READY_POSE,
+            5,
+            2.0,
+            Spread::around_ready(1.0),
+            0.0,
+            |_, _| true,
+        )
+        .unwrap();
+        for w in &near.waypoints {
+            assert!((0..DOF).all(|i| (w[i] - READY_POSE[i]).abs() <= 1.0));
+        }
+    }
+
+    #[test]
     fn same_seed_same_task_and_rejection_is_honoured() {
         let lim = panda();
         let draw = |seed| {
             let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-            random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, 1.0, 0.0, |_, _| true).unwrap()
+            random_task(
+                &mut rng,
+                &lim,
+                &READY_POSE,
+                5,
+                2.0,
+                Spread::around_ready(1.0),
+                0.0,
+                |_, _| true,
+            )
+            .unwrap()
         };
         assert_eq!(draw(3), draw(3));
         assert_ne!(draw(3), draw(4));
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
-        let e =
-            random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, 1.0, 0.0, |_, _| false).unwrap_err();
+        let e = random_task(
+            &mut rng,
+            &lim,
+            &READY_POSE,
+            5,
+            2.0,
+            Spread::around_ready(1.0),
+            0.0,
+            |_, _| false,
+        )
+        .unwrap_err();
         assert_eq!(e, TaskError::NoFeasibleLeg { leg: 0 });
     }
 }

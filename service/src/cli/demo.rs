@@ -12,7 +12,8 @@ use std::time::{Duration, Instant};
 #[derive(clap::Args)]
 pub struct Args {
     /// Run this long, repeating the task forwards and backwards; without
-    /// it, the demo ends when the reference task ends (10–15 s).
+    /// it, the demo ends when the reference task ends (10 s without
+    /// stops, more with them).
     #[arg(long)]
     seconds: Option<f64>,
     /// Payload mass bound in kg (default: the model file's).
@@ -169,6 +170,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         ctl["stops"],
         ctl["watchdog_stops"],
         ctl["unplanned_stops"]
+    );
+    println!(
+        "  time lost:   stopping {:.2} s, at rest {:.2} s, restarting {:.2} s: {:.1} % of the time on the task ({:.1} / {:.1} / {:.1} %)",
+        f(&ctl["time_stopping_s"]),
+        f(&ctl["time_at_rest_s"]),
+        f(&ctl["time_restarting_s"]),
+        100.0 * f(&ctl["interrupted_fraction"]),
+        100.0 * f(&ctl["stopping_fraction"]),
+        100.0 * f(&ctl["rest_fraction"]),
+        100.0 * f(&ctl["restarting_fraction"])
     );
     println!(
         "  service:     {} checks, {} deadline misses, {} stop commands",

@@ -9,7 +9,7 @@ use ssm_client::controller::{ControllerCore, OwnStop, Phase};
 use ssm_client::ports::{ControllerPorts, RoundTrip};
 use ssm_service::daemon::{monotonic_ns, sleep_until};
 use ssm_service::scenario::reference_task;
-use ssm_service::sim::choose_restart;
+use ssm_service::sim::{PhaseTimes, choose_restart};
 use ssm_service::stop::{VerifyWorkspace, joint_state};
 use ssm_shm_types::{
     CONTRACT_VERSION, JointPath, PathMessage, Reason, RobotState, SafetyCommand, TimingLaw,
@@ -170,6 +170,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let per_check = (cfg.period / cfg.controller_dt).round().max(1.0) as u64;
     let (mut stops, mut task_time, mut tick) = (0u32, None::<f64>, 0u64);
     let mut published_id = 0u64;
+    // Time in each phase while on a task (from its law's start to its end),
+    // summed over the tasks: the phase of a tick until the next one.
+    let mut phase_times = PhaseTimes::default();
+    let mut counting: Option<(f64, Phase)> = None;
     let t_end = monotonic_ns()? + (args.seconds * 1e9) as u64;
     let mut deadline = monotonic_ns()?;
     tracing::info!(prefix = %args.prefix, "ssm mock-controller: running the reference task");
@@ -192,6 +196,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         if tk.engaged.is_some() {
             stops += 1;
         }
+        if let Some((t_prev, phase)) = counting {
+            phase_times.add(phase, t - t_prev);
+        }
+        counting = (t >= task.timing.start() && !tk.finished).then_some((t, tk.phase));
         if (ctl.watchdog_stops, ctl.unplanned_stops) != own_stops_seen {
             own_stops_seen = (ctl.watchdog_stops, ctl.unplanned_stops);
             let why = match ctl.last_own_stop {
@@ -260,10 +268,19 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         sleep_until(deadline)?;
     }
     let ([p50, p99, p999, max], answered) = rtt.summary_us();
+    let pt = phase_times;
     let report = serde_json::json!({
         "task_time_s": task_time,
         "finished": task_time.is_some(),
         "stops": stops,
+        "time_nominal_s": pt.nominal,
+        "time_stopping_s": pt.stop,
+        "time_at_rest_s": pt.rest,
+        "time_restarting_s": pt.restart,
+        "stopping_fraction": pt.fraction(pt.stop),
+        "rest_fraction": pt.fraction(pt.rest),
+        "restarting_fraction": pt.fraction(pt.restart),
+        "interrupted_fraction": pt.fraction(pt.interrupted()),
         "watchdog_stops": watchdog_stops + ctl.watchdog_stops,
         "unplanned_stops": unplanned_stops + ctl.unplanned_stops,
         "tasks_finished": task_times.len(),

@@ -2,8 +2,9 @@
 
 use anyhow::Context;
 use indicatif::{ProgressBar, ProgressStyle};
+use ssm_service::scenario::Spread;
 use ssm_service::sim::experiments::{
-    RobustnessCase, SWEEP_BOUNDS, SweepRun, payload_sweep, robustness,
+    RobustnessCase, RunTimes, SWEEP_BOUNDS, SweepRun, payload_sweep, robustness,
 };
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -15,6 +16,34 @@ pub enum Experiment {
     Robustness,
     /// Payload bound 0 to 1.5 kg: stop times, radii, task time, stops, oracle ratio.
     PayloadSweep,
+}
+
+/// Where the waypoints of the tasks are drawn.
+#[derive(Clone, Copy, Debug, Default, clap::ValueEnum)]
+pub enum Waypoints {
+    /// Uniform over each joint's range, 5 % inside the limits (the reference).
+    #[default]
+    JointRange,
+    /// Within 1 rad of the ready pose (the former reference).
+    AroundReady,
+}
+
+impl Waypoints {
+    /// The draw.
+    pub fn spread(self) -> Spread {
+        match self {
+            Waypoints::JointRange => Spread::joint_range(),
+            Waypoints::AroundReady => Spread::around_ready(1.0),
+        }
+    }
+
+    /// Its name in the reports.
+    pub fn label(self) -> &'static str {
+        match self {
+            Waypoints::JointRange => "joint-range",
+            Waypoints::AroundReady => "around-ready",
+        }
+    }
 }
 
 /// Arguments.
@@ -38,6 +67,9 @@ pub struct Args {
     /// Service settings.
     #[arg(long, default_value = "config/service.toml")]
     config: PathBuf,
+    /// Where the tasks' waypoints are drawn.
+    #[arg(long, value_enum, default_value_t = Waypoints::JointRange)]
+    waypoints: Waypoints,
 }
 
 fn progress(n: usize) -> ProgressBar {
@@ -84,23 +116,30 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let started = std::time::Instant::now();
+    let spread = args.waypoints.spread();
     match args.experiment {
         Experiment::Robustness => {
             let pb = progress(2 * args.sims);
-            let cases = robustness(&model, &cfg, args.sims, args.param_sets, args.seed, &|| {
-                pb.inc(1)
-            })
+            let cases = robustness(
+                &model,
+                &cfg,
+                spread,
+                args.sims,
+                args.param_sets,
+                args.seed,
+                &|| pb.inc(1),
+            )
             .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
             pb.finish_and_clear();
-            write_robustness(&args.out, &cases)?;
+            write_robustness(&args.out, &cases, args.waypoints.label())?;
         }
         Experiment::PayloadSweep => {
             let pb = progress(SWEEP_BOUNDS.len() * args.sims);
-            let runs = payload_sweep(&model, &cfg, args.sims, args.seed, &|| pb.inc(1))
+            let runs = payload_sweep(&model, &cfg, spread, args.sims, args.seed, &|| pb.inc(1))
                 .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
             pb.finish_and_clear();
-            write_sweep(&args.out, &runs, args.sims)?;
-            super::simulate_plots::sweep_plots(&args.out, &runs, &model, &cfg, args.seed)?;
+            write_sweep(&args.out, &runs, args.sims, args.waypoints.label())?;
+            super::simulate_plots::sweep_plots(&args.out, &runs, &model, &cfg, spread, args.seed)?;
         }
     }
     eprintln!(
@@ -111,25 +150,82 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn write_robustness(out: &Path, cases: &[RobustnessCase]) -> anyhow::Result<()> {
+/// Means over runs of the time a run spends in each phase: `time_*_s`
+/// and their fractions of the task time (mean of the per-run fractions).
+fn time_means<'a>(runs: impl Iterator<Item = &'a RunTimes> + Clone) -> serde_json::Value {
+    serde_json::json!({
+        "mean_task_time_s": mean(runs.clone().map(|r| r.task_time_s)),
+        "mean_stops": mean(runs.clone().map(|r| f64::from(r.stops))),
+        "fallbacks": runs.clone().map(|r| u64::from(r.fallbacks)).sum::<u64>(),
+        "mean_time_stopping_s": mean(runs.clone().map(|r| r.phase_times.stop)),
+        "mean_time_at_rest_s": mean(runs.clone().map(|r| r.phase_times.rest)),
+        "mean_time_restarting_s": mean(runs.clone().map(|r| r.phase_times.restart)),
+        "mean_stopping_fraction": mean(runs.clone().map(RunTimes::stopping_fraction)),
+        "mean_rest_fraction": mean(runs.clone().map(RunTimes::rest_fraction)),
+        "mean_restarting_fraction": mean(runs.clone().map(RunTimes::restarting_fraction)),
+        "mean_interrupted_fraction": mean(runs.map(RunTimes::interrupted_fraction)),
+    })
+}
+
+fn f(v: &serde_json::Value) -> f64 {
+    v.as_f64().unwrap_or(f64::NAN)
+}
+
+fn write_robustness(out: &Path, cases: &[RobustnessCase], waypoints: &str) -> anyhow::Result<()> {
     let js: Vec<serde_json::Value> = cases
         .iter()
         .map(|c| {
-            serde_json::json!({
+            let mut v = serde_json::json!({
                 "name": c.name, "sims": c.sims, "violating_sims": c.violating_sims,
                 "violation_rate": c.violation_rate,
                 "max_torque_ratio": {"median": median(&c.max_torque_ratios),
                                      "max": c.max_torque_ratios.iter().copied().fold(f64::NAN, f64::max)},
                 "unfinished_sims": c.unfinished,
-            })
+            });
+            if let (Some(o), serde_json::Value::Object(t)) =
+                (v.as_object_mut(), time_means(c.runs.iter()))
+            {
+                o.extend(t);
+            }
+            v
         })
         .collect();
     write_json(
         &out.join("results.json"),
-        &serde_json::json!({"experiment": "robustness", "cases": js}),
+        &serde_json::json!({"experiment": "robustness", "waypoints": waypoints, "cases": js}),
     )?;
-    super::simulate_plots::robustness_plot(out, cases)?;
+    let mut csv = std::io::BufWriter::new(
+        std::fs::File::create(out.join("runs.csv"))
+            .with_context(|| format!("writing {}", out.display()))?,
+    );
+    writeln!(
+        csv,
+        "case,sim,max_torque_ratio,task_time_s,stops,fallbacks,time_stopping_s,time_at_rest_s,time_restarting_s,stopping_fraction,rest_fraction,restarting_fraction,interrupted_fraction"
+    )?;
     for c in cases {
+        for (i, (ratio, r)) in c.max_torque_ratios.iter().zip(&c.runs).enumerate() {
+            writeln!(
+                csv,
+                "{},{},{},{},{},{},{},{},{},{},{},{},{}",
+                c.name,
+                i,
+                ratio,
+                r.task_time_s,
+                r.stops,
+                r.fallbacks,
+                r.phase_times.stop,
+                r.phase_times.rest,
+                r.phase_times.restart,
+                r.stopping_fraction(),
+                r.rest_fraction(),
+                r.restarting_fraction(),
+                r.interrupted_fraction()
+            )?;
+        }
+    }
+    csv.flush()?;
+    super::simulate_plots::robustness_plot(out, cases)?;
+    for (c, v) in cases.iter().zip(&js) {
         println!(
             "{:8} sims {:4}  violating {:4} ({:5.1} %)  max |tau|/tau_max median {:.3} max {:.3}",
             c.name,
@@ -139,23 +235,33 @@ fn write_robustness(out: &Path, cases: &[RobustnessCase]) -> anyhow::Result<()> 
             median(&c.max_torque_ratios),
             c.max_torque_ratios.iter().copied().fold(f64::NAN, f64::max)
         );
+        println!(
+            "         task time {:.2} s  stops {:.2}  fallbacks {}  stopping / at rest / restarting {:.1} / {:.1} / {:.1} % (all {:.1} %)",
+            f(&v["mean_task_time_s"]),
+            f(&v["mean_stops"]),
+            v["fallbacks"],
+            100.0 * f(&v["mean_stopping_fraction"]),
+            100.0 * f(&v["mean_rest_fraction"]),
+            100.0 * f(&v["mean_restarting_fraction"]),
+            100.0 * f(&v["mean_interrupted_fraction"])
+        );
     }
     Ok(())
 }
 
-fn write_sweep(out: &Path, runs: &[SweepRun], sims: usize) -> anyhow::Result<()> {
+fn write_sweep(out: &Path, runs: &[SweepRun], sims: usize, waypoints: &str) -> anyhow::Result<()> {
     let mut csv = std::io::BufWriter::new(
         std::fs::File::create(out.join("runs.csv"))
             .with_context(|| format!("writing {}", out.display()))?,
     );
     writeln!(
         csv,
-        "payload_bound_kg,sim,mean_stop_time_s,mean_radius_1_m,mean_radius_2_m,mean_radius_3_m,mean_radius_4_m,task_time_s,stops,oracle_ratio,fallbacks"
+        "payload_bound_kg,sim,mean_stop_time_s,mean_radius_1_m,mean_radius_2_m,mean_radius_3_m,mean_radius_4_m,task_time_s,stops,oracle_ratio,fallbacks,time_stopping_s,time_at_rest_s,time_restarting_s,stopping_fraction,rest_fraction,restarting_fraction,interrupted_fraction"
     )?;
     for r in runs {
         writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
             r.payload_bound_kg,
             r.sim,
             r.mean_stop_time_s,
@@ -166,15 +272,22 @@ fn write_sweep(out: &Path, runs: &[SweepRun], sims: usize) -> anyhow::Result<()>
             r.task_time_s,
             r.stops,
             r.oracle_ratio,
-            r.fallbacks
+            r.fallbacks,
+            r.time_stopping_s,
+            r.time_at_rest_s,
+            r.time_restarting_s,
+            r.stopping_fraction,
+            r.rest_fraction,
+            r.restarting_fraction,
+            r.interrupted_fraction
         )?;
     }
     csv.flush()?;
     let mut rows = Vec::new();
     println!(
-        "| payload bound [kg] | mean stop time [ms] | mean radius 1..4 [m] | mean task time [s] | mean stops | robust/oracle |"
+        "| payload bound [kg] | mean stop time [ms] | mean radius 1..4 [m] | mean task time [s] | mean stops | robust/oracle | stopping / at rest / restarting [% of task time] | fallbacks |"
     );
-    println!("|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     for b in SWEEP_BOUNDS {
         let rs: Vec<&SweepRun> = runs.iter().filter(|r| r.payload_bound_kg == b).collect();
         let radius: Vec<f64> = (0..4)
@@ -188,23 +301,36 @@ fn write_sweep(out: &Path, runs: &[SweepRun], sims: usize) -> anyhow::Result<()>
             "mean_stops": mean(rs.iter().map(|r| f64::from(r.stops))),
             "mean_oracle_ratio": mean(rs.iter().map(|r| r.oracle_ratio)),
             "unfinished_sims": rs.iter().filter(|r| !r.task_time_s.is_finite()).count(),
+            "fallbacks": rs.iter().map(|r| u64::from(r.fallbacks)).sum::<u64>(),
+            "mean_time_stopping_s": mean(rs.iter().map(|r| r.time_stopping_s)),
+            "mean_time_at_rest_s": mean(rs.iter().map(|r| r.time_at_rest_s)),
+            "mean_time_restarting_s": mean(rs.iter().map(|r| r.time_restarting_s)),
+            "mean_stopping_fraction": mean(rs.iter().map(|r| r.stopping_fraction)),
+            "mean_rest_fraction": mean(rs.iter().map(|r| r.rest_fraction)),
+            "mean_restarting_fraction": mean(rs.iter().map(|r| r.restarting_fraction)),
+            "mean_interrupted_fraction": mean(rs.iter().map(|r| r.interrupted_fraction)),
         });
         println!(
-            "| {:.2} | {:.2} | {:.3} {:.3} {:.3} {:.3} | {:.2} | {:.2} | {:.3} |",
+            "| {:.2} | {:.2} | {:.3} {:.3} {:.3} {:.3} | {:.2} | {:.2} | {:.3} | {:.1} / {:.1} / {:.1} (all {:.1}) | {} |",
             b,
-            1e3 * row["mean_stop_time_s"].as_f64().unwrap_or(f64::NAN),
+            1e3 * f(&row["mean_stop_time_s"]),
             radius[0],
             radius[1],
             radius[2],
             radius[3],
-            row["mean_task_time_s"].as_f64().unwrap_or(f64::NAN),
-            row["mean_stops"].as_f64().unwrap_or(f64::NAN),
-            row["mean_oracle_ratio"].as_f64().unwrap_or(f64::NAN)
+            f(&row["mean_task_time_s"]),
+            f(&row["mean_stops"]),
+            f(&row["mean_oracle_ratio"]),
+            100.0 * f(&row["mean_stopping_fraction"]),
+            100.0 * f(&row["mean_rest_fraction"]),
+            100.0 * f(&row["mean_restarting_fraction"]),
+            100.0 * f(&row["mean_interrupted_fraction"]),
+            row["fallbacks"]
         );
         rows.push(row);
     }
     write_json(
         &out.join("results.json"),
-        &serde_json::json!({"experiment": "payload-sweep", "rows": rows}),
+        &serde_json::json!({"experiment": "payload-sweep", "waypoints": waypoints, "rows": rows}),
     )
 }

@@ -7,6 +7,7 @@ use ssm_service::dynamics::{DynamicsWorkspace, inverse_dynamics, robust_torque_b
 use ssm_service::report::{
     BoxPanel, SeriesPanel, TrajectoryFigure, box_plot, box_plots_grid, trajectory_figure,
 };
+use ssm_service::scenario::Spread;
 use ssm_service::sim::experiments::{RobustnessCase, SWEEP_BOUNDS, SweepRun, run_scenario};
 use ssm_service::sim::{SimOptions, simulate};
 use std::path::Path;
@@ -42,12 +43,14 @@ fn by_bound(runs: &[SweepRun], f: impl Fn(&SweepRun) -> f64) -> Vec<(String, Vec
         .collect()
 }
 
-/// Box plots of the sweep and the example trajectory.
+/// Box plots of the sweep (`payload_sweep.png`), of the time lost to
+/// stops (`time_stopped.png`) and the example trajectory.
 pub fn sweep_plots(
     out: &Path,
     runs: &[SweepRun],
     model: &RobotModel,
     cfg: &ServiceConfig,
+    spread: Spread,
     seed: u64,
 ) -> anyhow::Result<()> {
     let mut panels = vec![BoxPanel {
@@ -72,10 +75,36 @@ pub fn sweep_plots(
         y_label: "R-STOPS".into(),
         groups: by_bound(runs, |r| f64::from(r.stops)),
     });
+    panels.push(time_panel(runs, "stopping, at rest or restarting", |r| {
+        r.interrupted_fraction
+    }));
     let path = out.join("payload_sweep.png");
     box_plots_grid(&path, "Payload sweep: per-run metrics", &panels)
         .with_context(|| format!("writing {}", path.display()))?;
-    example_trajectory(out, model, cfg, seed)
+    let path = out.join("time_stopped.png");
+    box_plots_grid(
+        &path,
+        "Payload sweep: share of the task time lost to stops, per run",
+        &[
+            time_panel(runs, "stopping (stop plans)", |r| r.stopping_fraction),
+            time_panel(runs, "at rest", |r| r.rest_fraction),
+            time_panel(runs, "restarting (restart ramps)", |r| {
+                r.restarting_fraction
+            }),
+            time_panel(runs, "all three", |r| r.interrupted_fraction),
+        ],
+    )
+    .with_context(|| format!("writing {}", path.display()))?;
+    example_trajectory(out, model, cfg, spread, seed)
+}
+
+/// A panel of a fraction of the task time, in %, against the bound.
+fn time_panel(runs: &[SweepRun], what: &str, f: impl Fn(&SweepRun) -> f64) -> BoxPanel {
+    BoxPanel {
+        title: format!("{what} vs payload bound [kg]"),
+        y_label: "share of task time [%]".into(),
+        groups: by_bound(runs, |r| 100.0 * f(r)),
+    }
 }
 
 /// Joint 1 position, velocity and torque of run 0 at the 1.0 kg bound.
@@ -83,11 +112,12 @@ fn example_trajectory(
     out: &Path,
     model: &RobotModel,
     cfg: &ServiceConfig,
+    spread: Spread,
     seed: u64,
 ) -> anyhow::Result<()> {
     let check = model.with_payload_max(1.0)?;
-    let (task, human) =
-        run_scenario(model, 1.5, seed, 0).map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+    let (task, human) = run_scenario(model, spread, 1.5, seed, 0)
+        .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
     let r = simulate(
         &check,
         None,
@@ -121,7 +151,8 @@ fn example_trajectory(
         let b = robust_torque_bounds(&check, &mut ws, &s.q, &s.qd, &s.qdd);
         lo.push(b[0].lo);
         hi.push(b[0].hi);
-        if next_wp <= legs && s.gamma >= next_wp as f64 / legs as f64 - 1e-9 {
+        // Waypoint k is at the path's break k (the hold after the last).
+        if next_wp <= legs && s.gamma >= task.path.breaks[next_wp] - 1e-9 {
             markers.push(s.t);
             next_wp += 1;
         }
@@ -129,9 +160,10 @@ fn example_trajectory(
     let tau_max = check.limits.tau_max[0];
     let spec = TrajectoryFigure {
         title: format!(
-            "Run 0, payload bound 1.0 kg: joint 1 ({} stops, task time {:.2} s)",
+            "Run 0, payload bound 1.0 kg: joint 1 ({} stops, task time {:.2} s, {:.0} % of it stopping, at rest or restarting)",
             r.stops,
-            r.task_time.unwrap_or(f64::NAN)
+            r.task_time.unwrap_or(f64::NAN),
+            100.0 * r.phase_times.fraction(r.phase_times.interrupted())
         ),
         t,
         panels: vec![

@@ -58,6 +58,57 @@ pub struct Sample {
     pub phase: Phase,
 }
 
+/// Time spent in each controller [`Phase`], s.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct PhaseTimes {
+    /// Following the nominal law.
+    pub nominal: f64,
+    /// Executing a stop.
+    pub stop: f64,
+    /// At rest after a stop.
+    pub rest: f64,
+    /// Following a restart law.
+    pub restart: f64,
+}
+
+impl PhaseTimes {
+    /// Count `dt` s in `phase`.
+    pub fn add(&mut self, phase: Phase, dt: f64) {
+        *match phase {
+            Phase::Nominal => &mut self.nominal,
+            Phase::Stop => &mut self.stop,
+            Phase::Rest => &mut self.rest,
+            Phase::Restart => &mut self.restart,
+        } += dt;
+    }
+
+    /// All phases, s.
+    pub fn total(&self) -> f64 {
+        self.nominal + self.stop + self.rest + self.restart
+    }
+
+    /// Stopping, at rest or restarting, s: the time lost to the stops.
+    pub fn interrupted(&self) -> f64 {
+        self.stop + self.rest + self.restart
+    }
+
+    /// `x / total()` (NaN if nothing was counted).
+    pub fn fraction(&self, x: f64) -> f64 {
+        let t = self.total();
+        if t > 0.0 { x / t } else { f64::NAN }
+    }
+
+    /// The sum of two accounts.
+    pub fn plus(&self, o: &PhaseTimes) -> PhaseTimes {
+        PhaseTimes {
+            nominal: self.nominal + o.nominal,
+            stop: self.stop + o.stop,
+            rest: self.rest + o.rest,
+            restart: self.restart + o.restart,
+        }
+    }
+}
+
 /// Result of a run.
 #[derive(Debug, Clone, Default)]
 pub struct SimResult {
@@ -81,6 +132,10 @@ pub struct SimResult {
     pub samples: Vec<Sample>,
     /// Times (since start) at which stops were engaged, and their ends.
     pub stop_intervals: Vec<(f64, f64)>,
+    /// Time in each phase until the last waypoint was reached (their sum
+    /// is the task time; until the time limit if the run gave up): the
+    /// phase of each 1 kHz controller tick, one period each.
+    pub phase_times: PhaseTimes,
 }
 
 fn ramp_feasible(
@@ -162,6 +217,9 @@ pub fn simulate(
         }
         if reached.is_none() && tp.gamma >= task.hold_from() - 1e-12 {
             reached = Some(t - t0);
+        }
+        if reached.is_none() {
+            res.phase_times.add(tk.phase, dt);
         }
         if tk.finished {
             res.task_time = reached.or(Some(t - t0));

@@ -2,11 +2,11 @@
 //! of the model, the settings, the number of runs and the seed; runs are
 //! spread over all cores (rayon) and their order does not change results.
 
-use super::closed_loop::{SimOptions, SimResult, simulate};
+use super::closed_loop::{PhaseTimes, SimOptions, SimResult, simulate};
 use super::evaluate::evaluate_torques;
 use crate::config::ServiceConfig;
 use crate::model::{RobotModel, sample_params};
-use crate::scenario::reference_task;
+use crate::scenario::{Spread, reference_task_with};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -18,10 +18,12 @@ pub fn run_seed(seed: u64, i: usize) -> u64 {
     seed.wrapping_mul(1_000_003).wrapping_add(i as u64)
 }
 
-/// The task and human of run `i`: the reference task drawn feasible at
-/// `payload_bound`, and the walking human with a random phase.
+/// The task and human of run `i`: the reference task (waypoints drawn as
+/// `spread` says) drawn feasible at `payload_bound`, and the walking human
+/// with a random phase.
 pub fn run_scenario(
     model: &RobotModel,
+    spread: Spread,
     payload_bound: f64,
     seed: u64,
     i: usize,
@@ -30,7 +32,7 @@ pub fn run_scenario(
     let m = model
         .with_payload_max(payload_bound)
         .unwrap_or_else(|_| model.clone());
-    let task = reference_task(&m, s, 100.0)?;
+    let task = reference_task_with(&m, s, 100.0, spread)?;
     let mut rng = ChaCha8Rng::seed_from_u64(s ^ 0x5EED_F4A1);
     let human = HumanModel {
         phase: rng.random_range(0.0..10.0),
@@ -55,15 +57,65 @@ pub struct RobustnessCase {
     pub max_torque_ratios: Vec<f64>,
     /// Runs that did not finish within the time limit.
     pub unfinished: usize,
+    /// Per run: task time, stops, fallbacks, time in each phase.
+    pub runs: Vec<RunTimes>,
+}
+
+/// How a run went in time: task time, stops, fallbacks and the time in
+/// each controller phase.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct RunTimes {
+    /// Time to reach the last waypoint, s (NaN if unfinished).
+    pub task_time_s: f64,
+    /// Stops engaged.
+    pub stops: u32,
+    /// Checks with the unverified fallback stop time.
+    pub fallbacks: u32,
+    /// Time in each phase until the last waypoint, s.
+    pub phase_times: PhaseTimes,
+}
+
+impl RunTimes {
+    /// Of a run.
+    pub fn of(r: &SimResult) -> Self {
+        Self {
+            task_time_s: r.task_time.unwrap_or(f64::NAN),
+            stops: r.stops,
+            fallbacks: r.fallbacks,
+            phase_times: r.phase_times,
+        }
+    }
+
+    /// Fraction of the task time stopping.
+    pub fn stopping_fraction(&self) -> f64 {
+        self.phase_times.fraction(self.phase_times.stop)
+    }
+
+    /// Fraction of the task time at rest.
+    pub fn rest_fraction(&self) -> f64 {
+        self.phase_times.fraction(self.phase_times.rest)
+    }
+
+    /// Fraction of the task time restarting.
+    pub fn restarting_fraction(&self) -> f64 {
+        self.phase_times.fraction(self.phase_times.restart)
+    }
+
+    /// Fraction of the task time stopping, at rest or restarting.
+    pub fn interrupted_fraction(&self) -> f64 {
+        self.phase_times.fraction(self.phase_times.interrupted())
+    }
 }
 
 /// Robustness (METHOD.md §6): `sims` runs each of the robust check (box,
 /// payload bound 1 kg) and of the nominal check (nominal parameters, no
 /// payload); every recorded sample re-evaluated with `sets` parameter
-/// sets drawn in the box with a payload in [0, 1] kg.
+/// sets drawn in the box with a payload in [0, 1] kg. Waypoints drawn as
+/// `spread` says.
 pub fn robustness(
     model: &RobotModel,
     cfg: &ServiceConfig,
+    spread: Spread,
     sims: usize,
     sets: usize,
     seed: u64,
@@ -75,11 +127,11 @@ pub fn robustness(
     let nominal = model.with_known_parameters(&model.nominal_parameters());
     let scenarios: Vec<(Task, HumanModel)> = (0..sims)
         .into_par_iter()
-        .map(|i| run_scenario(model, 1.0, seed, i))
+        .map(|i| run_scenario(model, spread, 1.0, seed, i))
         .collect::<Result<_, _>>()?;
     let mut cases = Vec::new();
     for (name, check) in [("robust", &boxed), ("nominal", &nominal)] {
-        let out: Vec<(f64, bool, bool)> = scenarios
+        let out: Vec<(f64, bool, RunTimes)> = scenarios
             .par_iter()
             .enumerate()
             .map(|(i, (task, human))| {
@@ -97,7 +149,7 @@ pub fn robustness(
                 let mut rng = ChaCha8Rng::seed_from_u64(run_seed(seed, i) ^ 0xe7a1);
                 let e = evaluate_torques(&boxed, &r.samples, sets, 1.0, &mut rng);
                 tick();
-                (e.max_torque_ratio, e.violating, r.task_time.is_none())
+                (e.max_torque_ratio, e.violating, RunTimes::of(&r))
             })
             .collect();
         let violating = out.iter().filter(|x| x.1).count();
@@ -107,7 +159,8 @@ pub fn robustness(
             violating_sims: violating,
             violation_rate: violating as f64 / sims.max(1) as f64,
             max_torque_ratios: out.iter().map(|x| x.0).collect(),
-            unfinished: out.iter().filter(|x| x.2).count(),
+            unfinished: out.iter().filter(|x| !x.2.task_time_s.is_finite()).count(),
+            runs: out.iter().map(|x| x.2).collect(),
         });
     }
     Ok(cases)
@@ -132,10 +185,25 @@ pub struct SweepRun {
     pub oracle_ratio: f64,
     /// Checks with the unverified fallback stop time.
     pub fallbacks: u32,
+    /// Time stopping (executing stop plans) until the last waypoint, s.
+    pub time_stopping_s: f64,
+    /// Time at rest after stops, s.
+    pub time_at_rest_s: f64,
+    /// Time restarting (on restart laws), s.
+    pub time_restarting_s: f64,
+    /// `time_stopping_s` over the task time.
+    pub stopping_fraction: f64,
+    /// `time_at_rest_s` over the task time.
+    pub rest_fraction: f64,
+    /// `time_restarting_s` over the task time.
+    pub restarting_fraction: f64,
+    /// Stopping, at rest or restarting, over the task time.
+    pub interrupted_fraction: f64,
 }
 
 /// Per-run metrics of a run (definitions of METHOD.md §6 / the issue).
 pub fn run_metrics(bound: f64, sim: usize, r: &SimResult) -> SweepRun {
+    let t = RunTimes::of(r);
     let n = r.stop_times.len().max(1) as f64;
     let mean_stop = r.stop_times.iter().sum::<f64>() / n;
     let mut radii = [0.0; NUM_SSL];
@@ -168,6 +236,13 @@ pub fn run_metrics(bound: f64, sim: usize, r: &SimResult) -> SweepRun {
             ratios.iter().sum::<f64>() / ratios.len() as f64
         },
         fallbacks: r.fallbacks,
+        time_stopping_s: r.phase_times.stop,
+        time_at_rest_s: r.phase_times.rest,
+        time_restarting_s: r.phase_times.restart,
+        stopping_fraction: t.stopping_fraction(),
+        rest_fraction: t.rest_fraction(),
+        restarting_fraction: t.restarting_fraction(),
+        interrupted_fraction: t.interrupted_fraction(),
     }
 }
 
@@ -176,17 +251,19 @@ pub const SWEEP_BOUNDS: [f64; 7] = [0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5];
 
 /// Fluency (METHOD.md §6): for every bound of [`SWEEP_BOUNDS`], the same
 /// `sims` scenarios (drawn feasible at 1.5 kg); the oracle knows the true
-/// parameters, drawn in the box with a payload in [0, bound].
+/// parameters, drawn in the box with a payload in [0, bound]. Waypoints
+/// drawn as `spread` says.
 pub fn payload_sweep(
     model: &RobotModel,
     cfg: &ServiceConfig,
+    spread: Spread,
     sims: usize,
     seed: u64,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<SweepRun>, TaskError> {
     let scenarios: Vec<(Task, HumanModel)> = (0..sims)
         .into_par_iter()
-        .map(|i| run_scenario(model, 1.5, seed, i))
+        .map(|i| run_scenario(model, spread, 1.5, seed, i))
         .collect::<Result<_, _>>()?;
     let jobs: Vec<(usize, usize)> = (0..SWEEP_BOUNDS.len())
         .flat_map(|b| (0..sims).map(move |i| (b, i)))

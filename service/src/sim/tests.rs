@@ -3,7 +3,7 @@
 use super::*;
 use crate::config::ServiceConfig;
 use crate::model::RobotModel;
-use crate::scenario::reference_task;
+use crate::scenario::{Spread, reference_task};
 use ssm_client::scenario::HumanModel;
 
 fn far() -> HumanModel {
@@ -40,6 +40,10 @@ fn with_the_human_far_away_the_task_takes_its_nominal_time_without_stops() {
     assert_eq!(sut.radii.len(), 2020);
     assert!(sut.samples.iter().all(|s| s.phase == Phase::Nominal));
     assert_eq!(sut.samples.len(), 10_101);
+    let pt = sut.phase_times;
+    assert!((pt.nominal - tt).abs() < 1e-9, "{pt:?}");
+    assert_eq!((pt.stop, pt.rest, pt.restart), (0.0, 0.0, 0.0));
+    assert_eq!(pt.fraction(pt.interrupted()), 0.0);
 }
 
 #[test]
@@ -65,6 +69,27 @@ fn the_walking_human_causes_stops_and_restarts_and_the_task_still_ends() {
     assert!(sut.samples.iter().any(|s| s.phase == Phase::Restart));
     assert!(sut.samples.iter().any(|s| s.phase == Phase::Rest));
     assert_eq!(sut.stop_intervals.len() as u32, sut.stops);
+    // The phase times add up to the task time; each is the count of the
+    // 1 kHz samples in that phase before the last waypoint.
+    let pt = sut.phase_times;
+    assert!((pt.total() - tt).abs() < 1e-6, "{pt:?} vs {tt}");
+    assert!(pt.stop > 0.0 && pt.rest > 0.0 && pt.restart > 0.0, "{pt:?}");
+    let before_end = |p: Phase| {
+        sut.samples
+            .iter()
+            .filter(|s| s.t < tt - 1e-9 && s.phase == p)
+            .count() as f64
+            * cfg.controller_dt
+    };
+    assert!((pt.stop - before_end(Phase::Stop)).abs() < 1e-6);
+    assert!((pt.rest - before_end(Phase::Rest)).abs() < 1e-6);
+    assert!((pt.restart - before_end(Phase::Restart)).abs() < 1e-6);
+    // Every stop is at least a few ms, every stop interval is counted.
+    let stopping: f64 = sut.stop_intervals.iter().map(|(a, b)| b - a).sum();
+    assert!(
+        (pt.stop - stopping).abs() < 2e-3 * f64::from(sut.stops),
+        "{pt:?}"
+    );
     // The oracle knows more, so it never needs longer stops than the robust check.
     assert_eq!(sut.oracle_stop_times.len(), sut.stop_times.len());
     let worse = sut
@@ -127,6 +152,12 @@ fn metric_definitions_on_a_hand_made_run() {
         ],
         oracle_stop_times: vec![0.01, 0.04, 0.03],
         fallbacks: 1,
+        phase_times: PhaseTimes {
+            nominal: 10.0,
+            stop: 0.5,
+            rest: 1.25,
+            restart: 0.75,
+        },
         ..SimResult::default()
     };
     let sut = run_metrics(0.75, 3, &r);
@@ -139,6 +170,23 @@ fn metric_definitions_on_a_hand_made_run() {
     // Mean of the per-check ratios (2 + 1 + 2) / 3, not the ratio of means.
     assert!((sut.oracle_ratio - 5.0 / 3.0).abs() < 1e-12);
     assert_eq!((sut.payload_bound_kg, sut.sim, sut.fallbacks), (0.75, 3, 1));
+    assert_eq!(
+        (
+            sut.time_stopping_s,
+            sut.time_at_rest_s,
+            sut.time_restarting_s
+        ),
+        (0.5, 1.25, 0.75)
+    );
+    assert_eq!(
+        (
+            sut.stopping_fraction,
+            sut.rest_fraction,
+            sut.restarting_fraction
+        ),
+        (0.04, 0.1, 0.06)
+    );
+    assert!((sut.interrupted_fraction - 0.2).abs() < 1e-15);
     let unfinished = run_metrics(
         0.0,
         0,
@@ -154,10 +202,20 @@ fn metric_definitions_on_a_hand_made_run() {
 fn the_robustness_experiment_is_deterministic_by_seed() {
     let model = RobotModel::panda().unwrap();
     let cfg = ServiceConfig::default();
-    let run = |seed| super::experiments::robustness(&model, &cfg, 2, 3, seed, &|| {}).unwrap();
+    let run = |seed| {
+        super::experiments::robustness(&model, &cfg, Spread::joint_range(), 2, 3, seed, &|| {})
+            .unwrap()
+    };
     let (a, b, c) = (run(4), run(4), run(5));
     assert_eq!(a, b);
     assert_ne!(a, c);
     assert_eq!(a[0].name, "robust");
     assert_eq!(a[0].sims, 2);
+    assert_eq!(a[0].runs.len(), 2);
+    for r in &a[0].runs {
+        assert!(
+            (r.phase_times.total() - r.task_time_s).abs() < 1e-6,
+            "{r:?}"
+        );
+    }
 }
