@@ -7,5 +7,6 @@ mod trajectory;
 pub use human::{HumanModel, walking_human};
 pub use restart::restart_law;
 pub use trajectory::{
-    KinematicLimits, MAX_LEG_DRAWS, READY_POSE, Spread, Task, TaskError, random_task,
+    KinematicLimits, MAX_BACKTRACKS, MAX_LEG_DRAWS, READY_POSE, Spread, Task, TaskError,
+    random_task,
 };

@@ -181,15 +181,24 @@ impl Spread {
     }
 }
 
-/// How often a leg is redrawn before [`random_task`] gives up.
-pub const MAX_LEG_DRAWS: usize = 1000;
+/// How often a leg is redrawn before [`random_task`] redraws the
+/// waypoint it starts from.
+pub const MAX_LEG_DRAWS: usize = 200;
+
+/// How often [`random_task`] redraws an earlier waypoint (from which no
+/// leg was found) before it gives up.
+pub const MAX_BACKTRACKS: usize = 50;
 
 /// Draw a task of `legs` legs of `leg_duration` s starting at `start` at
 /// time `t0`. Waypoints are drawn uniformly as `spread` says (a joint
 /// whose interval is empty sits at the middle of its range).
 /// `accept(from, to)` may reject a leg (e.g. on robust torques or on
 /// collisions with the floor); each leg is drawn at most
-/// [`MAX_LEG_DRAWS`] times.
+/// [`MAX_LEG_DRAWS`] times; if none passes, the waypoint it starts from
+/// is dropped and its leg drawn again (a waypoint can be a dead end: the
+/// arm stretched out, its static torque close to a limit, hardly any leg
+/// leaving it is torque-feasible), at most [`MAX_BACKTRACKS`] times in
+/// all. Without a failure the draws are those of a plain leg-by-leg draw.
 #[allow(clippy::too_many_arguments)]
 pub fn random_task<R: Rng + ?Sized>(
     rng: &mut R,
@@ -203,7 +212,9 @@ pub fn random_task<R: Rng + ?Sized>(
 ) -> Result<Task, TaskError> {
     let mut waypoints = Vec::with_capacity(legs + 1);
     waypoints.push(*start);
-    for leg in 0..legs {
+    let mut backtracks = 0;
+    while waypoints.len() <= legs {
+        let leg = waypoints.len() - 1;
         let from = waypoints[leg];
         let mut found = None;
         for _ in 0..MAX_LEG_DRAWS {
@@ -220,7 +231,14 @@ pub fn random_task<R: Rng + ?Sized>(
                 break;
             }
         }
-        waypoints.push(found.ok_or(TaskError::NoFeasibleLeg { leg })?);
+        match found {
+            Some(to) => waypoints.push(to),
+            None if leg > 0 && backtracks < MAX_BACKTRACKS => {
+                backtracks += 1;
+                waypoints.pop();
+            }
+            None => return Err(TaskError::NoFeasibleLeg { leg }),
+        }
     }
     Task::new(waypoints, leg_duration, t0).map_err(TaskError::Path)
 }
@@ -354,6 +372,31 @@ mod tests {
         };
         assert_eq!(draw(3), draw(3));
         assert_ne!(draw(3), draw(4));
+        // A dead end (no leg leaves the first waypoint drawn) is dropped
+        // and redrawn.
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let mut dead = None;
+        let task = random_task(
+            &mut rng,
+            &lim,
+            &READY_POSE,
+            3,
+            2.0,
+            Spread::joint_range(),
+            0.0,
+            |a, b| {
+                if *a == READY_POSE {
+                    return dead.is_none() || dead != Some(*b);
+                }
+                if dead.is_none() {
+                    dead = Some(*a);
+                }
+                Some(*a) != dead
+            },
+        )
+        .unwrap();
+        assert_eq!(task.waypoints.len(), 4);
+        assert!(dead.is_some() && !task.waypoints.contains(&dead.unwrap()));
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
         let e = random_task(
             &mut rng,
