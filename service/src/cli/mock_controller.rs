@@ -173,7 +173,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // Time in each phase while on a task (from its law's start to its end),
     // summed over the tasks: the phase of a tick until the next one.
     let mut phase_times = PhaseTimes::default();
-    let mut counting: Option<(f64, Phase)> = None;
+    let mut counting: Option<(f64, Phase, f64)> = None;
     let t_end = monotonic_ns()? + (args.seconds * 1e9) as u64;
     let mut deadline = monotonic_ns()?;
     tracing::info!(prefix = %args.prefix, "ssm mock-controller: running the reference task");
@@ -196,10 +196,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         if tk.engaged.is_some() {
             stops += 1;
         }
-        if let Some((t_prev, phase)) = counting {
-            phase_times.add(phase, t - t_prev);
+        if let Some((t_prev, phase, gamma_dot)) = counting {
+            phase_times.add(phase, gamma_dot, rate, t - t_prev);
         }
-        counting = (t >= task.timing.start() && !tk.finished).then_some((t, tk.phase));
+        counting =
+            (t >= task.timing.start() && !tk.finished).then_some((t, tk.phase, tk.point.gamma_dot));
         if (ctl.watchdog_stops, ctl.unplanned_stops) != own_stops_seen {
             own_stops_seen = (ctl.watchdog_stops, ctl.unplanned_stops);
             let why = match ctl.last_own_stop {

@@ -58,27 +58,33 @@ pub struct Sample {
     pub phase: Phase,
 }
 
-/// Time spent in each controller [`Phase`], s.
+/// Time spent in each controller [`Phase`], s, where a restart law
+/// counts as restarting only while it is slower than the nominal path
+/// rate (its ramp): once back at the nominal rate (a restart law follows
+/// the path to its end) the robot counts as following nominally.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct PhaseTimes {
-    /// Following the nominal law.
+    /// Following at the nominal path rate (the nominal law, or a restart
+    /// law after its ramp).
     pub nominal: f64,
     /// Executing a stop.
     pub stop: f64,
     /// At rest after a stop.
     pub rest: f64,
-    /// Following a restart law.
+    /// On a restart law below the nominal path rate (its ramp).
     pub restart: f64,
 }
 
 impl PhaseTimes {
-    /// Count `dt` s in `phase`.
-    pub fn add(&mut self, phase: Phase, dt: f64) {
+    /// Count `dt` s in `phase` at path rate `gamma_dot`, the nominal rate
+    /// being `rate`.
+    pub fn add(&mut self, phase: Phase, gamma_dot: f64, rate: f64, dt: f64) {
         *match phase {
             Phase::Nominal => &mut self.nominal,
             Phase::Stop => &mut self.stop,
             Phase::Rest => &mut self.rest,
-            Phase::Restart => &mut self.restart,
+            Phase::Restart if gamma_dot < rate * (1.0 - 1e-9) => &mut self.restart,
+            Phase::Restart => &mut self.nominal,
         } += dt;
     }
 
@@ -134,7 +140,8 @@ pub struct SimResult {
     pub stop_intervals: Vec<(f64, f64)>,
     /// Time in each phase until the last waypoint was reached (their sum
     /// is the task time; until the time limit if the run gave up): the
-    /// phase of each 1 kHz controller tick, one period each.
+    /// phase of each 1 kHz controller tick, one period each (restarting:
+    /// a restart law below the nominal rate, see [`PhaseTimes`]).
     pub phase_times: PhaseTimes,
 }
 
@@ -219,7 +226,7 @@ pub fn simulate(
             reached = Some(t - t0);
         }
         if reached.is_none() {
-            res.phase_times.add(tk.phase, dt);
+            res.phase_times.add(tk.phase, tp.gamma_dot, rate, dt);
         }
         if tk.finished {
             res.task_time = reached.or(Some(t - t0));

@@ -83,7 +83,24 @@ fn the_walking_human_causes_stops_and_restarts_and_the_task_still_ends() {
     };
     assert!((pt.stop - before_end(Phase::Stop)).abs() < 1e-6);
     assert!((pt.rest - before_end(Phase::Rest)).abs() < 1e-6);
-    assert!((pt.restart - before_end(Phase::Restart)).abs() < 1e-6);
+    // Restarting: on a restart law below the nominal rate; after its ramp
+    // the robot follows at the nominal rate, counted as nominal.
+    let rate = task.rate();
+    let ramps = sut
+        .samples
+        .windows(2)
+        .filter(|w| {
+            w[1].t < tt + 1e-9
+                && w[0].phase == Phase::Restart
+                && (w[1].gamma - w[0].gamma) / cfg.controller_dt < rate * (1.0 - 1e-6)
+        })
+        .count() as f64
+        * cfg.controller_dt;
+    assert!(
+        (pt.restart - ramps).abs() < 0.05 * pt.restart + 0.01,
+        "{pt:?} vs {ramps}"
+    );
+    assert!(pt.restart < before_end(Phase::Restart) - 0.1, "{pt:?}");
     // Every stop is at least a few ms, every stop interval is counted.
     let stopping: f64 = sut.stop_intervals.iter().map(|(a, b)| b - a).sum();
     assert!(
