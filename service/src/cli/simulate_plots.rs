@@ -160,7 +160,7 @@ fn example_trajectory(
     let tau_max = check.limits.tau_max[0];
     let spec = TrajectoryFigure {
         title: format!(
-            "Run 0, payload bound 1.0 kg: joint 1 ({} stops, task time {:.2} s, {:.0} % of it stopping, at rest or restarting)",
+            "Run 0, payload bound 1.0 kg: joint 1 ({} stops, {:.2} s, {:.0} % stopped/restarting)",
             r.stops,
             r.task_time.unwrap_or(f64::NAN),
             100.0 * r.phase_times.fraction(r.phase_times.interrupted())
