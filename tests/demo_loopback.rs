@@ -64,7 +64,18 @@ fn a_killed_service_makes_the_controller_stop_on_its_own() {
     let _trk = Proc::start(
         &dir,
         "tracker",
-        &["mock-tracker", "--prefix", &prefix, "--seconds", "20"],
+        // The human walks 3 m away: the robot moves when the service dies
+        // (near, it may stand in a stop, and a robot at rest needs no
+        // watchdog stop).
+        &[
+            "mock-tracker",
+            "--prefix",
+            &prefix,
+            "--seconds",
+            "20",
+            "--distance",
+            "3.0",
+        ],
         &[],
     );
     let mut ctl = Proc::start(

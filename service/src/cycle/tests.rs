@@ -252,7 +252,9 @@ fn every_bad_input_is_a_typed_stop() {
 
 #[test]
 fn the_check_is_deterministic() {
-    let (model, cfg, task) = setup();
+    let (model, cfg, _) = setup();
+    // A task whose first second passes the walking human.
+    let task = reference_task(&model, 6, 100.0).unwrap();
     let runs: Vec<Vec<ssm_shm_types::SafetyCommand>> = (0..2)
         .map(|_| {
             let mut ws = CycleWorkspace::new(&cfg);

@@ -58,6 +58,63 @@ pub struct Sample {
     pub phase: Phase,
 }
 
+/// Time spent in each controller [`Phase`], s, where a restart law
+/// counts as restarting only while it is slower than the nominal path
+/// rate (its ramp): once back at the nominal rate (a restart law follows
+/// the path to its end) the robot counts as following nominally.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct PhaseTimes {
+    /// Following at the nominal path rate (the nominal law, or a restart
+    /// law after its ramp).
+    pub nominal: f64,
+    /// Executing a stop.
+    pub stop: f64,
+    /// At rest after a stop.
+    pub rest: f64,
+    /// On a restart law below the nominal path rate (its ramp).
+    pub restart: f64,
+}
+
+impl PhaseTimes {
+    /// Count `dt` s in `phase` at path rate `gamma_dot`, the nominal rate
+    /// being `rate`.
+    pub fn add(&mut self, phase: Phase, gamma_dot: f64, rate: f64, dt: f64) {
+        *match phase {
+            Phase::Nominal => &mut self.nominal,
+            Phase::Stop => &mut self.stop,
+            Phase::Rest => &mut self.rest,
+            Phase::Restart if gamma_dot < rate * (1.0 - 1e-9) => &mut self.restart,
+            Phase::Restart => &mut self.nominal,
+        } += dt;
+    }
+
+    /// All phases, s.
+    pub fn total(&self) -> f64 {
+        self.nominal + self.stop + self.rest + self.restart
+    }
+
+    /// Stopping, at rest or restarting, s: the time lost to the stops.
+    pub fn interrupted(&self) -> f64 {
+        self.stop + self.rest + self.restart
+    }
+
+    /// `x / total()` (NaN if nothing was counted).
+    pub fn fraction(&self, x: f64) -> f64 {
+        let t = self.total();
+        if t > 0.0 { x / t } else { f64::NAN }
+    }
+
+    /// The sum of two accounts.
+    pub fn plus(&self, o: &PhaseTimes) -> PhaseTimes {
+        PhaseTimes {
+            nominal: self.nominal + o.nominal,
+            stop: self.stop + o.stop,
+            rest: self.rest + o.rest,
+            restart: self.restart + o.restart,
+        }
+    }
+}
+
 /// Result of a run.
 #[derive(Debug, Clone, Default)]
 pub struct SimResult {
@@ -86,6 +143,11 @@ pub struct SimResult {
     pub rejected: u32,
     /// The first rejection: time since start and the error.
     pub first_rejection: Option<(f64, InputError)>,
+    /// Time in each phase until the last waypoint was reached (their sum
+    /// is the task time; until the time limit if the run gave up): the
+    /// phase of each 1 kHz controller tick, one period each (restarting:
+    /// a restart law below the nominal rate, see [`PhaseTimes`]).
+    pub phase_times: PhaseTimes,
 }
 
 fn ramp_feasible(
@@ -167,6 +229,9 @@ pub fn simulate(
         }
         if reached.is_none() && tp.gamma >= task.hold_from() - 1e-12 {
             reached = Some(t - t0);
+        }
+        if reached.is_none() {
+            res.phase_times.add(tk.phase, tp.gamma_dot, rate, dt);
         }
         if tk.finished {
             res.task_time = reached.or(Some(t - t0));
