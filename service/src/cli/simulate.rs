@@ -67,6 +67,10 @@ pub struct Args {
     /// Service settings.
     #[arg(long, default_value = "config/service.toml")]
     config: PathBuf,
+    /// Limit set the stops are verified against: `all` or `torque` (the
+    /// method as published); default: the settings' `stop_time.limits`.
+    #[arg(long)]
+    limits: Option<String>,
     /// Where the tasks' waypoints are drawn.
     #[arg(long, value_enum, default_value_t = Waypoints::JointRange)]
     waypoints: Waypoints,
@@ -110,7 +114,10 @@ fn write_json(path: &Path, v: &serde_json::Value) -> anyhow::Result<()> {
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let cfg = super::load_config(&args.config)?;
+    let mut cfg = super::load_config(&args.config)?;
+    if let Some(l) = &args.limits {
+        cfg.verify.limits = super::parse_limits(l)?;
+    }
     let model_path = super::model_path(&args.config, &cfg);
     let model = super::load_model(&model_path, None)?;
     std::fs::create_dir_all(&args.out)
@@ -131,14 +138,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             )
             .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
             pb.finish_and_clear();
-            write_robustness(&args.out, &cases, args.waypoints.label())?;
+            write_robustness(&args.out, &cases, args.waypoints.label(), cfg.verify.limits.name())?;
         }
         Experiment::PayloadSweep => {
             let pb = progress(SWEEP_BOUNDS.len() * args.sims);
             let runs = payload_sweep(&model, &cfg, spread, args.sims, args.seed, &|| pb.inc(1))
                 .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
             pb.finish_and_clear();
-            write_sweep(&args.out, &runs, args.sims, args.waypoints.label())?;
+            write_sweep(&args.out, &runs, args.sims, args.waypoints.label(), cfg.verify.limits.name())?;
             super::simulate_plots::sweep_plots(&args.out, &runs, &model, &cfg, spread, args.seed)?;
         }
     }
@@ -171,7 +178,12 @@ fn f(v: &serde_json::Value) -> f64 {
     v.as_f64().unwrap_or(f64::NAN)
 }
 
-fn write_robustness(out: &Path, cases: &[RobustnessCase], waypoints: &str) -> anyhow::Result<()> {
+fn write_robustness(
+    out: &Path,
+    cases: &[RobustnessCase],
+    waypoints: &str,
+    limits: &str,
+) -> anyhow::Result<()> {
     let js: Vec<serde_json::Value> = cases
         .iter()
         .map(|c| {
@@ -192,7 +204,7 @@ fn write_robustness(out: &Path, cases: &[RobustnessCase], waypoints: &str) -> an
         .collect();
     write_json(
         &out.join("results.json"),
-        &serde_json::json!({"experiment": "robustness", "waypoints": waypoints, "cases": js}),
+        &serde_json::json!({"experiment": "robustness", "waypoints": waypoints, "limits": limits, "cases": js}),
     )?;
     let mut csv = std::io::BufWriter::new(
         std::fs::File::create(out.join("runs.csv"))
@@ -249,7 +261,13 @@ fn write_robustness(out: &Path, cases: &[RobustnessCase], waypoints: &str) -> an
     Ok(())
 }
 
-fn write_sweep(out: &Path, runs: &[SweepRun], sims: usize, waypoints: &str) -> anyhow::Result<()> {
+fn write_sweep(
+    out: &Path,
+    runs: &[SweepRun],
+    sims: usize,
+    waypoints: &str,
+    limits: &str,
+) -> anyhow::Result<()> {
     let mut csv = std::io::BufWriter::new(
         std::fs::File::create(out.join("runs.csv"))
             .with_context(|| format!("writing {}", out.display()))?,
@@ -331,6 +349,6 @@ fn write_sweep(out: &Path, runs: &[SweepRun], sims: usize, waypoints: &str) -> a
     }
     write_json(
         &out.join("results.json"),
-        &serde_json::json!({"experiment": "payload-sweep", "waypoints": waypoints, "rows": rows}),
+        &serde_json::json!({"experiment": "payload-sweep", "waypoints": waypoints, "limits": limits, "rows": rows}),
     )
 }
