@@ -138,14 +138,25 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             )
             .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
             pb.finish_and_clear();
-            write_robustness(&args.out, &cases, args.waypoints.label(), cfg.verify.limits.name())?;
+            write_robustness(
+                &args.out,
+                &cases,
+                args.waypoints.label(),
+                cfg.verify.limits.name(),
+            )?;
         }
         Experiment::PayloadSweep => {
             let pb = progress(SWEEP_BOUNDS.len() * args.sims);
             let runs = payload_sweep(&model, &cfg, spread, args.sims, args.seed, &|| pb.inc(1))
                 .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
             pb.finish_and_clear();
-            write_sweep(&args.out, &runs, args.sims, args.waypoints.label(), cfg.verify.limits.name())?;
+            write_sweep(
+                &args.out,
+                &runs,
+                args.sims,
+                args.waypoints.label(),
+                cfg.verify.limits.name(),
+            )?;
             super::simulate_plots::sweep_plots(&args.out, &runs, &model, &cfg, spread, args.seed)?;
         }
     }

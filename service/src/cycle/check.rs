@@ -11,8 +11,8 @@ use crate::scalar::V3;
 use crate::stop::{SearchOutcome, VerifyWorkspace, min_stop_time};
 use crate::zones::{KinematicsWorkspace, closest_human, swept_distance};
 use ssm_shm_types::{
-    Action, CONTRACT_VERSION, DOF, FLAG_FALLBACK, NUM_SSL, Reason, RobotMode, SafetyCommand,
-    StopPlan,
+    Action, CONTRACT_VERSION, DOF, FLAG_FALLBACK, GAMMA_ROUNDING, NUM_SSL, Reason, RobotMode,
+    SafetyCommand, StopPlan,
 };
 
 /// Diagnostics of the last check (not part of the command).
@@ -145,12 +145,20 @@ pub fn cycle(
     let path = &v.path.path;
     let start = law.eval(t_star);
     let sampled = law.eval(t_sample);
-    let moving =
-        sampled.gamma_dot > REST || start.gamma_dot > REST || start.gamma - sampled.gamma > REST;
+    // At the end of the path (within rounding) nothing is left to stop:
+    // the law ends there at rest, and the joints move as q′ γ̇ → 0.
+    let at_end = sampled.gamma >= 1.0 - GAMMA_ROUNDING;
+    let moving = !at_end
+        && (sampled.gamma_dot > REST
+            || start.gamma_dot > REST
+            || start.gamma - sampled.gamma > REST);
     ws.report.moving = moving;
 
-    // 3. Minimum verified stop time.
-    let (t_s, fallback) = if moving {
+    // 3. Minimum verified stop time. A law that has arrived at the end of
+    // the path by t* (γ* = 1 within rounding, where it is at rest) leaves
+    // nothing to stop from t* on: the plan is the standstill there.
+    let arrived = start.gamma >= 1.0 - GAMMA_ROUNDING;
+    let (t_s, fallback) = if moving && !arrived {
         let t_ref = ns_to_s(v.robot.stamp_ns);
         let s = min_stop_time(
             model,

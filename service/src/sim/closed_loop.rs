@@ -7,7 +7,8 @@
 //! (its policy is documented there); at rest the simulator publishes the
 //! restart law with its ramp starting half a reaction time ahead,
 //! re-timed at every check. The ramp is the shortest of
-//! [`RAMP_CANDIDATES`] whose robust torques are feasible at every setpoint.
+//! [`RAMP_CANDIDATES`] within the kinematic limits (95 %) and the robust
+//! torque limits at every setpoint.
 
 use crate::config::ServiceConfig;
 use crate::cycle::{CycleInputs, CycleWorkspace, InputError, cycle};
@@ -19,6 +20,9 @@ use ssm_client::scenario::{HumanModel, Task, restart_law, walking_human};
 use ssm_shm_types::{
     CONTRACT_VERSION, DOF, HumanState, NUM_SSL, PathMessage, RobotState, TimingLaw,
 };
+
+/// Share of the kinematic limits a restart ramp may use at its setpoints.
+pub const RAMP_KINEMATIC_SHARE: f64 = 0.95;
 
 /// Restart ramp durations tried, shortest first, s.
 pub const RAMP_CANDIDATES: [f64; 6] = [0.25, 0.5, 0.75, 1.0, 1.5, 2.5];
@@ -159,15 +163,26 @@ fn ramp_feasible(
 ) -> bool {
     let (t0, t1) = (law.start(), law.breaks[1].min(law.end()));
     let n = ((t1 - t0) / dt).ceil() as usize;
-    (0..=n).all(|k| {
-        let tp = law.eval((t0 + k as f64 * dt).min(t1));
-        torque_utilization(model, &mut ws.dynamics, &task.path, &tp)
+    let l = &model.limits;
+    // Kinematic limits with 5 % to spare (the check verifies stops from
+    // every state of the ramp, whose first instant is the ramp's own),
+    // and the robust torque.
+    let k = RAMP_KINEMATIC_SHARE;
+    (0..=n).all(|m| {
+        let tp = law.eval((t0 + m as f64 * dt).min(t1));
+        let x = joint_state(&task.path, &tp);
+        (0..DOF).all(|i| {
+            x.qd[i].abs() <= k * l.qd_max[i]
+                && x.qdd[i].abs() <= k * l.qdd_max[i]
+                && x.qddd[i].abs() <= k * l.jerk_max[i]
+        }) && torque_utilization(model, &mut ws.dynamics, &task.path, &tp)
             .iter()
             .all(|u| *u <= 1.0)
     })
 }
 
-/// The shortest restart ramp of [`RAMP_CANDIDATES`] whose robust torques verify.
+/// The shortest restart ramp of [`RAMP_CANDIDATES`] within the kinematic limits
+/// ([`RAMP_KINEMATIC_SHARE`]) and the robust torque limits at every setpoint.
 pub fn choose_restart(
     model: &RobotModel,
     ws: &mut VerifyWorkspace,

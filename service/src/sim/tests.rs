@@ -35,10 +35,12 @@ fn with_the_human_far_away_the_task_takes_its_nominal_time_without_stops() {
     let tt = sut.task_time.unwrap();
     assert!((tt - 10.0).abs() < 1.5e-3, "{tt}");
     // One check every 5 ms while moving, the final 0.1 s brake of γ over
-    // the hold included: 2020 of them, each counted.
+    // the hold included: 2020 of them, each counted; a stop search in all
+    // but the last two, where γ is within rounding of the end (at rest
+    // there: nothing to stop).
     assert_eq!(sut.checks, 2020);
-    assert_eq!(sut.stop_times.len(), 2020);
-    assert_eq!(sut.radii.len(), 2020);
+    assert_eq!(sut.stop_times.len(), 2018);
+    assert_eq!(sut.radii.len(), 2018);
     assert!(sut.samples.iter().all(|s| s.phase == Phase::Nominal));
     assert_eq!(sut.samples.len(), 10_101);
     let pt = sut.phase_times;

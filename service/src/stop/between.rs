@@ -84,7 +84,7 @@ pub struct Margins {
     pub acceleration: [f64; DOF],
     /// Jerk, rad/s³.
     pub jerk: [f64; DOF],
-    /// Torque, N m (Coulomb switch included).
+    /// Torque, N m (without the Coulomb switch: [`Curvature::switch`]).
     pub torque: [f64; DOF],
 }
 
@@ -97,7 +97,8 @@ pub struct Curvature {
     pub kinematic: [[f64; 4]; DOF],
     /// `sup |τ̈_i|` over the parameter box, N m/s².
     pub torque: [f64; DOF],
-    /// `2 β_c,i` where the stop may change the sign of `q̇_i`, else 0.
+    /// `2 β_c,i` where the stop may change the sign of `q̇_i` somewhere
+    /// (`q′_i` over its `γ` holds 0), else 0; [`Self::switch`] says where.
     pub coulomb_switch: [f64; DOF],
     path_sups: [[f64; 6]; DOF],
     geometry: Geometry,
@@ -107,7 +108,28 @@ pub struct Curvature {
 impl Curvature {
     /// The margins for points `h` apart.
     pub fn margins(&self, h: f64) -> Margins {
-        margins_from(&self.kinematic, &self.torque, &self.coulomb_switch, h)
+        margins_from(&self.kinematic, &self.torque, h)
+    }
+
+    /// The Coulomb term's possible switch between two points at `γ_a` and
+    /// `γ_b` on `path`: `2 β_c,i` unless `q′_i` keeps its sign between them
+    /// (`|q′_i(γ_a)| > sup|q″_i| · |γ_b − γ_a|`, mean value theorem). `q̇_i =
+    /// q′_i γ̇` with `γ̇ > 0` inside a stop keeps its sign then; at the
+    /// final standstill the point's own static band covers it.
+    pub fn switch(&self, path: &JointPath, gamma_a: f64, gamma_b: f64) -> [f64; DOF] {
+        let mut out = [0.0; DOF];
+        if self.coulomb_switch.iter().all(|c| *c == 0.0) {
+            return out;
+        }
+        let dq = path.eval(gamma_a).dq;
+        let span = (gamma_b - gamma_a).abs();
+        for i in 0..DOF {
+            let reach = self.path_sups[i][2] * span * (1.0 + 1e-9) + 1e-12;
+            if self.coulomb_switch[i] > 0.0 && !(dq[i].abs() > reach) {
+                out[i] = self.coulomb_switch[i];
+            }
+        }
+        out
     }
 
     /// The margins for points `h` apart within `[ta, tb]` of `plan` (the
@@ -123,18 +145,18 @@ impl Curvature {
             }
             tq[i] = tq[i].min(self.torque[i]);
         }
-        margins_from(&kin, &tq, &self.coulomb_switch, h)
+        margins_from(&kin, &tq, h)
     }
 }
 
-fn margins_from(kin: &[[f64; 4]; DOF], tq: &[f64; DOF], coulomb: &[f64; DOF], h: f64) -> Margins {
+fn margins_from(kin: &[[f64; 4]; DOF], tq: &[f64; DOF], h: f64) -> Margins {
     let k = h * h / 8.0 * (1.0 + 1e-9);
     Margins {
         position: core::array::from_fn(|i| k * kin[i][0]),
         speed: core::array::from_fn(|i| k * kin[i][1]),
         acceleration: core::array::from_fn(|i| k * kin[i][2]),
         jerk: core::array::from_fn(|i| k * kin[i][3]),
-        torque: core::array::from_fn(|i| k * tq[i] + coulomb[i]),
+        torque: core::array::from_fn(|i| k * tq[i]),
     }
 }
 
@@ -322,8 +344,14 @@ mod tests {
             for k in 0..n {
                 let ta = t_star + k as f64 * h;
                 let tb = (t_star + (k + 1) as f64 * h).min(t_star + t_s);
-                // The margins of this interval alone (never wider).
-                let m = curv.margins_over(&plan, ta, tb, h);
+                // The margins of this interval alone (never wider), and
+                // the Coulomb switch where q̇ may change sign in it.
+                let mut m = curv.margins_over(&plan, ta, tb, h);
+                let (ga, gb) = (plan.eval(ta).gamma, plan.eval(tb).gamma);
+                let sw = curv.switch(&path, ga, gb);
+                for i in 0..DOF {
+                    m.torque[i] += sw[i];
+                }
                 let ends = [ta, tb].map(|t| {
                     let x = joint_state(&path, &plan.eval(t));
                     let tau = crate::dynamics::robust_torque_bounds(

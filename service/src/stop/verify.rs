@@ -465,12 +465,17 @@ pub fn verify_stop(
         core::array::from_fn(|i| b[i].lo.abs().max(b[i].hi.abs()))
     };
     let margin_for = |a: usize, b: usize| -> [f64; DOF] {
-        if b - a <= 1 {
+        let (ta, tb) = (pts.time(a), pts.time(b));
+        let mut m = if b - a <= 1 {
             margins.torque
         } else {
-            let (ta, tb) = (pts.time(a), pts.time(b));
             curv.margins_over(plan, ta, tb, tb - ta).torque
+        };
+        let sw = curv.switch(path, plan.eval(ta).gamma, plan.eval(tb).gamma);
+        for i in 0..DOF {
+            m[i] += sw[i];
         }
+        m
     };
     let block = COARSE.min(n - 1).max(1);
     let blocks = (n - 1).div_ceil(block);
