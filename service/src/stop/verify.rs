@@ -49,7 +49,7 @@ pub const MAX_LEVEL: u32 = 3;
 pub const MARGIN_SHARE: f64 = 0.01;
 
 /// Points per stretch of the coarse torque pass (a power of two).
-const COARSE: usize = 16;
+const COARSE: usize = 64;
 
 /// Work list of the coarse-to-fine pass (each halving adds one entry).
 const STACK: usize = 2 * (COARSE.trailing_zeros() as usize + MAX_LEVEL as usize) + 4;
@@ -477,7 +477,8 @@ pub fn verify_stop(
         }
         m
     };
-    let block = COARSE.min(n - 1).max(1);
+    // Blocks of COARSE setpoint intervals whatever the refinement level.
+    let block = (COARSE << level).min(n - 1).max(1);
     let blocks = (n - 1).div_ceil(block);
     let hot = if early_exit && ws.hot_u.is_finite() {
         ((ws.hot_u.clamp(0.0, 1.0) * blocks as f64) as usize).min(blocks - 1)
