@@ -1,12 +1,17 @@
 //! `ssm bench --json`: the check on N states of the reference scenario,
 //! with the paper's SQP baseline on the same inputs and the robust
-//! time-optimal stop as the physical reference on a sample of them.
+//! time-optimal stop as the physical reference on a sample of them. Both
+//! of those know the robust torque limits only, so they are compared with
+//! the stop verified under the limit set `torque` (the SQP's plans are
+//! verified against that set too); the other limit set's stops are
+//! reported beside the settings' own (`other_limits`).
 
 use super::load_model;
+use super::simulate::Waypoints;
 use ssm_client::scenario::HumanModel;
 use ssm_service::cycle::{CycleInputs, CycleWorkspace, cycle, ns_to_s};
 use ssm_service::dynamics::DynamicsWorkspace;
-use ssm_service::scenario::{reference_task, scenario_inputs};
+use ssm_service::scenario::{reference_task_with, scenario_inputs};
 use ssm_service::stop::sqp::{SqpConfig, sqp_stop_time};
 use ssm_service::stop::time_optimal::{TimeOptimalConfig, time_optimal_stop};
 use ssm_service::stop::{LimitSet, VerifyWorkspace, verify_stop};
@@ -44,6 +49,9 @@ pub struct Args {
     /// Verify torque-rate limits too (default: the settings').
     #[arg(long)]
     torque_rate_limit: bool,
+    /// Where the tasks' waypoints are drawn.
+    #[arg(long, value_enum, default_value_t = Waypoints::JointRange)]
+    waypoints: Waypoints,
 }
 
 /// Smallest joint speed (rad/s) at which the time-optimal reference is sampled.
@@ -114,15 +122,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut verifications = Vec::new();
     let mut setpoints = Vec::new();
     let every = (args.cycles / args.reference_samples.max(1)).max(1);
-    let mut task =
-        reference_task(&model, args.seed, 100.0).map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+    let mut task = reference_task_with(&model, args.seed, 100.0, args.waypoints.spread())
+        .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
     let mut task_no = 0u64;
     for n in 0..args.cycles {
         let k = n % checks_per_task;
         if n > 0 && k == 0 {
             task_no += 1;
             let t0 = 100.0 + task_no as f64 * 20.0;
-            task = reference_task(&model, args.seed + task_no, t0)
+            task = reference_task_with(&model, args.seed + task_no, t0, args.waypoints.spread())
                 .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
         }
         let t0 = task.timing.start() + k as f64 * cfg.period;
@@ -150,6 +158,18 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
         let Some(search) = ws.report.search else {
             continue;
+        };
+        // The stop under the torque limits only: what the SQP and the
+        // time-optimal reference (both torque-only) compare with.
+        let torque_search = if cfg.verify.limits == LimitSet::Torque {
+            Some(search)
+        } else {
+            other_ws.report.search
+        };
+        let torque_verify = if cfg.verify.limits == LimitSet::Torque {
+            &cfg.verify
+        } else {
+            &other_cfg.verify
         };
         moving += 1;
         verifications.push(f64::from(search.verifications));
@@ -182,7 +202,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             &s.path.path,
             &plan,
             ns_to_s(s.robot.stamp_ns),
-            &cfg.verify,
+            torque_verify,
             true,
         )
         .feasible
@@ -195,7 +215,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         // ratio says nothing about braking.
         let speed = s.robot.qd.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         if n % every == 0
-            && search.verified
+            && let Some(ts) = torque_search
+            && ts.verified
             && speed >= REFERENCE_MIN_SPEED
             && let Ok(opt) = time_optimal_stop(
                 &model,
@@ -207,9 +228,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             )
             && opt.t_s > 0.0
         {
-            ratios.push(search.t_s / opt.t_s);
+            ratios.push(ts.t_s / opt.t_s);
         }
     }
+    let torque_verify_name = LimitSet::Torque.name();
     let out = serde_json::json!({
         "cycles": args.cycles,
         "cycle_us": summary(cycle_us),
@@ -219,8 +241,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "cycle_us": summary(sqp_us),
             "stop_time_ms": {"mean": mean(&sqp_stop_ms)},
             "unverified_fraction": if moving > 0 { unverified as f64 / moving as f64 } else { 0.0 },
+            "verified_against": torque_verify_name,
         },
-        "time_optimal_ratio": {"mean": mean(&ratios), "max": ratios.iter().copied().fold(f64::NAN, f64::max), "min": ratios.iter().copied().fold(f64::NAN, f64::min), "samples": ratios.len(), "min_joint_speed": REFERENCE_MIN_SPEED},
+        "time_optimal_ratio": {"mean": mean(&ratios), "max": ratios.iter().copied().fold(f64::NAN, f64::max), "min": ratios.iter().copied().fold(f64::NAN, f64::min), "samples": ratios.len(), "min_joint_speed": REFERENCE_MIN_SPEED, "limits": "torque"},
         "moving_cycles": moving,
         "danger_cycles": danger,
         "mean_verifications": mean(&verifications),
@@ -229,6 +252,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "verifications_per_cycle": summary(verifications.clone()),
         "payload_max_kg": model.payload.mass_max,
         "limits": cfg.verify.limits.name(),
+        "waypoints": args.waypoints.label(),
         "other_limits": {
             "limits": other_cfg.verify.limits.name(),
             "cycle_us": summary(other_us),

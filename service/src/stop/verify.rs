@@ -161,7 +161,8 @@ pub struct Verification {
     pub intervals: u32,
     /// Points whose robust torque was evaluated.
     pub setpoints: u32,
-    /// Refinement level: points `dt / 2^level` apart.
+    /// Refinement level, the larger of the kinematic and the torque
+    /// passes' (each refines by its own margins): points `dt / 2^level` apart.
     pub level: u32,
     /// The largest margin added, as a share of its limit.
     pub margin_share: f64,
@@ -353,23 +354,39 @@ fn kinematic_ratio(
     (worst.0, worst.1, worst.2, scaling)
 }
 
-/// The largest margin as a share of its limit (kinematic ones only with
-/// the full limit set).
-fn margin_share(model: &RobotModel, m: &Margins, limits: LimitSet) -> f64 {
+/// The largest torque margin as a share of its limit.
+fn torque_share(model: &RobotModel, m: &Margins) -> f64 {
     let l = &model.limits;
-    let mut s: f64 = 0.0;
-    for i in 0..DOF {
-        s = s.max(m.torque[i] / l.tau_max[i]);
-        if limits == LimitSet::All {
-            let half = 0.5 * (l.q_max[i] - l.q_min[i]);
-            s = s
-                .max(m.position[i] / half)
-                .max(m.speed[i] / l.qd_max[i])
-                .max(m.acceleration[i] / l.qdd_max[i])
-                .max(m.jerk[i] / l.jerk_max[i]);
-        }
+    (0..DOF).fold(0.0_f64, |s, i| s.max(m.torque[i] / l.tau_max[i]))
+}
+
+/// The largest kinematic margin as a share of its limit.
+fn kinematic_share(model: &RobotModel, m: &Margins) -> f64 {
+    let l = &model.limits;
+    (0..DOF).fold(0.0_f64, |s, i| {
+        let half = 0.5 * (l.q_max[i] - l.q_min[i]);
+        s.max(m.position[i] / half)
+            .max(m.speed[i] / l.qd_max[i])
+            .max(m.acceleration[i] / l.qdd_max[i])
+            .max(m.jerk[i] / l.jerk_max[i])
+    })
+}
+
+/// The refinement level at which `share` of the margins is within
+/// [`MARGIN_SHARE`] (at most [`MAX_LEVEL`]), its margins and share.
+fn refine(
+    curv: &super::between::Curvature,
+    dt: f64,
+    share: impl Fn(&Margins) -> f64,
+) -> (u32, Margins, f64) {
+    let mut level = 0;
+    let mut margins = curv.margins(dt);
+    while level < MAX_LEVEL && share(&margins) > MARGIN_SHARE {
+        level += 1;
+        margins = curv.margins(dt / f64::from(1u32 << level));
     }
-    s
+    let s = share(&margins);
+    (level, margins, s)
 }
 
 /// Verify `plan` on `path` for a controller whose grid passes through
@@ -418,26 +435,27 @@ pub fn verify_stop(
         return out;
     }
     // Margins between points, and the refinement that keeps them small.
+    // The kinematic and the torque points are refined each by their own
+    // margins.
     let curv = curvature(model, &mut ws.between, path, plan);
-    let mut level = 0;
-    let mut margins = curv.margins(dt);
-    while level < MAX_LEVEL && margin_share(model, &margins, cfg.limits) > MARGIN_SHARE {
-        level += 1;
-        margins = curv.margins(dt / f64::from(1u32 << level));
-    }
+    let (level, margins, share) = refine(&curv, dt, |m| torque_share(model, m));
     out.level = level;
-    out.margin_share = margin_share(model, &margins, cfg.limits);
+    out.margin_share = share;
     let pts = Points::new(plan, t_ref, dt, level);
     let n = pts.count();
     out.intervals = pts.intervals() as u32;
 
     // 1. Kinematics at every point (cheap, no dynamics).
     if cfg.limits == LimitSet::All {
-        for k in 0..n {
-            let t = pts.time(k);
+        let (k_level, k_margins, k_share) = refine(&curv, dt, |m| kinematic_share(model, m));
+        out.level = out.level.max(k_level);
+        out.margin_share = out.margin_share.max(k_share);
+        let k_pts = Points::new(plan, t_ref, dt, k_level);
+        for k in 0..k_pts.count() {
+            let t = k_pts.time(k);
             let s = joint_state(path, &plan.eval(t));
             let (r, joint, lim, scaling) =
-                kinematic_ratio(model, &s.q, &s.qd, &s.qdd, &s.qddd, &margins);
+                kinematic_ratio(model, &s.q, &s.qd, &s.qdd, &s.qddd, &k_margins);
             for i in 0..DOF {
                 out.joint_util[i] = out.joint_util[i].max(scaling[i]);
             }
