@@ -1,7 +1,7 @@
 //! Robust speed-and-separation monitoring for collaborative robots: the
 //! safety algorithms of the `ssm` service, free of I/O and clocks.
 //!
-//! The method (Scalera et al. 2023, see `METHOD.md` in the project notes)
+//! The method (Scalera et al. 2023, see `docs/method.md`)
 //! bounds the torque any parameter set of an uncertainty box can need with
 //! interval arithmetic; this crate computes those bounds two ways (the
 //! published interval Newton–Euler, and a tighter exact-over-box regressor

@@ -4,7 +4,7 @@
 //! Everything both sides must agree on bit for bit lives here: the sizes of
 //! the fixed arrays, the joint-space [`JointPath`] `q(γ)`, the
 //! [`TimingLaw`] `γ(t)`, and the quintic [`StopPlan`] of the method
-//! (METHOD.md §2), all `#[repr(C)]` plain data evaluated without
+//! (docs/method.md §2), all `#[repr(C)]` plain data evaluated without
 //! allocation, so that the controller executes exactly the stop the
 //! service verified.
 //!

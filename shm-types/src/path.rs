@@ -177,7 +177,7 @@ impl JointPath {
     /// The reference path through `waypoints`: segment `k` is the
     /// rest-to-rest quintic blend `q_k + (q_{k+1} − q_k)(10s³ − 15s⁴ + 6s⁵)`,
     /// segments of equal length in `γ`. With a linear timing law each leg
-    /// is a rest-to-rest quintic in time (METHOD.md §6), and `q′ = q″ = 0`
+    /// is a rest-to-rest quintic in time (docs/method.md §6), and `q′ = q″ = 0`
     /// at every waypoint.
     pub fn rest_to_rest(waypoints: &[[f64; DOF]]) -> Result<Self, PathError> {
         let n = waypoints.len().saturating_sub(1);

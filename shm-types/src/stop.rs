@@ -1,4 +1,4 @@
-//! The path-consistent stop of the method (METHOD.md §2): from `t*` the
+//! The path-consistent stop of the method (docs/method.md §2): from `t*` the
 //! timing law is replaced by the quintic `γ_s` with
 //! `γ_s(t*) = γ*`, `γ̇_s(t*) = γ̇*`, `γ̈_s(t*) = γ̈*` and zero rate,
 //! acceleration and jerk at `t* + t_s`. In closed form, with

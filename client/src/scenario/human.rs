@@ -1,4 +1,4 @@
-//! The simulated human of METHOD.md §6: six capsules (head, chest, two
+//! The simulated human of docs/method.md §6: six capsules (head, chest, two
 //! upper arms, two forearms) walking back and forth on a straight 2 m line
 //! at 0.5 m from the robot's base, trapezoidal speed profile with peak
 //! 1.6 m/s, turning by π at each end; one cycle lasts 10 s.

@@ -1,4 +1,4 @@
-//! Scenario models of the method's reference experiment (METHOD.md §6).
+//! Scenario models of the method's reference experiment (docs/method.md §6).
 
 mod human;
 mod restart;

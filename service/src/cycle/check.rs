@@ -1,4 +1,4 @@
-//! The safety check itself (ARCHITECTURE.md timing contract, steps 1–5).
+//! The safety check itself (docs/architecture.md §5, steps 1–5).
 
 use super::inputs::{
     AcceptedRobot, CommandedStops, CycleInputs, History, InputError, validate_inputs,

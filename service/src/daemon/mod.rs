@@ -4,7 +4,7 @@
 //!
 //! 1. sleep until the next tick of a fixed grid (`clock_nanosleep` with
 //!    an absolute deadline: µs resolution, no drift, correct at 1 kHz;
-//!    iceoryx2 WaitSet intervals round to whole ms, see ICEORYX2.md §2;
+//!    iceoryx2 0.10 WaitSet intervals round to whole ms;
 //!    the thread's timer slack is set to 1 ns, else the kernel may add
 //!    up to 50 µs to every wake-up);
 //! 2. drain the three input subscribers, keeping the newest sample of

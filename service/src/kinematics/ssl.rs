@@ -3,7 +3,7 @@
 //!
 //! For a capsule with ends `a`, `b` and radius `r`, the unit axis is
 //! `u = (b − a)/|b − a|` and the extreme points are `a_e = a − r u`,
-//! `b_e = b + r u` (METHOD.md §1). Their velocities follow from
+//! `b_e = b + r u` (docs/method.md §1). Their velocities follow from
 //! `u̇ = (1 − u uᵀ)(ḃ − ȧ)/|b − a|`.
 
 use super::forward::Frames;

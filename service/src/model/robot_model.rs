@@ -75,7 +75,7 @@ pub struct Friction<S> {
     pub coulomb: S,
 }
 
-/// Per-joint limits (METHOD.md §7).
+/// Per-joint limits (docs/method.md §7).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointLimits {
     /// Lower position limit, rad.

@@ -150,7 +150,7 @@ impl RobotModel {
         Self::from_toml_str(&text)
     }
 
-    /// The Panda model shipped in `config/panda.toml` (METHOD.md §7),
+    /// The Panda model shipped in `config/panda.toml` (docs/method.md §7),
     /// compiled in.
     pub fn panda() -> Result<Self> {
         Self::from_toml_str(include_str!("../../../config/panda.toml"))

@@ -1,7 +1,7 @@
 //! One closed-loop run: an ideal-tracking 1 kHz controller follows path +
 //! timing law, engages stop plans at their `t*`, and restarts by the
 //! restart policy; the safety check runs at its configured rate and calls
-//! [`cycle`]; the human walks as in METHOD.md §6.
+//! [`cycle`]; the human walks as in docs/method.md §6.
 //!
 //! The controller is [`ControllerCore`], shared with the mock controller
 //! (its policy is documented there); at rest the simulator publishes the

@@ -1,5 +1,5 @@
 //! Re-evaluation of a recorded run with parameter sets drawn in the box:
-//! the torque each would have needed at every sample (METHOD.md §6,
+//! the torque each would have needed at every sample (docs/method.md §6,
 //! robustness).
 
 use super::closed_loop::Sample;

@@ -1,4 +1,4 @@
-//! The method's reference experiments (METHOD.md §6), as pure functions
+//! The method's reference experiments (docs/method.md §6), as pure functions
 //! of the model, the settings, the number of runs and the seed; runs are
 //! spread over all cores (rayon) and their order does not change results.
 
@@ -107,7 +107,7 @@ impl RunTimes {
     }
 }
 
-/// Robustness (METHOD.md §6): `sims` runs each of the robust check (box,
+/// Robustness (docs/method.md §6): `sims` runs each of the robust check (box,
 /// payload bound 1 kg) and of the nominal check (nominal parameters, no
 /// payload); every recorded sample re-evaluated with `sets` parameter
 /// sets drawn in the box with a payload in [0, 1] kg. Waypoints drawn as
@@ -201,7 +201,7 @@ pub struct SweepRun {
     pub interrupted_fraction: f64,
 }
 
-/// Per-run metrics of a run (definitions of METHOD.md §6 / the issue).
+/// Per-run metrics of a run (definitions of docs/method.md §6).
 pub fn run_metrics(bound: f64, sim: usize, r: &SimResult) -> SweepRun {
     let t = RunTimes::of(r);
     let n = r.stop_times.len().max(1) as f64;
@@ -249,7 +249,7 @@ pub fn run_metrics(bound: f64, sim: usize, r: &SimResult) -> SweepRun {
 /// The payload bounds of the sweep, kg.
 pub const SWEEP_BOUNDS: [f64; 7] = [0.0, 0.25, 0.5, 0.75, 1.0, 1.25, 1.5];
 
-/// Fluency (METHOD.md §6): for every bound of [`SWEEP_BOUNDS`], the same
+/// Fluency (docs/method.md §6): for every bound of [`SWEEP_BOUNDS`], the same
 /// `sims` scenarios (drawn feasible at 1.5 kg); the oracle knows the true
 /// parameters, drawn in the box with a payload in [0, bound]. Waypoints
 /// drawn as `spread` says.

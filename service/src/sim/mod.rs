@@ -1,5 +1,5 @@
 //! The offline simulator: the reference experiments of the method
-//! (METHOD.md §6) in closed loop around the very same [`cycle`] the
+//! (docs/method.md §6) in closed loop around the very same [`cycle`] the
 //! daemon runs.
 //!
 //! [`cycle`]: crate::cycle::cycle

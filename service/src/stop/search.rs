@@ -1,4 +1,4 @@
-//! The minimum verified stop time (METHOD.md §4): our search.
+//! The minimum verified stop time (docs/method.md §4): our search.
 //!
 //! Objective `w0·T + w1·|T − T_prev|` over the stop times whose quintic
 //! stop passes [`verify_stop`] at every controller setpoint. For

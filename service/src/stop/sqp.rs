@@ -1,4 +1,4 @@
-//! The paper's stop-time search (Scalera et al. 2023, METHOD.md §4), kept
+//! The paper's stop-time search (Scalera et al. 2023, docs/method.md §4), kept
 //! as a baseline: a sequential quadratic programme (SQP) capped at a few
 //! iterations (10 in the paper), QP subproblems solved by clarabel. It does
 //! **not** guarantee that the stop time it returns is feasible; the caller

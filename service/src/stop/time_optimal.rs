@@ -1,7 +1,7 @@
 //! The robust time-optimal path-consistent stop: the physical reference.
 //!
 //! The service stops along the joint path `q(γ)` with the quintic timing
-//! law of METHOD.md §2. As a reference, this module computes the minimum
+//! law of docs/method.md §2. As a reference, this module computes the minimum
 //! stop time with a **free** timing law along the same path and under the
 //! same robust torque limits: from `γ*` with rate `γ̇* = v₀ > 0`, come to
 //! rest (`γ̇ = 0`) anywhere further along the path (free end point, no

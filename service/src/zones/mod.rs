@@ -1,4 +1,4 @@
-//! Safety zones (METHOD.md §1): segment distances between robot and human
+//! Safety zones (docs/method.md §1): segment distances between robot and human
 //! capsules, the distance each robot capsule sweeps towards the human
 //! during the reaction and the stop, and the zone radii.
 

@@ -1,6 +1,6 @@
 //! The distance a robot capsule sweeps towards the human while the robot
 //! follows a timing law on its path: `∫ v_k dt` with
-//! `v_k = max(|ȧ_e · δ_k|, |ḃ_e · δ_k|)` (METHOD.md §1), integrated on the
+//! `v_k = max(|ȧ_e · δ_k|, |ḃ_e · δ_k|)` (docs/method.md §1), integrated on the
 //! controller grid with the larger of the two end speeds of each step
 //! (an upper sum for speeds monotone within a step).
 
