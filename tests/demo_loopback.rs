@@ -4,7 +4,9 @@
 
 mod common;
 
-use common::{Proc, read_json, scratch, shipped_config, unique_prefix};
+use common::{Proc, Watch, read_json, scratch, shipped_config, unique_prefix};
+use ssm_shm_types::services::{self, MAX_INPUT_PUBLISHERS};
+use ssm_shm_types::{RobotMode, RobotState};
 use std::time::Duration;
 
 /// One scenario at a time: each runs three real-time processes, and the
@@ -94,7 +96,15 @@ fn a_killed_service_makes_the_controller_stop_on_its_own() {
         ],
         &[],
     );
-    std::thread::sleep(Duration::from_secs(3));
+    // Kill the service once the robot follows its path (a robot at rest
+    // needs no watchdog stop).
+    let node = common::node("ssm_demo_loopback_watch");
+    let mut robot: Watch<RobotState> =
+        Watch::new(&node, &prefix, services::ROBOT_STATE, MAX_INPUT_PUBLISHERS);
+    let moving = robot.until(Duration::from_secs(30), |r| {
+        r.mode == RobotMode::Following as u32 && r.gamma_dot > 1e-3
+    });
+    assert!(moving.is_some(), "never moving:\n{}", ctl.log());
     svc.kill9();
     let status = ctl
         .wait_exit(Duration::from_secs(30))

@@ -136,8 +136,11 @@ fn service_killed_mid_motion_controller_stops_and_a_new_service_takes_over() {
 
     // SIGKILL: no goodbye, no cleanup, no more commands.
     let killed_pid = svc.pid();
-    svc.kill9();
+    // The stamp is taken before the kill: every state published after it
+    // is stamped later (a state stamped earlier, e.g. a stop the service
+    // commanded just before, counts as 0 below, never as an underflow).
     let killed = monotonic_ns().unwrap();
+    svc.kill9();
     assert_eq!(
         common::dead_nodes_of(killed_pid),
         1,
@@ -149,7 +152,7 @@ fn service_killed_mid_motion_controller_stops_and_a_new_service_takes_over() {
     let stopping = stopping.unwrap_or_else(|| panic!("kept following:\n{}", ctl.log()));
     assert_eq!(stopping.mode, RobotMode::Stopping as u32);
     // Within its watchdog (4 check periods = 20 ms) plus scheduling slack.
-    assert!(stopping.stamp_ns - killed < 500_000_000);
+    assert!(stopping.stamp_ns.saturating_sub(killed) < 500_000_000);
     // The own stop takes at most t_wc = 0.5 s; then at rest.
     let rest = w.robot.until(Duration::from_secs(3), |r| {
         r.mode == RobotMode::Stopped as u32

@@ -59,6 +59,7 @@ fn serve_speaks_the_notify_protocol_and_withholds_the_watchdog_when_stuck() {
     let dir = scratch(&prefix);
     let (sock, sock_path) = fake_notify_socket(&dir);
     let report = dir.join("report");
+    let started = Instant::now();
     let mut serve = Proc::start(
         &dir,
         "serve",
@@ -93,11 +94,10 @@ fn serve_speaks_the_notify_protocol_and_withholds_the_watchdog_when_stuck() {
     let run = collect(&sock, Duration::from_millis(1500), |_| false);
     let pings: Vec<&Msg> = run.iter().filter(|m| is(m, "WATCHDOG=1")).collect();
     assert!(pings.len() >= 10, "{} pings in 1.5 s", pings.len());
-    for w in pings.windows(2) {
-        // Never faster than the quarter interval (50 ms; 5 ms slack for
-        // the receive timestamps).
-        assert!(w[1].at - w[0].at >= Duration::from_millis(45));
-    }
+    // Never faster than the quarter interval (50 ms): judged below by the
+    // daemon's own count over its whole run, not by the receive times here
+    // (datagrams queue while this process is descheduled and are then read
+    // back to back).
     assert!(
         run.iter()
             .any(|m| m.text.starts_with("STATUS=") && m.text.contains("checks")),
@@ -126,11 +126,17 @@ fn serve_speaks_the_notify_protocol_and_withholds_the_watchdog_when_stuck() {
         serve.log()
     );
     let status = serve.wait_exit(Duration::from_secs(10)).unwrap();
+    let lifetime = started.elapsed();
     assert!(status.success(), "{status:?}\n{}", serve.log());
     let rep = common::read_json(&report.join("service.json"));
     let total_pings = rep["watchdog_pings"].as_u64().unwrap();
     let seen = pings.len() + resumed.len();
     assert!(total_pings as usize >= seen, "{total_pings} < {seen}");
+    // The daemon's pings are ≥ 50 ms apart by its own clock, one gap spans
+    // the ≥ 600 ms stall, and all fall within its life (shorter than
+    // `lifetime`, measured around it): n ≤ (life − 600 ms)/50 ms + 2.
+    let most = (lifetime.as_millis() as u64).saturating_sub(600) / 50 + 2;
+    assert!(total_pings <= most, "{total_pings} pings in {lifetime:?}");
     // The stall shows as missed deadlines (skipped ticks) in the report.
     assert!(rep["deadline_misses"].as_u64().unwrap() >= 100, "{rep}");
 }
