@@ -1,6 +1,7 @@
 //! The safety check allocates nothing: a counting global allocator around
 //! 2,000 checks of the reference scenario (continue, danger and bad-input
-//! branches included).
+//! branches included) under each limit set, with and without the
+//! torque-rate check, and with the verification fallback.
 #![allow(clippy::unwrap_used, clippy::panic)] // test code
 
 use ssm_client::scenario::HumanModel;
@@ -8,6 +9,8 @@ use ssm_service::RobotModel;
 use ssm_service::config::ServiceConfig;
 use ssm_service::cycle::{CycleInputs, CycleWorkspace, cycle};
 use ssm_service::scenario::{reference_task, scenario_inputs};
+use ssm_service::stop::LimitSet;
+use ssm_shm_types::FLAG_FALLBACK;
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
@@ -38,11 +41,12 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-#[test]
-fn two_thousand_checks_allocate_nothing() {
-    let model = RobotModel::panda().unwrap();
-    let cfg = ServiceConfig::default();
-    let task = reference_task(&model, 7, 10.0).unwrap();
+/// 2,000 checks of the reference scenario under `cfg`: the allocations
+/// counted and the reasons and fallbacks seen.
+fn run(model: &RobotModel, cfg: &ServiceConfig) -> (usize, [usize; 16], usize) {
+    // The task is drawn for the Panda as shipped (the payload bound of
+    // `model` may make every task infeasible).
+    let task = reference_task(&RobotModel::panda().unwrap(), 7, 10.0).unwrap();
     let human = HumanModel::default();
     // Inputs prepared up front (building them may allocate; the check may not).
     let inputs: Vec<_> = (0..2000u64)
@@ -55,8 +59,10 @@ fn two_thousand_checks_allocate_nothing() {
             ((t0 * 1e9).round() as u64, s)
         })
         .collect();
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CycleWorkspace::new(cfg);
     let mut reasons = [0usize; 16];
+    let mut fallbacks = 0;
+    ALLOCATIONS.store(0, Ordering::SeqCst);
     COUNTING.store(true, Ordering::SeqCst);
     for (now_ns, s) in &inputs {
         let inp = CycleInputs {
@@ -65,14 +71,46 @@ fn two_thousand_checks_allocate_nothing() {
             path: Some(&s.path),
             human: Some(&s.human),
         };
-        let cmd = cycle(&model, &cfg, &mut ws, &inp);
+        let cmd = cycle(model, cfg, &mut ws, &inp);
         reasons[cmd.reason as usize % 16] += 1;
+        fallbacks += usize::from(cmd.flags & FLAG_FALLBACK != 0);
     }
     COUNTING.store(false, Ordering::SeqCst);
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst), 0, "the cycle allocated");
-    // The run covered the branches that matter.
-    assert!(
-        reasons[0] > 0 && reasons[1] > 0 && reasons[4] > 0,
-        "{reasons:?}"
-    );
+    (ALLOCATIONS.load(Ordering::SeqCst), reasons, fallbacks)
+}
+
+/// One test (the allocator is global): every limit set and option, and
+/// the verification fallback.
+#[test]
+fn two_thousand_checks_allocate_nothing_under_every_limit_set_and_the_fallback() {
+    let model = RobotModel::panda().unwrap();
+    let base = ServiceConfig::default();
+    assert_eq!(base.verify.limits, LimitSet::All);
+    let mut torque = base.clone();
+    torque.verify.limits = LimitSet::Torque;
+    let mut rate = base.clone();
+    rate.verify.check_torque_rate = true;
+    let mut torque_rate = torque.clone();
+    torque_rate.verify.check_torque_rate = true;
+    for (name, cfg) in [
+        ("all", &base),
+        ("torque", &torque),
+        ("all + torque rate", &rate),
+        ("torque + torque rate", &torque_rate),
+    ] {
+        let (allocs, reasons, _) = run(&model, cfg);
+        assert_eq!(allocs, 0, "the cycle allocated ({name})");
+        // The run covered the branches that matter: continue, danger,
+        // invalid input.
+        assert!(
+            reasons[0] > 0 && reasons[1] > 0 && reasons[4] > 0,
+            "{name}: {reasons:?}"
+        );
+    }
+    // A payload bound no stop can carry: nothing verifies, every plan is
+    // the fallback.
+    let heavy = model.with_payload_max(30.0).unwrap();
+    let (allocs, _, fallbacks) = run(&heavy, &base);
+    assert_eq!(allocs, 0, "the cycle allocated (fallback)");
+    assert!(fallbacks > 100, "{fallbacks} fallbacks");
 }
