@@ -3,11 +3,11 @@
 //! branches included).
 #![allow(clippy::unwrap_used, clippy::panic)] // test code
 
-use ssm_client::scenario::HumanModel;
-use ssm_service::RobotModel;
-use ssm_service::config::ServiceConfig;
-use ssm_service::cycle::{CycleInputs, CycleWorkspace, cycle};
-use ssm_service::scenario::{reference_task, scenario_inputs};
+use ssm_core::RobotModel;
+use ssm_core::config::ServiceConfig;
+use ssm_core::cycle::{CycleInputs, CycleWorkspace, cycle};
+use ssm_lab::scenario::HumanModel;
+use ssm_lab::scenario::{reference_task, scenario_inputs};
 use std::alloc::{GlobalAlloc, Layout, System};
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 

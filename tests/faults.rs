@@ -22,7 +22,7 @@
 mod common;
 
 use common::{Proc, Watch, node, read_json, scratch, shipped_config, unique_prefix};
-use ssm_service::daemon::monotonic_ns;
+use ssm_daemon::monotonic_ns;
 use ssm_shm_types::services::{self, MAX_INPUT_PUBLISHERS};
 use ssm_shm_types::{Action, Reason, RobotMode, RobotState, SafetyCommand};
 use std::path::Path;
@@ -295,7 +295,7 @@ fn refused_real_time_settings_are_a_warning_and_the_service_runs() {
     // The shipped settings with a CPU that is not there (and the model by
     // absolute path, the copy lives elsewhere).
     let shipped = std::fs::read_to_string(shipped_config()).unwrap();
-    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../config/panda.toml");
+    let model = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/panda.toml");
     let text = shipped
         .replacen("model = \"panda.toml\"", &format!("model = \"{model}\""), 1)
         .replacen("cpu_affinity = []", "cpu_affinity = [1023]", 1)

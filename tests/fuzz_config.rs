@@ -19,22 +19,28 @@
 //! `PROPTEST_RNG_SEED` fixes the seed. No failure files are written.
 #![allow(clippy::unwrap_used, clippy::panic)] // test code
 
-mod common;
+// Only the property-test helpers of `common` (the rest needs the `ssm`
+// binary and iceoryx2).
+#[path = "common/fuzz.rs"]
+mod fuzz;
 
-use common::fuzz::{count, run_property};
+use fuzz::{count, run_property};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
-use ssm_service::config::{ConfigError, ServiceConfig};
-use ssm_service::model::{ModelError, RobotModel};
+use ssm_core::config::{ConfigError, ServiceConfig};
+use ssm_core::model::{ModelError, RobotModel};
 use ssm_shm_types::DOF;
 use std::collections::BTreeMap;
 use std::ops::Range;
 
 const SERVICE: &str = include_str!(concat!(
     env!("CARGO_MANIFEST_DIR"),
-    "/../config/service.toml"
+    "/../../config/service.toml"
 ));
-const PANDA: &str = include_str!(concat!(env!("CARGO_MANIFEST_DIR"), "/../config/panda.toml"));
+const PANDA: &str = include_str!(concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../../config/panda.toml"
+));
 
 // ---------------------------------------------------------------------------
 // Configuration

@@ -1,5 +1,5 @@
 //! Property-based fuzzing of the inputs of the safety check
-//! (`ssm_service::cycle::cycle`): whatever the three messages hold, the
+//! (`ssm_core::cycle::cycle`): whatever the three messages hold, the
 //! check returns a command and never panics; a command that lets the robot
 //! continue comes only from inputs that pass validation; every rejection
 //! is a stop whose reason is the one of the typed [`InputError`].
@@ -43,20 +43,23 @@
 //! are written.
 #![allow(clippy::unwrap_used, clippy::panic)] // test code
 
-mod common;
+// Only the property-test helpers of `common` (the rest needs the `ssm`
+// binary and iceoryx2).
+#[path = "common/fuzz.rs"]
+mod fuzz;
 
-use common::fuzz::{count, run_property};
+use fuzz::{count, run_property};
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 use ssm_client::controller::ControllerCore;
-use ssm_client::scenario::{HumanModel, Task};
-use ssm_service::RobotModel;
-use ssm_service::config::ServiceConfig;
-use ssm_service::cycle::{
+use ssm_core::RobotModel;
+use ssm_core::config::ServiceConfig;
+use ssm_core::cycle::{
     Check, CommandedStops, CycleInputs, CycleReport, CycleWorkspace, InputError, cycle, ns_to_s,
     validate_inputs,
 };
-use ssm_service::scenario::{ScenarioInputs, reference_task, scenario_inputs};
+use ssm_lab::scenario::{HumanModel, Task};
+use ssm_lab::scenario::{ScenarioInputs, reference_task, scenario_inputs};
 use ssm_shm_types::{
     Action, CONTRACT_VERSION, Capsule, DOF, GAMMA_ROUNDING, HumanState, JointPath,
     MAX_HUMAN_CAPSULES, MAX_PATH_SEGMENTS, MAX_TIMING_SEGMENTS, POLY_COEFFS, PathMessage, Reason,
@@ -2200,7 +2203,7 @@ fn sequences_stop_whenever_a_rejected_input_is_used() {
 /// one for the classes the properties rely on.
 #[test]
 fn reason_classes() {
-    use ssm_service::cycle::Source;
+    use ssm_core::cycle::Source;
     assert_eq!(
         InputError::Missing(Source::Human).reason(),
         Reason::StaleInput
@@ -2239,8 +2242,8 @@ fn reason_classes() {
 
 /// A human capsule at the robot's hand.
 fn human_at_hand(fx: &Fixture, s: &mut ScenarioInputs) {
-    let mut fr = ssm_service::kinematics::Frames::new();
-    ssm_service::kinematics::forward_kinematics(&fx.model, &s.robot.q, &mut fr);
+    let mut fr = ssm_core::kinematics::Frames::new();
+    ssm_core::kinematics::forward_kinematics(&fx.model, &s.robot.q, &mut fr);
     let hand = fr.pos[8].0;
     s.human.capsules[0] = Capsule {
         a: [hand[0] + 0.2, hand[1], hand[2]],

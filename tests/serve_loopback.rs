@@ -16,10 +16,10 @@ use common::{Proc, channel, node, read_json, scratch, shipped_config, unique_pre
 use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use ssm_client::scenario::HumanModel;
-use ssm_service::RobotModel;
-use ssm_service::daemon::monotonic_ns;
-use ssm_service::scenario::{reference_task, scenario_inputs};
+use ssm_core::RobotModel;
+use ssm_daemon::monotonic_ns;
+use ssm_lab::scenario::HumanModel;
+use ssm_lab::scenario::{reference_task, scenario_inputs};
 use ssm_shm_types::services::{self, MAX_INPUT_PUBLISHERS, service_name};
 use ssm_shm_types::{Action, HumanState, PathMessage, Reason, RobotState, SafetyCommand};
 use std::fmt::Debug;
@@ -33,7 +33,7 @@ fn publisher<T: Debug + ZeroCopySend>(
     prefix: &str,
     base: &str,
 ) -> (
-    ssm_service::daemon::ports::Channel<T>,
+    ssm_daemon::ports::Channel<T>,
     Publisher<ipc::Service, T, ()>,
 ) {
     let name = service_name(prefix, base);

@@ -9,13 +9,13 @@
 //! setpoints and the joint acceleration and jerk limits.
 #![allow(clippy::unwrap_used, clippy::panic)] // test code
 
-use ssm_client::scenario::{HumanModel, Task};
-use ssm_service::RobotModel;
-use ssm_service::config::ServiceConfig;
-use ssm_service::cycle::{CycleInputs, CycleWorkspace, cycle, ns_to_s};
-use ssm_service::dynamics::{DynamicsWorkspace, robust_torque_bounds};
-use ssm_service::scenario::{reference_task, scenario_inputs};
-use ssm_service::stop::{LimitSet, VerifyWorkspace, joint_state, torque_utilization};
+use ssm_core::RobotModel;
+use ssm_core::config::ServiceConfig;
+use ssm_core::cycle::{CycleInputs, CycleWorkspace, cycle, ns_to_s};
+use ssm_core::dynamics::{DynamicsWorkspace, robust_torque_bounds};
+use ssm_core::stop::{LimitSet, VerifyWorkspace, joint_state, torque_utilization};
+use ssm_lab::scenario::{HumanModel, Task};
+use ssm_lab::scenario::{reference_task, scenario_inputs};
 use ssm_shm_types::{DOF, JointPath, StopPlan, TimingLaw};
 
 /// Dense samples per millisecond.

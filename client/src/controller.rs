@@ -14,7 +14,7 @@
 //! Policy (our choice): a stop command while following schedules its plan
 //! and a later *continue* does not cancel it; commands are ignored while
 //! stopping; at rest the caller publishes a restart law (see
-//! [`restart_law`](crate::scenario::restart_law)) with
+//! [`restart_law`](crate::restart_law)) with
 //! [`ControllerCore::publish`], and the controller commits to it when a
 //! command answering that law's id says *continue*.
 
@@ -147,9 +147,7 @@ impl ControllerCore {
     /// ([`StopPlan::longest_time`]). The service recognises a robot state
     /// on such a stop (contract: `docs/contract.md`).
     pub fn own_stop_plan(law: &TimingLaw, t: f64, t_wc: f64) -> StopPlan {
-        let s = law.eval(t);
-        let t_s = StopPlan::longest_time(s.gamma, s.gamma_dot, s.gamma_ddot, t_wc);
-        StopPlan::new(t, s.gamma, s.gamma_dot, s.gamma_ddot, t_s)
+        ssm_shm_types::own_stop_plan(law, t, t_wc)
     }
 
     /// The timing state a stop `plan` puts the robot in at `t`: the
@@ -157,13 +155,7 @@ impl ControllerCore {
     /// (`γ = 1`, at rest). What [`Self::tick`] executes while stopping, and
     /// what the service expects of a stopping robot.
     pub fn stop_point(plan: &StopPlan, t: f64) -> TimingPoint {
-        match plan.eval(t) {
-            p if p.gamma >= 1.0 => TimingPoint {
-                gamma: 1.0,
-                ..Default::default()
-            },
-            p => p,
-        }
+        ssm_shm_types::stop_point(plan, t)
     }
 
     fn own_stop(&mut self, t: f64, why: OwnStop) {

@@ -33,6 +33,7 @@
 extern crate alloc;
 
 mod messages;
+mod own_stop;
 mod path;
 mod poly;
 pub mod services;
@@ -43,6 +44,7 @@ pub use messages::{
     Action, CONTRACT_VERSION, Capsule, FLAG_FALLBACK, HumanState, MAX_HUMAN_CAPSULES, PathMessage,
     Reason, RobotMode, RobotState, SafetyCommand,
 };
+pub use own_stop::{own_stop_plan, stop_point};
 pub use path::{JointPath, MAX_PATH_SEGMENTS, MAX_TERM, MIN_SEGMENT, PathError, PathPoint};
 pub use poly::POLY_COEFFS;
 pub use stop::StopPlan;

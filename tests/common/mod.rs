@@ -8,7 +8,7 @@ pub mod fuzz;
 
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use ssm_service::daemon::open_latest;
+use ssm_daemon::open_latest;
 use ssm_shm_types::services::service_name;
 use std::fmt::Debug;
 use std::path::{Path, PathBuf};
@@ -37,7 +37,7 @@ pub fn scratch(prefix: &str) -> PathBuf {
 
 /// The shipped service settings.
 pub fn shipped_config() -> &'static str {
-    concat!(env!("CARGO_MANIFEST_DIR"), "/../config/service.toml")
+    concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/service.toml")
 }
 
 /// An `ssm` child process.
@@ -144,7 +144,7 @@ pub fn channel<T: Debug + ZeroCopySend>(
     name: &str,
     max_publishers: usize,
     limit: Duration,
-) -> ssm_service::daemon::ports::Channel<T> {
+) -> ssm_daemon::ports::Channel<T> {
     let until = Instant::now() + limit;
     loop {
         match open_latest::<T>(node, name, max_publishers) {
@@ -161,7 +161,7 @@ pub fn channel<T: Debug + ZeroCopySend>(
 /// A subscriber on `prefix` + `base` (retrying while a peer creates it),
 /// with its channel (keep both alive).
 pub struct Watch<T: Debug + ZeroCopySend + Copy + 'static> {
-    _channel: ssm_service::daemon::ports::Channel<T>,
+    _channel: ssm_daemon::ports::Channel<T>,
     sub: Subscriber<ipc::Service, T, ()>,
     /// Newest sample seen.
     pub latest: Option<T>,

@@ -1,0 +1,21 @@
+//! The robot model: the TOML file format ([`raw`]), its validation into an
+//! immutable [`RobotModel`], and the parameter box of the uncertain
+//! dynamics.
+
+pub mod barycentric;
+mod box_tables;
+mod error;
+mod param_sample;
+pub mod raw;
+mod robot_model;
+mod validate;
+
+pub use barycentric::{BaryBox, NUM_BARY};
+pub use box_tables::BoxTables;
+pub use error::{ModelError, Problem};
+pub use param_sample::ParamSample;
+pub use robot_model::{
+    DhFrame, FramePoint, Friction, JointLimits, LinkInertia, NUM_BODIES, NUM_FRAMES, ParamBox,
+    PayloadBound, RobotModel, SslSpec,
+};
+pub use validate::MAX_MAGNITUDE;

@@ -1,0 +1,273 @@
+//! The validated, immutable robot model.
+
+use super::barycentric::BaryBox;
+use super::box_tables::BoxTables;
+use crate::scalar::{Interval, Scalar, Sym3, V3};
+use ssm_shm_types::{DOF, NUM_SSL};
+
+/// Number of frames after the base: the DOF joint frames and the flange.
+pub const NUM_FRAMES: usize = DOF + 1;
+/// Number of rigid bodies in the dynamics: the DOF links and the payload
+/// body fixed at the flange.
+pub const NUM_BODIES: usize = DOF + 1;
+
+/// One modified-DH transform, with `sin α`, `cos α` precomputed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DhFrame {
+    /// Twist α, rad.
+    pub alpha: f64,
+    /// Length a, m.
+    pub a: f64,
+    /// Offset d, m.
+    pub d: f64,
+    /// θ − q, rad.
+    pub theta_offset: f64,
+    /// sin α.
+    pub sin_alpha: f64,
+    /// cos α.
+    pub cos_alpha: f64,
+}
+
+impl DhFrame {
+    /// From the four DH numbers.
+    pub fn new(alpha: f64, a: f64, d: f64, theta_offset: f64) -> Self {
+        let (sin_alpha, cos_alpha) = alpha.sin_cos();
+        Self {
+            alpha,
+            a,
+            d,
+            theta_offset,
+            sin_alpha,
+            cos_alpha,
+        }
+    }
+}
+
+/// Inertial parameters of one body in its own frame, over any scalar:
+/// `f64` for a parameter set, [`Interval`] for the uncertainty box.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LinkInertia<S> {
+    /// Mass, kg.
+    pub mass: S,
+    /// Centre of mass, m.
+    pub com: V3<S>,
+    /// Inertia about the centre of mass `[xx, xy, xz, yy, yz, zz]`, kg m².
+    pub inertia: Sym3<S>,
+}
+
+impl<S: Scalar> LinkInertia<S> {
+    /// A massless body.
+    pub fn zero() -> Self {
+        Self {
+            mass: S::zero(),
+            com: V3::zero(),
+            inertia: [S::zero(); 6],
+        }
+    }
+}
+
+/// Joint friction `viscous · q̇ + coulomb · sign(q̇)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Friction<S> {
+    /// Viscous coefficient, N m s.
+    pub viscous: S,
+    /// Coulomb coefficient, N m.
+    pub coulomb: S,
+}
+
+/// Per-joint limits (docs/method.md §7).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct JointLimits {
+    /// Lower position limit, rad.
+    pub q_min: [f64; DOF],
+    /// Upper position limit, rad.
+    pub q_max: [f64; DOF],
+    /// Speed limit, rad/s.
+    pub qd_max: [f64; DOF],
+    /// Acceleration limit, rad/s².
+    pub qdd_max: [f64; DOF],
+    /// Jerk limit, rad/s³.
+    pub jerk_max: [f64; DOF],
+    /// Torque limit, N m.
+    pub tau_max: [f64; DOF],
+    /// Torque-rate limit, N m/s.
+    pub tau_rate_max: [f64; DOF],
+}
+
+/// The box of uncertain parameters (links and friction).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ParamBox {
+    /// Per link: mass, centre of mass and inertia intervals.
+    pub links: [LinkInertia<Interval>; DOF],
+    /// Per joint: friction intervals.
+    pub friction: [Friction<Interval>; DOF],
+}
+
+/// Payload bounds: a point mass in `[0, mass_max]` with its centre in the
+/// box `[com_min, com_max]` of the flange frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PayloadBound {
+    /// Lower mass bound, kg (0 from a model file; an oracle model of a
+    /// known payload sets it to the payload's mass).
+    pub mass_min: f64,
+    /// Upper mass bound, kg (0 = no payload).
+    pub mass_max: f64,
+    /// Lower corner, flange frame, m.
+    pub com_min: [f64; 3],
+    /// Upper corner, flange frame, m.
+    pub com_max: [f64; 3],
+}
+
+impl PayloadBound {
+    /// The payload as a body box in the flange frame.
+    pub fn body_box(&self) -> LinkInertia<Interval> {
+        let c = |k: usize| Interval {
+            lo: self.com_min[k],
+            hi: self.com_max[k],
+        };
+        LinkInertia {
+            mass: Interval {
+                lo: self.mass_min,
+                hi: self.mass_max,
+            },
+            com: V3([c(0), c(1), c(2)]),
+            inertia: [Interval::point(0.0); 6],
+        }
+    }
+}
+
+/// A point fixed in a frame (0 base, 1..=7 joints, 8 flange).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FramePoint {
+    /// Frame number.
+    pub frame: usize,
+    /// Coordinates in that frame, m.
+    pub point: [f64; 3],
+}
+
+/// A robot capsule: the segment between two frame points, radius `r_v`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SslSpec {
+    /// Name.
+    pub name: String,
+    /// Radius r_v, m.
+    pub radius: f64,
+    /// First end.
+    pub a: FramePoint,
+    /// Second end.
+    pub b: FramePoint,
+}
+
+/// A validated robot model. Built only by [`RobotModel::from_raw`] (or
+/// [`RobotModel::from_toml_str`] / `ssm_lab::files::load_model`); immutable after.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RobotModel {
+    /// Free-text name.
+    pub name: String,
+    /// Joint names.
+    pub joint_names: [String; DOF],
+    /// Gravity in the base frame, m/s².
+    pub gravity: [f64; 3],
+    /// Joint frames 1..=DOF, then the flange (index DOF).
+    pub dh: [DhFrame; NUM_FRAMES],
+    /// Limits.
+    pub limits: JointLimits,
+    /// Nominal link parameters.
+    pub links: [LinkInertia<f64>; DOF],
+    /// Nominal friction.
+    pub friction: [Friction<f64>; DOF],
+    /// The uncertainty box around the nominal parameters.
+    pub uncertainty: ParamBox,
+    /// Payload bounds.
+    pub payload: PayloadBound,
+    /// Robot capsules.
+    pub ssl: [SslSpec; NUM_SSL],
+    /// The uncertainty box (links and payload) mapped onto barycentric
+    /// parameters; derived from `uncertainty` and `payload`.
+    pub bary: BaryBox,
+    /// The same box as midpoints and radii per body; derived.
+    pub tables: BoxTables,
+}
+
+impl RobotModel {
+    /// The same model with another payload mass bound (kg, ≥ 0, finite).
+    pub fn with_payload_max(&self, mass_max: f64) -> Result<Self, super::ModelError> {
+        if !mass_max.is_finite() {
+            return Err(super::ModelError::invalid(
+                "payload.mass_max",
+                super::Problem::NotFinite,
+            ));
+        }
+        if mass_max.abs() > super::MAX_MAGNITUDE {
+            return Err(super::ModelError::invalid(
+                "payload.mass_max",
+                super::Problem::TooLarge(mass_max),
+            ));
+        }
+        if mass_max < 0.0 {
+            return Err(super::ModelError::invalid(
+                "payload.mass_max",
+                super::Problem::Negative(mass_max),
+            ));
+        }
+        let mut m = self.clone();
+        m.payload.mass_max = mass_max;
+        m.payload.mass_min = m.payload.mass_min.min(mass_max);
+        m.bary = BaryBox::new(&m.box_bodies());
+        m.tables = BoxTables::new(&m.box_bodies());
+        Ok(m)
+    }
+
+    /// The same robot with every parameter known exactly: the box shrunk
+    /// to the parameter set `p` (links, payload and friction). The check
+    /// run with it is the oracle that knows the true dynamics.
+    pub fn with_known_parameters(&self, p: &super::ParamSample) -> Self {
+        let mut m = self.clone();
+        for j in 0..DOF {
+            let b = &p.bodies[j];
+            m.uncertainty.links[j] = LinkInertia {
+                mass: Interval::point(b.mass),
+                com: V3(b.com.0.map(Interval::point)),
+                inertia: b.inertia.map(Interval::point),
+            };
+            m.uncertainty.friction[j] = Friction {
+                viscous: Interval::point(p.friction[j].viscous),
+                coulomb: Interval::point(p.friction[j].coulomb),
+            };
+        }
+        let pl = &p.bodies[DOF];
+        m.payload = PayloadBound {
+            mass_min: pl.mass,
+            mass_max: pl.mass,
+            com_min: pl.com.0,
+            com_max: pl.com.0,
+        };
+        m.bary = BaryBox::new(&m.box_bodies());
+        m.tables = BoxTables::new(&m.box_bodies());
+        m
+    }
+
+    /// The nominal parameters as a known parameter set, without payload
+    /// (the paper's "nominal dynamics" case).
+    pub fn nominal_parameters(&self) -> super::ParamSample {
+        super::ParamSample {
+            bodies: self.nominal_bodies(),
+            friction: self.friction,
+            stiction: [0.0; DOF],
+        }
+    }
+
+    /// Nominal bodies: the links, and a massless flange body.
+    pub fn nominal_bodies(&self) -> [LinkInertia<f64>; NUM_BODIES] {
+        let mut b = [LinkInertia::zero(); NUM_BODIES];
+        b[..DOF].copy_from_slice(&self.links);
+        b
+    }
+
+    /// Bodies of the uncertainty box: link intervals, then the payload box.
+    pub fn box_bodies(&self) -> [LinkInertia<Interval>; NUM_BODIES] {
+        let mut b = [self.payload.body_box(); NUM_BODIES];
+        b[..DOF].copy_from_slice(&self.uncertainty.links);
+        b
+    }
+}

@@ -1,0 +1,548 @@
+//! Second loading stage: raw file → validated [`RobotModel`].
+
+use super::barycentric::BaryBox;
+use super::box_tables::BoxTables;
+use super::error::{ModelError, Problem};
+use super::raw::{InertiaReference, RawDh, RawFramePoint, RawModel, RawRelative};
+use super::robot_model::{
+    DhFrame, FramePoint, Friction, JointLimits, LinkInertia, NUM_FRAMES, ParamBox, PayloadBound,
+    RobotModel, SslSpec,
+};
+use crate::scalar::{Interval, V3};
+use ssm_shm_types::{DOF, NUM_SSL};
+
+type Result<T> = core::result::Result<T, ModelError>;
+
+/// Largest magnitude of any number in a model file (SI units: kg, m,
+/// kg m², N m, rad/s, …). Far beyond any arm, far below overflow: the
+/// uncertainty box and every product the enclosures form stay finite.
+pub const MAX_MAGNITUDE: f64 = 1e6;
+
+fn finite(field: &str, x: f64) -> Result<f64> {
+    if !x.is_finite() {
+        Err(ModelError::invalid(field, Problem::NotFinite))
+    } else if x.abs() > MAX_MAGNITUDE {
+        Err(ModelError::invalid(field, Problem::TooLarge(x)))
+    } else {
+        Ok(x)
+    }
+}
+
+fn finite_all(field: &str, xs: &[f64]) -> Result<()> {
+    for (k, x) in xs.iter().enumerate() {
+        finite(&format!("{field}[{k}]"), *x)?;
+    }
+    Ok(())
+}
+
+fn positive(field: &str, x: f64) -> Result<f64> {
+    finite(field, x)?;
+    if x > 0.0 {
+        Ok(x)
+    } else {
+        Err(ModelError::invalid(field, Problem::NotPositive(x)))
+    }
+}
+
+fn non_negative(field: &str, x: f64) -> Result<f64> {
+    finite(field, x)?;
+    if x >= 0.0 {
+        Ok(x)
+    } else {
+        Err(ModelError::invalid(field, Problem::Negative(x)))
+    }
+}
+
+fn relative(field: &str, x: f64) -> Result<f64> {
+    non_negative(field, x)?;
+    if x < 1.0 {
+        Ok(x)
+    } else {
+        Err(ModelError::invalid(
+            field,
+            Problem::Other(format!(
+                "is {x}; a relative uncertainty must be below 1 (1.0 = ±100 %)"
+            )),
+        ))
+    }
+}
+
+fn dh(field: &str, d: &RawDh) -> Result<DhFrame> {
+    finite(&format!("{field}.alpha"), d.alpha)?;
+    finite(&format!("{field}.a"), d.a)?;
+    finite(&format!("{field}.d"), d.d)?;
+    finite(&format!("{field}.theta_offset"), d.theta_offset)?;
+    Ok(DhFrame::new(d.alpha, d.a, d.d, d.theta_offset))
+}
+
+/// Positive definite and physically consistent (triangle inequality).
+pub(crate) fn check_inertia(field: &str, i: &[f64; 6]) -> Result<()> {
+    finite_all(field, i)?;
+    let m = nalgebra::Matrix3::new(i[0], i[1], i[2], i[1], i[3], i[4], i[2], i[4], i[5]);
+    let minor1 = i[0];
+    let minor2 = i[0] * i[3] - i[1] * i[1];
+    let minor3 = m.determinant();
+    if !(minor1 > 0.0 && minor2 > 0.0 && minor3 > 0.0) {
+        return Err(ModelError::invalid(field, Problem::NotPositiveDefinite));
+    }
+    let e = m.symmetric_eigenvalues();
+    let mut p = [e[0], e[1], e[2]];
+    p.sort_by(f64::total_cmp);
+    // Relative tolerance for values printed with a few digits.
+    if p[0] + p[1] < p[2] * (1.0 - 1e-9) {
+        return Err(ModelError::invalid(
+            field,
+            Problem::TriangleInequality { principal: p },
+        ));
+    }
+    Ok(())
+}
+
+fn frame_point(field: &str, p: &RawFramePoint) -> Result<FramePoint> {
+    if p.frame > NUM_FRAMES {
+        return Err(ModelError::invalid(
+            format!("{field}.frame"),
+            Problem::OutOfRange {
+                found: p.frame,
+                min: 0,
+                max: NUM_FRAMES,
+            },
+        ));
+    }
+    finite_all(&format!("{field}.point"), &p.point)?;
+    Ok(FramePoint {
+        frame: p.frame,
+        point: p.point,
+    })
+}
+
+/// `I_c = I_o − m (|c|² 1 − c cᵀ)`.
+fn origin_to_com(m: f64, c: &[f64; 3], i: &[f64; 6]) -> [f64; 6] {
+    let [x, y, z] = *c;
+    [
+        i[0] - m * (y * y + z * z),
+        i[1] + m * x * y,
+        i[2] + m * x * z,
+        i[3] - m * (x * x + z * z),
+        i[4] + m * y * z,
+        i[5] - m * (x * x + y * y),
+    ]
+}
+
+fn rel_box(x: f64, rel: f64) -> Interval {
+    Interval::relative(x, rel)
+}
+
+impl RobotModel {
+    /// Parse and validate a model from TOML text.
+    pub fn from_toml_str(text: &str) -> Result<Self> {
+        let raw: RawModel = toml::from_str(text).map_err(|e| ModelError::Format(e.to_string()))?;
+        Self::from_raw(&raw)
+    }
+
+    /// The Panda model shipped in `config/panda.toml` (docs/method.md §7),
+    /// compiled in.
+    pub fn panda() -> Result<Self> {
+        Self::from_toml_str(include_str!("../../../../config/panda.toml"))
+    }
+
+    /// Validate a parsed file.
+    pub fn from_raw(raw: &RawModel) -> Result<Self> {
+        if raw.joints.len() != DOF {
+            return Err(ModelError::invalid(
+                "joints",
+                Problem::WrongCount {
+                    found: raw.joints.len(),
+                    expected: DOF,
+                },
+            ));
+        }
+        if raw.ssl.len() != NUM_SSL {
+            return Err(ModelError::invalid(
+                "ssl",
+                Problem::WrongCount {
+                    found: raw.ssl.len(),
+                    expected: NUM_SSL,
+                },
+            ));
+        }
+        finite_all("gravity", &raw.gravity)?;
+
+        // Relative uncertainty per link: defaults, then overrides.
+        let u = &raw.uncertainty;
+        let default_rel = [
+            relative("uncertainty.mass", u.mass)?,
+            relative("uncertainty.com", u.com)?,
+            relative("uncertainty.inertia", u.inertia)?,
+            relative("uncertainty.viscous", u.viscous)?,
+            relative("uncertainty.coulomb", u.coulomb)?,
+        ];
+        let mut rel = [default_rel; DOF];
+        let mut seen = [false; DOF];
+        for (k, o) in u.links.iter().enumerate() {
+            let field = format!("uncertainty.link[{k}]");
+            if o.link < 1 || o.link > DOF {
+                return Err(ModelError::invalid(
+                    format!("{field}.link"),
+                    Problem::OutOfRange {
+                        found: o.link,
+                        min: 1,
+                        max: DOF,
+                    },
+                ));
+            }
+            let i = o.link - 1;
+            if seen[i] {
+                return Err(ModelError::invalid(
+                    format!("{field}.link"),
+                    Problem::Duplicate,
+                ));
+            }
+            seen[i] = true;
+            let RawRelative {
+                mass,
+                com,
+                inertia,
+                viscous,
+                coulomb,
+            } = o.relative;
+            let vals = [mass, com, inertia, viscous, coulomb];
+            let names = ["mass", "com", "inertia", "viscous", "coulomb"];
+            for g in 0..5 {
+                if let Some(v) = vals[g] {
+                    rel[i][g] = relative(&format!("{field}.{}", names[g]), v)?;
+                }
+            }
+        }
+
+        let mut dhs = [DhFrame::new(0.0, 0.0, 0.0, 0.0); NUM_FRAMES];
+        let mut limits = JointLimits {
+            q_min: [0.0; DOF],
+            q_max: [0.0; DOF],
+            qd_max: [0.0; DOF],
+            qdd_max: [0.0; DOF],
+            jerk_max: [0.0; DOF],
+            tau_max: [0.0; DOF],
+            tau_rate_max: [0.0; DOF],
+        };
+        let mut links = [LinkInertia::<f64>::zero(); DOF];
+        let mut friction = [Friction {
+            viscous: 0.0,
+            coulomb: 0.0,
+        }; DOF];
+        let mut box_links = [LinkInertia::<Interval>::zero(); DOF];
+        let mut box_friction = [Friction {
+            viscous: Interval::point(0.0),
+            coulomb: Interval::point(0.0),
+        }; DOF];
+        let joint_names: [String; DOF] = core::array::from_fn(|i| raw.joints[i].name.clone());
+
+        for (i, j) in raw.joints.iter().enumerate() {
+            let f = format!("joints[{i}]");
+            dhs[i] = dh(&format!("{f}.dh"), &j.dh)?;
+            let l = &j.limits;
+            let q_min = finite(&format!("{f}.limits.q_min"), l.q_min)?;
+            let q_max = finite(&format!("{f}.limits.q_max"), l.q_max)?;
+            if q_min >= q_max {
+                return Err(ModelError::invalid(
+                    format!("{f}.limits.q_min"),
+                    Problem::OutOfOrder {
+                        lo: q_min,
+                        hi: q_max,
+                    },
+                ));
+            }
+            limits.q_min[i] = q_min;
+            limits.q_max[i] = q_max;
+            limits.qd_max[i] = positive(&format!("{f}.limits.qd_max"), l.qd_max)?;
+            limits.qdd_max[i] = positive(&format!("{f}.limits.qdd_max"), l.qdd_max)?;
+            limits.jerk_max[i] = positive(&format!("{f}.limits.jerk_max"), l.jerk_max)?;
+            limits.tau_max[i] = positive(&format!("{f}.limits.tau_max"), l.tau_max)?;
+            limits.tau_rate_max[i] = positive(&format!("{f}.limits.tau_rate_max"), l.tau_rate_max)?;
+
+            let fr = Friction {
+                viscous: non_negative(&format!("{f}.friction.viscous"), j.friction.viscous)?,
+                coulomb: non_negative(&format!("{f}.friction.coulomb"), j.friction.coulomb)?,
+            };
+            friction[i] = fr;
+
+            let mass = positive(&format!("{f}.link.mass"), j.link.mass)?;
+            finite_all(&format!("{f}.link.com"), &j.link.com)?;
+            let inertia = match raw.inertia_reference {
+                InertiaReference::Com => j.link.inertia,
+                InertiaReference::Origin => origin_to_com(mass, &j.link.com, &j.link.inertia),
+            };
+            check_inertia(&format!("{f}.link.inertia"), &inertia)?;
+            links[i] = LinkInertia {
+                mass,
+                com: V3(j.link.com),
+                inertia,
+            };
+
+            let [r_m, r_c, r_i, r_v, r_c2] = rel[i];
+            box_links[i] = LinkInertia {
+                mass: rel_box(mass, r_m),
+                com: V3(core::array::from_fn(|k| rel_box(j.link.com[k], r_c))),
+                inertia: core::array::from_fn(|k| rel_box(inertia[k], r_i)),
+            };
+            box_friction[i] = Friction {
+                viscous: rel_box(fr.viscous, r_v),
+                coulomb: rel_box(fr.coulomb, r_c2),
+            };
+        }
+        dhs[DOF] = dh("flange.dh", &raw.flange.dh)?;
+
+        let p = &raw.payload;
+        let mass_max = non_negative("payload.mass_max", p.mass_max)?;
+        finite_all("payload.com_min", &p.com_min)?;
+        finite_all("payload.com_max", &p.com_max)?;
+        for k in 0..3 {
+            if p.com_min[k] > p.com_max[k] {
+                return Err(ModelError::invalid(
+                    format!("payload.com_min[{k}]"),
+                    Problem::OutOfOrder {
+                        lo: p.com_min[k],
+                        hi: p.com_max[k],
+                    },
+                ));
+            }
+        }
+
+        let mut ssl: [SslSpec; NUM_SSL] = core::array::from_fn(|_| SslSpec {
+            name: String::new(),
+            radius: 0.0,
+            a: FramePoint {
+                frame: 0,
+                point: [0.0; 3],
+            },
+            b: FramePoint {
+                frame: 0,
+                point: [0.0; 3],
+            },
+        });
+        for (k, s) in raw.ssl.iter().enumerate() {
+            let f = format!("ssl[{k}]");
+            let a = frame_point(&format!("{f}.a"), &s.a)?;
+            let b = frame_point(&format!("{f}.b"), &s.b)?;
+            if a == b {
+                return Err(ModelError::invalid(
+                    format!("{f}.b"),
+                    Problem::Other("equals ssl.a: a capsule needs two distinct ends".into()),
+                ));
+            }
+            ssl[k] = SslSpec {
+                name: s.name.clone(),
+                radius: positive(&format!("{f}.radius"), s.radius)?,
+                a,
+                b,
+            };
+        }
+
+        let mut model = RobotModel {
+            name: raw.name.clone(),
+            joint_names,
+            gravity: raw.gravity,
+            dh: dhs,
+            limits,
+            links,
+            friction,
+            uncertainty: ParamBox {
+                links: box_links,
+                friction: box_friction,
+            },
+            payload: PayloadBound {
+                mass_min: 0.0,
+                mass_max,
+                com_min: p.com_min,
+                com_max: p.com_max,
+            },
+            ssl,
+            bary: BaryBox::new(&[LinkInertia::zero(); crate::model::NUM_BODIES]),
+            tables: BoxTables::new(&[LinkInertia::zero(); crate::model::NUM_BODIES]),
+        };
+        model.bary = BaryBox::new(&model.box_bodies());
+        model.tables = BoxTables::new(&model.box_bodies());
+        Ok(model)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PANDA: &str = include_str!("../../../../config/panda.toml");
+
+    fn load_with(from: &str, to: &str) -> Result<RobotModel> {
+        assert!(
+            PANDA.contains(from),
+            "test edit `{from}` not found in panda.toml"
+        );
+        RobotModel::from_toml_str(&PANDA.replacen(from, to, 1))
+    }
+
+    fn field_of(e: &ModelError) -> String {
+        match e {
+            ModelError::Invalid { field, .. } => field.clone(),
+            other => panic!("expected a field error, got {other}"),
+        }
+    }
+
+    #[test]
+    fn shipped_panda_model_loads_with_the_published_numbers() {
+        let sut = RobotModel::panda().unwrap();
+        assert_eq!(sut.links[4].mass, 3.587895);
+        assert_eq!(
+            sut.limits.tau_max,
+            [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
+        );
+        assert_eq!(sut.dh[DOF].d, 0.107);
+        assert_eq!(sut.payload.mass_max, 1.0);
+        // ±5 % mass box.
+        let m = sut.uncertainty.links[0].mass;
+        assert!((m.lo - 4.970684 * 0.95).abs() < 1e-12 && (m.hi - 4.970684 * 1.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn negative_mass_names_the_field() {
+        let e = load_with("mass = 0.646926", "mass = -0.646926").unwrap_err();
+        assert_eq!(field_of(&e), "joints[1].link.mass");
+        assert!(e.to_string().contains("strictly positive"), "{e}");
+    }
+
+    #[test]
+    fn nan_is_rejected_with_its_field() {
+        let e = load_with("d = 0.316", "d = nan").unwrap_err();
+        assert_eq!(field_of(&e), "joints[2].dh.d");
+        assert!(e.to_string().contains("NaN"));
+    }
+
+    #[test]
+    fn bounds_out_of_order_are_rejected() {
+        let e = load_with(
+            "q_min = -3.0718, q_max = -0.0698",
+            "q_min = -0.0698, q_max = -3.0718",
+        )
+        .unwrap_err();
+        assert_eq!(field_of(&e), "joints[3].limits.q_min");
+        assert!(e.to_string().contains("out of order"));
+        let e = load_with(
+            "com_min = [-0.05, -0.05, 0.0]",
+            "com_min = [-0.05, 0.06, 0.0]",
+        )
+        .unwrap_err();
+        assert_eq!(field_of(&e), "payload.com_min[1]");
+    }
+
+    #[test]
+    fn inertia_not_positive_definite_is_rejected() {
+        let e = load_with("inertia = [0.71466,", "inertia = [-0.71466,").unwrap_err();
+        assert_eq!(field_of(&e), "joints[0].link.inertia");
+        assert!(e.to_string().contains("positive definite"));
+    }
+
+    #[test]
+    fn inertia_violating_the_triangle_inequality_is_rejected() {
+        // Positive definite, but Ixx > Iyy + Izz.
+        let e = load_with(
+            "inertia = [0.0024805, 0.0015241, -0.00010376, 0.010568, 9.3569e-05, 0.011795]",
+            "inertia = [0.05, 0.0, 0.0, 0.010568, 0.0, 0.011795]",
+        )
+        .unwrap_err();
+        assert_eq!(field_of(&e), "joints[5].link.inertia");
+        assert!(e.to_string().contains("triangle"), "{e}");
+    }
+
+    #[test]
+    fn wrong_number_of_joints_is_rejected() {
+        let start = PANDA.find("[[joints]]\nname = \"panda_joint7\"").unwrap();
+        let end = PANDA.find("[flange]").unwrap();
+        let text = format!("{}{}", &PANDA[..start], &PANDA[end..]);
+        let e = RobotModel::from_toml_str(&text).unwrap_err();
+        assert_eq!(field_of(&e), "joints");
+        assert!(e.to_string().contains("has 6 entries, expected 7"), "{e}");
+    }
+
+    #[test]
+    fn unknown_field_is_a_format_error_naming_it() {
+        let e = load_with("[payload]\n", "[payload]\ncolour = \"red\"\n").unwrap_err();
+        assert!(matches!(e, ModelError::Format(_)));
+        assert!(e.to_string().contains("colour"), "{e}");
+    }
+
+    #[test]
+    fn relative_uncertainty_of_one_or_more_is_rejected() {
+        let e = load_with("mass = 0.05\ncom", "mass = 1.0\ncom").unwrap_err();
+        assert_eq!(field_of(&e), "uncertainty.mass");
+    }
+
+    #[test]
+    fn per_link_override_replaces_the_default() {
+        let sut = load_with(
+            "viscous = 0.10\ncoulomb = 0.10\n",
+            "viscous = 0.10\ncoulomb = 0.10\n[[uncertainty.link]]\nlink = 5\nmass = 0.2\n",
+        )
+        .unwrap();
+        let m = sut.uncertainty.links[4].mass;
+        assert!((m.hi / 3.587895 - 1.2).abs() < 1e-12);
+        let m0 = sut.uncertainty.links[3].mass;
+        assert!((m0.hi / 3.587895 - 1.05).abs() < 1e-12);
+        let e = load_with(
+            "viscous = 0.10\ncoulomb = 0.10\n",
+            "viscous = 0.10\ncoulomb = 0.10\n[[uncertainty.link]]\nlink = 9\nmass = 0.2\n",
+        )
+        .unwrap_err();
+        assert_eq!(field_of(&e), "uncertainty.link[0].link");
+    }
+
+    #[test]
+    fn inertia_about_the_origin_is_moved_to_the_centre_of_mass() {
+        // The Gaz et al. tensors moved to the link origins by the parallel-axis
+        // theorem and loaded with `inertia_reference = "origin"` give back
+        // the same model.
+        let gaz = include_str!("../../../../config/panda-gaz2019.toml");
+        let reference = RobotModel::from_toml_str(gaz).unwrap();
+        let mut text = gaz.replace(
+            "inertia_reference = \"com\"",
+            "inertia_reference = \"origin\"",
+        );
+        for l in &reference.links {
+            let [x, y, z] = l.com.0;
+            let m = l.mass;
+            let i = l.inertia;
+            let io = [
+                i[0] + m * (y * y + z * z),
+                i[1] - m * x * y,
+                i[2] - m * x * z,
+                i[3] + m * (x * x + z * z),
+                i[4] - m * y * z,
+                i[5] + m * (x * x + y * y),
+            ];
+            let from = format!("inertia = [{}]", i.map(|v| format!("{v:?}")).join(", "));
+            let to = format!("inertia = [{}]", io.map(|v| format!("{v:?}")).join(", "));
+            assert!(text.contains(&from), "{from}");
+            text = text.replacen(&from, &to, 1);
+        }
+        let sut = RobotModel::from_toml_str(&text).unwrap();
+        for (a, b) in sut.links.iter().zip(reference.links.iter()) {
+            for k in 0..6 {
+                assert!((a.inertia[k] - b.inertia[k]).abs() < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn capsule_frame_out_of_range_is_rejected() {
+        let e = load_with("b = { frame = 8, point", "b = { frame = 9, point").unwrap_err();
+        assert_eq!(field_of(&e), "ssl[3].b.frame");
+    }
+
+    #[test]
+    fn payload_override_rejects_negative_and_nan() {
+        let m = RobotModel::panda().unwrap();
+        assert!(m.with_payload_max(-1.0).is_err());
+        assert!(m.with_payload_max(f64::NAN).is_err());
+        let sut = m.with_payload_max(1.5).unwrap();
+        assert!(sut.bary.intervals[DOF][0].contains(1.5));
+        assert!(!m.bary.intervals[DOF][0].contains(1.5));
+    }
+}

@@ -1,0 +1,22 @@
+//! The path-consistent stop: joint states along a stop plan, verification
+//! of a candidate stop time at every controller setpoint, and the search
+//! for the minimum verified stop time. The paper's SQP baseline and the
+//! robust time-optimal reference are offline tools in `ssm_lab`.
+
+mod between;
+mod bracket;
+mod joint_state;
+mod search;
+mod state_box;
+mod verify;
+pub use search::{SearchConfig, SearchOutcome, StopTimeError, min_stop_time};
+
+pub use between::{BetweenWorkspace, Curvature, GEOMETRY_CHUNKS, Margins, curvature};
+pub use bracket::jerk_lower_bound;
+pub use joint_state::{JointState, joint_state};
+pub use state_box::{StateBox, path_box, stop_state_box, timing_box};
+
+pub use verify::{
+    Limit, LimitSet, Verification, VerifyConfig, VerifyWorkspace, Violation, torque_utilization,
+    verify_stop,
+};

@@ -1,0 +1,63 @@
+//! Subcommands of the `ssm` binary (I/O around the library).
+
+pub mod bench;
+pub mod demo;
+pub mod dynamics;
+pub mod mock_controller;
+pub mod mock_tracker;
+pub mod serve;
+pub mod simulate;
+pub mod simulate_plots;
+pub mod tightness;
+
+use anyhow::Context;
+use ssm_core::RobotModel;
+use std::path::Path;
+
+/// Load the model file and apply a payload override.
+pub fn load_model(path: &Path, payload_max: Option<f64>) -> anyhow::Result<RobotModel> {
+    let model =
+        ssm_lab::files::load_model(path).with_context(|| format!("loading {}", path.display()))?;
+    match payload_max {
+        Some(kg) => model.with_payload_max(kg).context("--payload-max"),
+        None => Ok(model),
+    }
+}
+
+/// Load the service settings.
+pub fn load_config(path: &Path) -> anyhow::Result<ssm_core::config::ServiceConfig> {
+    ssm_lab::files::load_config(path).with_context(|| format!("loading {}", path.display()))
+}
+
+/// Load the service settings with `check.rate_hz` replaced by `rate_hz`
+/// (if given), validated as if written in the file.
+pub fn load_config_rate(
+    path: &Path,
+    rate_hz: Option<f64>,
+) -> anyhow::Result<ssm_core::config::ServiceConfig> {
+    let Some(rate) = rate_hz else {
+        return load_config(path);
+    };
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let mut raw: ssm_core::config::RawServiceConfig = toml::from_str(&text)
+        .map_err(|e| ssm_core::config::ConfigError::Format(e.to_string()))
+        .with_context(|| format!("loading {}", path.display()))?;
+    raw.check.rate_hz = rate;
+    ssm_core::config::ServiceConfig::from_raw(&raw)
+        .with_context(|| format!("{} with --rate-hz {rate}", path.display()))
+}
+
+/// The model file the settings name, relative to the settings' folder.
+pub fn model_path(config: &Path, cfg: &ssm_core::config::ServiceConfig) -> std::path::PathBuf {
+    config
+        .parent()
+        .unwrap_or_else(|| Path::new("."))
+        .join(&cfg.model)
+}
+
+/// A limit set named on the command line (`all` or `torque`).
+pub fn parse_limits(name: &str) -> anyhow::Result<ssm_core::stop::LimitSet> {
+    ssm_core::stop::LimitSet::parse(name)
+        .ok_or_else(|| anyhow::anyhow!("--limits {name}: must be `all` or `torque`"))
+}

@@ -1,0 +1,280 @@
+//! The reference scenario as inputs of the check (open loop): a random
+//! Panda task (start pose, five waypoints, 2 s rest-to-rest quintic legs,
+//! each leg also robustly torque-feasible at the payload bound and clear
+//! of the floor and of the robot's base column) and the walking human,
+//! sampled into the messages the service receives.
+//!
+//! Waypoints are drawn over the joint range ([`REFERENCE_SPREAD`]: each
+//! joint uniform within its position limits, 5 % of its range inside
+//! both), so that the arm reaches the human's line; the former draw,
+//! within 1 rad of the ready pose, stays available
+//! ([`Spread::around_ready`], [`reference_task_with`]).
+//!
+//! Clearance (our choice, [`leg_clear`]): at [`CLEARANCE_POINTS`] evenly
+//! spaced points of each leg (in joint space, the leg is a straight line),
+//! every capsule stays above the floor `z = 0` (the robot stands on it),
+//! and the capsules not attached to the shoulder (all but the first) stay
+//! out of the base column, a capsule of radius [`BASE_COLUMN_RADIUS`]
+//! from the floor to the shoulder (frame 2). Between two check points an
+//! end of a capsule moves up to about 0.13 m; a scan 20 times finer of
+//! 200 reference tasks found no capsule below the floor (the lowest
+//! 1.2 mm above it). Collisions between the arm's own links are not
+//! checked (beyond what the joint limits exclude).
+
+use rand::SeedableRng;
+use ssm_core::dynamics::{DynamicsWorkspace, robust_torque_bounds};
+use ssm_core::kinematics::{Frames, forward_kinematics, ssl_end_points};
+use ssm_core::model::RobotModel;
+use ssm_core::scalar::V3;
+use ssm_core::zones::segment_distance;
+
+use crate::scenario::{
+    HumanModel, KinematicLimits, READY_POSE, Spread, Task, TaskError, random_task, walking_human,
+};
+use ssm_shm_types::{
+    CONTRACT_VERSION, DOF, HumanState, PathMessage, RobotMode, RobotState, TimingPoint,
+};
+
+/// Where the reference task's waypoints are drawn: over the joint range.
+pub const REFERENCE_SPREAD: Spread = Spread::joint_range();
+
+/// Radius of the base column (the Panda's link 0 and the shoulder
+/// housing, from the floor up to the shoulder), m: our choice, about the
+/// housing's half width.
+pub const BASE_COLUMN_RADIUS: f64 = 0.10;
+
+/// Points of a leg (both ends included) at which [`leg_clear`] checks.
+pub const CLEARANCE_POINTS: usize = 21;
+
+/// Whether the capsules at `q` are above the floor (`z ≥ 0` everywhere)
+/// and, but for the first one (attached at the shoulder), out of the base
+/// column. `frames` is a buffer.
+pub fn pose_clear(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; DOF]) -> bool {
+    forward_kinematics(model, q, frames);
+    let ends = ssl_end_points(model, frames);
+    let (foot, shoulder) = (V3::zero(), frames.pos[2]);
+    ends.iter()
+        .zip(&model.ssl)
+        .enumerate()
+        .all(|(k, ((a, b), s))| {
+            let above = a.0[2].min(b.0[2]) - s.radius >= 0.0;
+            above
+                && (k == 0
+                    || segment_distance(a, b, &foot, &shoulder).0 >= s.radius + BASE_COLUMN_RADIUS)
+        })
+}
+
+/// Whether the straight joint-space leg `from → to` passes
+/// [`pose_clear`] at [`CLEARANCE_POINTS`] evenly spaced points.
+pub fn leg_clear(model: &RobotModel, from: &[f64; DOF], to: &[f64; DOF]) -> bool {
+    let mut frames = Frames::new();
+    let n = CLEARANCE_POINTS.max(2) - 1;
+    (0..=n).all(|k| {
+        let s = k as f64 / n as f64;
+        let q = core::array::from_fn(|i| from[i] + (to[i] - from[i]) * s);
+        pose_clear(model, &mut frames, &q)
+    })
+}
+
+/// The kinematic limits of a model.
+pub fn kinematic_limits(model: &RobotModel) -> KinematicLimits {
+    let l = &model.limits;
+    KinematicLimits {
+        q_min: l.q_min,
+        q_max: l.q_max,
+        qd_max: l.qd_max,
+        qdd_max: l.qdd_max,
+        jerk_max: l.jerk_max,
+    }
+}
+
+/// Whether the rest-to-rest quintic leg `from → to` of duration `t` keeps
+/// the robust torque (the model's box and payload bound) within the limits
+/// at 41 points.
+pub fn leg_torque_feasible(
+    model: &RobotModel,
+    ws: &mut DynamicsWorkspace,
+    from: &[f64; DOF],
+    to: &[f64; DOF],
+    t: f64,
+) -> bool {
+    (0..=40).all(|n| {
+        let s = n as f64 / 40.0;
+        let (p, v, a) = (
+            10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5),
+            (30.0 * s * s - 60.0 * s.powi(3) + 30.0 * s.powi(4)) / t,
+            (60.0 * s - 180.0 * s * s + 120.0 * s.powi(3)) / (t * t),
+        );
+        let q = core::array::from_fn(|i| from[i] + (to[i] - from[i]) * p);
+        let qd = core::array::from_fn(|i| (to[i] - from[i]) * v);
+        let qdd = core::array::from_fn(|i| (to[i] - from[i]) * a);
+        let b = robust_torque_bounds(model, ws, &q, &qd, &qdd);
+        (0..DOF).all(|i| b[i].lo.abs().max(b[i].hi.abs()) <= model.limits.tau_max[i])
+    })
+}
+
+/// The reference task for `seed`, starting at `t0` s: from the ready
+/// pose through five waypoints drawn as [`REFERENCE_SPREAD`] says.
+pub fn reference_task(model: &RobotModel, seed: u64, t0: f64) -> Result<Task, TaskError> {
+    reference_task_with(model, seed, t0, REFERENCE_SPREAD)
+}
+
+/// The reference task for `seed`, starting at `t0` s, waypoints drawn as
+/// `spread` says; every leg kinematically feasible, clear
+/// ([`leg_clear`]) and robustly torque-feasible
+/// ([`leg_torque_feasible`]).
+pub fn reference_task_with(
+    model: &RobotModel,
+    seed: u64,
+    t0: f64,
+    spread: Spread,
+) -> Result<Task, TaskError> {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut ws = DynamicsWorkspace::new();
+    let lim = kinematic_limits(model);
+    random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, spread, t0, |a, b| {
+        leg_clear(model, a, b) && leg_torque_feasible(model, &mut ws, a, b, 2.0)
+    })
+}
+
+/// Messages at a check time, open loop (the robot follows its nominal law).
+#[derive(Debug, Clone, Copy)]
+pub struct ScenarioInputs {
+    /// Robot state, sampled on the 1 kHz grid just before the check.
+    pub robot: RobotState,
+    /// The path message.
+    pub path: PathMessage,
+    /// The human sample.
+    pub human: HumanState,
+}
+
+/// Build the messages of `task` and `human` for a check at `t0` s (robot
+/// sample at the last 1 kHz tick at or before `t0`, human sample at `t0`).
+pub fn scenario_inputs(
+    task: &Task,
+    human: &HumanModel,
+    t0: f64,
+    seq: u64,
+    path_id: u64,
+) -> ScenarioInputs {
+    let t_state = (t0 * 1000.0).floor() / 1000.0;
+    let tp: TimingPoint = task.timing.eval(t_state);
+    let p = task.path.eval(tp.gamma);
+    let robot = RobotState {
+        version: CONTRACT_VERSION,
+        mode: RobotMode::Following as u32,
+        seq,
+        stamp_ns: (t_state * 1e9).round() as u64,
+        path_id,
+        q: p.q,
+        qd: core::array::from_fn(|i| p.dq[i] * tp.gamma_dot),
+        gamma: tp.gamma,
+        gamma_dot: tp.gamma_dot,
+        gamma_ddot: tp.gamma_ddot,
+    };
+    let path = PathMessage {
+        version: CONTRACT_VERSION,
+        reserved: 0,
+        id: path_id,
+        stamp_ns: (task.timing.start() * 1e9) as u64,
+        path: task.path,
+        timing: task.timing,
+    };
+    let caps = walking_human(human, t0);
+    let mut hs = HumanState {
+        version: CONTRACT_VERSION,
+        count: caps.len() as u32,
+        seq,
+        stamp_ns: (t0 * 1e9).round() as u64,
+        ..Default::default()
+    };
+    hs.capsules[..caps.len()].copy_from_slice(&caps);
+    ScenarioInputs {
+        robot,
+        path,
+        human: hs,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lowest_point(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; DOF]) -> f64 {
+        forward_kinematics(model, q, frames);
+        ssl_end_points(model, frames)
+            .iter()
+            .zip(&model.ssl)
+            .map(|((a, b), s)| a.0[2].min(b.0[2]) - s.radius)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    #[test]
+    fn the_floor_and_the_base_column_are_refused_the_ready_pose_is_not() {
+        let model = RobotModel::panda().unwrap();
+        let mut frames = Frames::new();
+        assert!(pose_clear(&model, &mut frames, &READY_POSE));
+        // Shoulder tilted far forward, elbow bent: the hand goes under
+        // the floor.
+        let down = [0.0, 1.7, 0.0, -1.6, 0.0, 1.6, 0.0];
+        assert!(lowest_point(&model, &mut frames, &down) < 0.0);
+        assert!(!pose_clear(&model, &mut frames, &down));
+        // Elbow folded back and down along the column.
+        let folded = [0.0, -0.2, 0.0, -3.0, 0.0, 0.5, 0.0];
+        forward_kinematics(&model, &folded, &mut frames);
+        let ends = ssl_end_points(&model, &frames);
+        let column = segment_distance(&ends[3].0, &ends[3].1, &V3::zero(), &frames.pos[2]).0;
+        assert!(
+            column < model.ssl[3].radius + BASE_COLUMN_RADIUS,
+            "{column}"
+        );
+        assert!(!pose_clear(&model, &mut frames, &folded));
+        // A leg is refused if any point of it is, not only its ends.
+        assert!(!leg_clear(&model, &READY_POSE, &down));
+    }
+
+    #[test]
+    fn reference_legs_stay_above_the_floor_between_the_check_points_and_reach_out() {
+        let model = RobotModel::panda().unwrap();
+        let mut frames = Frames::new();
+        let (mut dip, mut far): (f64, f64) = (f64::INFINITY, 0.0);
+        for seed in 0..10 {
+            let task = reference_task(&model, seed, 0.0).unwrap();
+            for leg in task.waypoints.windows(2) {
+                // 10 times finer than the check.
+                for k in 0..=200 {
+                    let s = k as f64 / 200.0;
+                    let q = core::array::from_fn(|i| leg[0][i] + (leg[1][i] - leg[0][i]) * s);
+                    dip = dip.min(lowest_point(&model, &mut frames, &q));
+                    let hand = frames.pos[8];
+                    far = far.max(hand.0[1].abs().max(hand.0[0].abs()));
+                }
+            }
+        }
+        assert!(dip > -0.01, "a capsule dips {dip} m below the floor");
+        // The flange gets at least as far from the base as the human's line.
+        assert!(far > 0.5, "{far}");
+    }
+
+    #[test]
+    fn reference_tasks_are_drawn_for_every_seed_at_the_largest_payload_bound() {
+        // At 1.5 kg some waypoints are dead ends (the arm stretched out,
+        // joint 2 close to its torque limit at rest, e.g. seed 12): the
+        // draw backs off from them.
+        let model = RobotModel::panda().unwrap().with_payload_max(1.5).unwrap();
+        for seed in 0..60 {
+            let task = reference_task(&model, seed, 0.0);
+            assert!(task.is_ok(), "seed {seed}: {task:?}");
+        }
+    }
+
+    #[test]
+    fn the_former_draw_stays_near_the_ready_pose() {
+        let model = RobotModel::panda().unwrap();
+        let task = reference_task_with(&model, 3, 0.0, Spread::around_ready(1.0)).unwrap();
+        for w in &task.waypoints {
+            assert!((0..DOF).all(|i| (w[i] - READY_POSE[i]).abs() <= 1.0));
+        }
+        assert_ne!(task, reference_task(&model, 3, 0.0).unwrap());
+    }
+}

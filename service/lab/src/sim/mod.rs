@@ -1,0 +1,15 @@
+//! The offline simulator: the reference experiments of the method
+//! (docs/method.md §6) in closed loop around the very same [`cycle`] the
+//! daemon runs.
+//!
+//! [`cycle`]: ssm_core::cycle::cycle
+
+mod closed_loop;
+mod evaluate;
+pub mod experiments;
+
+pub use closed_loop::{Phase, PhaseTimes, Sample, SimOptions, SimResult, choose_restart, simulate};
+pub use evaluate::{TorqueEvaluation, evaluate_torques};
+
+#[cfg(test)]
+mod tests;
