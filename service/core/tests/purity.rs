@@ -109,9 +109,7 @@ fn std_uses(text: &str) -> Vec<(usize, String)> {
         let grouped = flat.contains("std::{")
             && ["time", "fs", "net", "thread"].iter().any(|m| {
                 let inner = flat.split("std::{").nth(1).unwrap_or("");
-                inner
-                    .split(|c| c == ',' || c == '}' || c == ':')
-                    .any(|p| p == *m)
+                inner.split([',', '}', ':']).any(|p| p == *m)
             });
         if direct || grouped {
             hits.push((n + 1, line.to_owned()));
