@@ -120,6 +120,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let (mut stop_ms, mut sqp_stop_ms, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
     let (mut fallbacks, mut moving, mut unverified, mut danger) = (0usize, 0usize, 0usize, 0usize);
     let mut verifications = Vec::new();
+    // Geometric bounds computed per check, and the slowest check's
+    // (time µs, geometric bounds, torque evaluations).
+    let mut geometry = Vec::new();
+    let mut slowest = (0.0f64, 0.0f64, 0u32);
+    let mut fallback_reasons = std::collections::BTreeMap::<String, usize>::new();
     let mut setpoints = Vec::new();
     let every = (args.cycles / args.reference_samples.max(1)).max(1);
     let mut task = reference_task_with(&model, args.seed, 100.0, args.waypoints.spread())
@@ -142,9 +147,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             path: Some(&s.path),
             human: Some(&s.human),
         };
+        let geo0 = ws.verify.between.geometry_evaluations;
         let t = Instant::now();
         let cmd = cycle(&model, &cfg, &mut ws, &inp);
-        cycle_us.push(t.elapsed().as_secs_f64() * 1e6);
+        let us = t.elapsed().as_secs_f64() * 1e6;
+        cycle_us.push(us);
+        let geo = (ws.verify.between.geometry_evaluations - geo0) as f64;
+        geometry.push(geo);
+        if us > slowest.0 {
+            slowest = (us, geo, ws.report.search.map_or(0, |s| s.setpoints));
+        }
         if cmd.reason == ssm_shm_types::Reason::Danger as u32 {
             danger += 1;
         }
@@ -177,6 +189,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         stop_ms.push(search.t_s * 1e3);
         if !search.verified {
             fallbacks += 1;
+            let why = search
+                .fallback
+                .map_or_else(|| "unknown".to_string(), |e| format!("{e:?}"));
+            *fallback_reasons.entry(why).or_insert(0usize) += 1;
         }
         // The paper's SQP on the same inputs.
         let p = cmd.plan;
@@ -237,6 +253,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "cycle_us": summary(cycle_us),
         "stop_time_ms": {"mean": mean(&stop_ms), "max": stop_ms.iter().copied().fold(f64::NAN, f64::max)},
         "fallback_fraction": if moving > 0 { fallbacks as f64 / moving as f64 } else { 0.0 },
+        "fallback_reasons": fallback_reasons,
         "sqp_baseline": {
             "cycle_us": summary(sqp_us),
             "stop_time_ms": {"mean": mean(&sqp_stop_ms)},
@@ -250,6 +267,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "mean_setpoints": mean(&setpoints),
         "setpoints_per_cycle": summary(setpoints.clone()),
         "verifications_per_cycle": summary(verifications.clone()),
+        "geometry_evaluations_per_cycle": summary(geometry),
+        "slowest_cycle": {"us": slowest.0, "geometry_evaluations": slowest.1, "setpoints": slowest.2},
         "payload_max_kg": model.payload.mass_max,
         "limits": cfg.verify.limits.name(),
         "waypoints": args.waypoints.label(),
