@@ -115,6 +115,30 @@ fn a_malformed_line_is_an_error_naming_its_number() {
 }
 
 #[test]
+fn non_finite_torques_are_an_error_and_states_out_of_range_a_warning() {
+    // 1e300 rad/s overflows the torques: an error naming the line, no
+    // `null` record.
+    let huge = r#"{"q":[0,-0.5,0,-2,0,1.5,0.8],"qd":[1e300,0,0,0,0,0,0],"qdd":[0,0,0,0,0,0,0]}"#;
+    let (code, out, err) = run(&[], &format!("{MOVING}\n{huge}\n"));
+    assert_ne!(code, 0);
+    assert!(
+        err.contains("line 2") && err.contains("not finite"),
+        "{err}"
+    );
+    assert_eq!(out.lines().count(), 1, "{out}");
+    assert!(!out.contains("null"), "{out}");
+    // q beyond joint 1's range (±2.8973 rad): answered, with a warning.
+    let beyond = r#"{"q":[5,-0.5,0,-2,0,1.5,0.8],"qd":[0,0,0,0,0,0,0],"qdd":[0,0,0,0,0,0,0]}"#;
+    let (code, out, err) = run(&[], &format!("{beyond}\n"));
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(out.lines().count(), 1);
+    assert!(
+        err.contains("beyond the joint range") && err.contains("joint=1"),
+        "{err}"
+    );
+}
+
+#[test]
 fn a_bad_model_file_is_reported_with_its_field() {
     let dir = std::env::temp_dir().join(format!("ssm-cli-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("tmp");

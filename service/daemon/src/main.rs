@@ -49,6 +49,12 @@ fn main() -> ExitCode {
         .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
         .with_max_level(tracing::Level::INFO)
         .try_init();
+    // iceoryx2 warns on every start that no config file of its own was
+    // found (`./config/iceoryx2.toml`, `~/.config/iceoryx2/`, `/etc/iceoryx2/`)
+    // and that it uses its defaults, which is what we want: the channel
+    // settings are ours (shm-types). Only its errors are shown, unless
+    // IOX2_LOG_LEVEL asks for more.
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     let result = match cli.command {
         Command::Dynamics(a) => cli::dynamics::run(&a),
         Command::Tightness(a) => cli::tightness::run(&a),

@@ -119,7 +119,7 @@ pub struct RawInputs {
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// Unreadable file.
-    #[error("cannot read service config {path}: {source}")]
+    #[error("cannot read {path}")]
     Io {
         /// Path.
         path: String,

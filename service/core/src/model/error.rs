@@ -88,7 +88,7 @@ impl fmt::Display for Problem {
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
     /// The file could not be read.
-    #[error("cannot read model file {path}: {source}")]
+    #[error("cannot read {path}")]
     Io {
         /// The path given.
         path: String,

@@ -91,7 +91,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Some(p) => p.clone(),
         None => super::model_path(&args.config, &cfg),
     };
-    let model = load_model(&model_path, args.payload_max)?;
+    let model = load_model(
+        &model_path,
+        &super::model_named_by(&args.config, args.model.is_some()),
+        args.payload_max,
+    )?;
     let human = HumanModel::default();
     let checks_per_task = (10.0 / cfg.period).round() as usize;
     let mut ws = CycleWorkspace::new(&cfg);

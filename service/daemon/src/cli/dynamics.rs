@@ -42,7 +42,7 @@ struct Record {
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let model = super::load_model(&args.model, args.payload_max)?;
+    let model = super::load_model(&args.model, "--model", args.payload_max)?;
     let reader: Box<dyn BufRead> = if args.input.as_os_str() == "-" {
         Box::new(std::io::stdin().lock())
     } else {
@@ -63,6 +63,27 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let s: State = serde_json::from_str(&line).with_context(|| {
             format!("input line {lineno}: expected {{\"q\":[7 numbers],\"qd\":[7],\"qdd\":[7]}}")
         })?;
+        // Beyond the joint ranges or speed limits the torques are still
+        // defined, but no robot state of the model is: say so.
+        let l = &model.limits;
+        for i in 0..s.q.len() {
+            if !(l.q_min[i]..=l.q_max[i]).contains(&s.q[i]) {
+                tracing::warn!(
+                    line = lineno,
+                    joint = i + 1,
+                    q = s.q[i],
+                    "q beyond the joint range"
+                );
+            }
+            if s.qd[i].abs() > l.qd_max[i] {
+                tracing::warn!(
+                    line = lineno,
+                    joint = i + 1,
+                    qd = s.qd[i],
+                    "qd beyond the speed limit"
+                );
+            }
+        }
         let tau = inverse_dynamics(&model, &mut ws, &s.q, &s.qd, &s.qdd);
         let tight = robust_torque_bounds(&model, &mut ws, &s.q, &s.qd, &s.qdd);
         let naive = interval_rnea(&model, &mut ws, &s.q, &s.qd, &s.qdd);
@@ -73,6 +94,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             naive_lo: naive.map(|x| x.lo),
             naive_hi: naive.map(|x| x.hi),
         };
+        // A non-finite input or result (an overflow, e.g. 1e300 rad/s) is
+        // an error, not a `null` in the output.
+        let finite = [&s.q, &s.qd, &s.qdd, &rec.tau, &rec.tau_lo, &rec.tau_hi]
+            .iter()
+            .all(|a| a.iter().all(|x| x.is_finite()));
+        if !finite {
+            bail!(
+                "input line {lineno}: the torques are not finite (input out of any physical range)"
+            );
+        }
         serde_json::to_writer(&mut out, &rec)?;
         out.write_all(b"\n")?;
     }

@@ -91,7 +91,11 @@ fn robot_state(
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let cfg = super::load_config_rate(&args.config, args.rate_hz)?;
     let model_path = super::model_path(&args.config, &cfg);
-    let model = super::load_model(&model_path, args.payload_max)?;
+    let model = super::load_model(
+        &model_path,
+        &super::model_named_by(&args.config, false),
+        args.payload_max,
+    )?;
     let node = NodeBuilder::new()
         .name(&NodeName::new("ssm_mock_controller")?)
         .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)

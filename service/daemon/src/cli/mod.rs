@@ -15,18 +15,31 @@ use ssm_core::RobotModel;
 use std::path::Path;
 
 /// Load the model file and apply a payload override.
-pub fn load_model(path: &Path, payload_max: Option<f64>) -> anyhow::Result<RobotModel> {
-    let model =
-        ssm_lab::files::load_model(path).with_context(|| format!("loading {}", path.display()))?;
+pub fn load_model(
+    path: &Path,
+    named_by: &str,
+    payload_max: Option<f64>,
+) -> anyhow::Result<RobotModel> {
+    let model = ssm_lab::files::load_model(path)
+        .with_context(|| format!("robot model (named by {named_by})"))?;
     match payload_max {
         Some(kg) => model.with_payload_max(kg).context("--payload-max"),
         None => Ok(model),
     }
 }
 
+/// What named the model file: `--model` or the settings' `model` key.
+pub fn model_named_by(config: &Path, flag: bool) -> String {
+    if flag {
+        "--model".to_string()
+    } else {
+        format!("`model` in {}", config.display())
+    }
+}
+
 /// Load the service settings.
 pub fn load_config(path: &Path) -> anyhow::Result<ssm_core::config::ServiceConfig> {
-    ssm_lab::files::load_config(path).with_context(|| format!("loading {}", path.display()))
+    ssm_lab::files::load_config(path).context("service settings (named by --config)")
 }
 
 /// Load the service settings with `check.rate_hz` replaced by `rate_hz`
@@ -38,8 +51,12 @@ pub fn load_config_rate(
     let Some(rate) = rate_hz else {
         return load_config(path);
     };
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    let text = std::fs::read_to_string(path).with_context(|| {
+        format!(
+            "service settings (named by --config): cannot read {}",
+            path.display()
+        )
+    })?;
     let mut raw: ssm_core::config::RawServiceConfig = toml::from_str(&text)
         .map_err(|e| ssm_core::config::ConfigError::Format(e.to_string()))
         .with_context(|| format!("loading {}", path.display()))?;

@@ -34,7 +34,11 @@ pub struct Args {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let cfg = super::load_config_rate(&args.config, args.rate_hz)?;
     let model_path = super::model_path(&args.config, &cfg);
-    let model = load_model(&model_path, None)?;
+    let model = load_model(
+        &model_path,
+        &super::model_named_by(&args.config, false),
+        None,
+    )?;
     let log_every = Duration::try_from_secs_f64(args.log_every)
         .ok()
         .filter(|d| !d.is_zero())

@@ -119,7 +119,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         cfg.verify.limits = super::parse_limits(l)?;
     }
     let model_path = super::model_path(&args.config, &cfg);
-    let model = super::load_model(&model_path, None)?;
+    let model = super::load_model(
+        &model_path,
+        &super::model_named_by(&args.config, false),
+        None,
+    )?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let started = std::time::Instant::now();

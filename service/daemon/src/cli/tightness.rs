@@ -29,7 +29,7 @@ pub struct Args {
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let model = super::load_model(&args.model, args.payload_max)?;
+    let model = super::load_model(&args.model, "--model", args.payload_max)?;
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
     let r = tightness_report(&model, &mut rng, args.states, args.samples);
     if args.json {
