@@ -146,7 +146,10 @@ pub enum Reason {
     StaleInput = 3,
     /// An input is malformed, out of range or inconsistent.
     InvalidInput = 4,
-    /// A sequence number went back.
+    /// A sample's stamp went back, or its sequence number went back
+    /// without a newer stamp (a replayed or reordered sample; a publisher
+    /// that restarts with a lower `seq` and a newer stamp is a new
+    /// session, not out of order).
     OutOfOrder = 5,
     /// An input carries another contract version.
     WrongVersion = 6,

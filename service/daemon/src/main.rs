@@ -1,9 +1,12 @@
 //! `ssm`: the robust speed-and-separation monitoring service and its tools.
 //!
-//! Subcommands: `dynamics` (torque and robust enclosures for states read as
+//! Subcommands: `serve` (the daemon), `demo` (daemon, mock tracker and mock
+//! controller as three processes over shared memory), `mock-controller`
+//! (a 1 kHz controller on the reference task), `mock-tracker` (the walking
+//! human), `dynamics` (torque and robust enclosures for states read as
 //! JSON lines), `tightness` (enclosure width against a sampled inner
-//! estimate), `bench` (the safety check on the reference scenario),
-//! `simulate` (closed-loop experiments), `serve` (the daemon).
+//! estimate), `bench` (the safety check on the reference scenario) and
+//! `simulate` (the closed-loop reference experiments).
 
 mod cli;
 
