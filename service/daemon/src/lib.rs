@@ -226,6 +226,13 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
             next_input_warning = t0.saturating_add(log_every_ns);
             tracing::warn!(error = %e, state_seq = cmd.state_seq, "input rejected: stop");
         }
+        if ws.report.non_finite && t0 >= next_input_warning {
+            next_input_warning = t0.saturating_add(log_every_ns);
+            tracing::warn!(
+                state_seq = cmd.state_seq,
+                "the check's numbers came out non-finite: stop"
+            );
+        }
 
         let t1 = clock(monotonic_ns())?;
         let compute = t1.saturating_sub(t0);

@@ -22,6 +22,10 @@ pub struct CycleReport {
     pub search: Option<SearchOutcome>,
     /// The input error, if the inputs were rejected.
     pub input_error: Option<InputError>,
+    /// The inputs passed validation, yet the check's numbers came out NaN
+    /// or infinite (not expected: validation bounds every input); the
+    /// command is a stop without a plan, reason `invalid_input`.
+    pub non_finite: bool,
     /// The robot moves within the horizon of the check.
     pub moving: bool,
     /// Swept distances `S_r,k + S_s,k`, m.
@@ -247,12 +251,11 @@ pub fn cycle(
             .iter()
             .all(|x| x.is_finite()))
     {
-        let e = InputError::NotComputable;
         cmd.action = Action::Stop as u32;
-        cmd.reason = e.reason() as u32;
+        cmd.reason = Reason::InvalidInput as u32;
         cmd.plan_valid = 0;
         cmd.min_clearance = f64::NAN;
-        ws.report.input_error = Some(e);
+        ws.report.non_finite = true;
         return cmd;
     }
 

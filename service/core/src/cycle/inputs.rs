@@ -157,10 +157,6 @@ pub enum InputError {
     /// rest, its path speed, its previous state).
     #[error("robot state inconsistent: {0}")]
     Inconsistent(Check),
-    /// The inputs passed every check, yet the safety check's numbers came
-    /// out NaN or infinite (not expected: validation bounds every input).
-    #[error("the inputs make the safety check's numbers non-finite")]
-    NotComputable,
 }
 
 impl InputError {
