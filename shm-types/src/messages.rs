@@ -73,6 +73,35 @@ pub struct RobotState {
     pub gamma_ddot: f64,
 }
 
+impl RobotState {
+    /// The state of a robot exactly at `point` of `path` (path message
+    /// `path_id`), in `mode`: `q = q(γ)`, `q̇ = q′(γ) γ̇`, and the point's
+    /// `γ, γ̇, γ̈`. The one builder of a state from a path point, for every
+    /// controller, mock and simulator (what the check predicts from).
+    pub fn at_path_point(
+        mode: RobotMode,
+        seq: u64,
+        stamp_ns: u64,
+        path_id: u64,
+        path: &JointPath,
+        point: &crate::timing::TimingPoint,
+    ) -> Self {
+        let p = path.eval(point.gamma);
+        Self {
+            version: CONTRACT_VERSION,
+            mode: mode as u32,
+            seq,
+            stamp_ns,
+            path_id,
+            q: p.q,
+            qd: core::array::from_fn(|i| p.dq[i] * point.gamma_dot),
+            gamma: point.gamma,
+            gamma_dot: point.gamma_dot,
+            gamma_ddot: point.gamma_ddot,
+        }
+    }
+}
+
 /// The path and the timing law the robot follows when allowed to continue.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
@@ -232,3 +261,41 @@ pub struct SafetyCommand {
 
 /// [`SafetyCommand::flags`]: the plan's stop time is the fallback.
 pub const FLAG_FALLBACK: u32 = 1;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::timing::TimingPoint;
+
+    /// `q̇` of the built state is the time derivative of `q(γ(t))` for
+    /// `γ(t) = γ₀ + γ̇ t` (central difference, independent of `q′`).
+    #[test]
+    fn a_state_at_a_path_point_moves_as_its_path_says() {
+        let w = [[0.0; DOF], [0.5, -0.3, 0.2, -1.0, 0.1, 0.7, -0.4]];
+        let path = JointPath::rest_to_rest(&w).unwrap();
+        let (g, gd, gdd) = (0.37, 0.8, -0.2);
+        let point = TimingPoint {
+            gamma: g,
+            gamma_dot: gd,
+            gamma_ddot: gdd,
+            gamma_dddot: 0.0,
+        };
+        let s = RobotState::at_path_point(RobotMode::Stopping, 5, 7, 9, &path, &point);
+        assert_eq!(
+            (s.version, s.mode, s.seq, s.stamp_ns, s.path_id),
+            (CONTRACT_VERSION, 1, 5, 7, 9)
+        );
+        assert_eq!((s.gamma, s.gamma_dot, s.gamma_ddot), (g, gd, gdd));
+        assert_eq!(s.q, path.eval(g).q);
+        let h = 1e-6;
+        let (a, b) = (path.eval(g - gd * h).q, path.eval(g + gd * h).q);
+        for i in 0..DOF {
+            let fd = (b[i] - a[i]) / (2.0 * h);
+            assert!(
+                (s.qd[i] - fd).abs() < 1e-6,
+                "joint {i}: {} vs {fd}",
+                s.qd[i]
+            );
+        }
+    }
+}

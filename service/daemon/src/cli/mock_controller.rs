@@ -7,13 +7,12 @@ use anyhow::Context;
 use iceoryx2::prelude::*;
 use ssm_client::controller::{ControllerCore, OwnStop, Phase};
 use ssm_client::ports::{ControllerPorts, RoundTrip};
-use ssm_core::stop::{VerifyWorkspace, joint_state};
+use ssm_core::stop::VerifyWorkspace;
 use ssm_daemon::{monotonic_ns, sleep_until};
 use ssm_lab::scenario::reference_task;
 use ssm_lab::sim::{PhaseTimes, choose_restart};
 use ssm_shm_types::{
     CONTRACT_VERSION, JointPath, PathMessage, Reason, RobotState, SafetyCommand, TimingLaw,
-    TimingPoint,
 };
 use std::path::PathBuf;
 
@@ -60,30 +59,6 @@ fn path_message(id: u64, stamp_ns: u64, path: &JointPath, law: &TimingLaw) -> Pa
         stamp_ns,
         path: *path,
         timing: *law,
-    }
-}
-
-/// The robot state at `point` of `path` (path `id`), in `phase`.
-fn robot_state(
-    phase: Phase,
-    seq: u64,
-    stamp_ns: u64,
-    id: u64,
-    path: &JointPath,
-    point: &TimingPoint,
-) -> RobotState {
-    let js = joint_state(path, point);
-    RobotState {
-        version: CONTRACT_VERSION,
-        mode: phase.mode() as u32,
-        seq,
-        stamp_ns,
-        path_id: id,
-        q: js.q,
-        qd: js.qd,
-        gamma: point.gamma,
-        gamma_dot: point.gamma_dot,
-        gamma_ddot: point.gamma_ddot,
     }
 }
 
@@ -145,8 +120,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
         seq += 1;
         let at_start = task.timing.eval(now_ns as f64 * 1e-9); // γ = 0, at rest
-        let _ = ports.state.send(robot_state(
-            Phase::Nominal,
+        let _ = ports.state.send(RobotState::at_path_point(
+            Phase::Nominal.mode(),
             seq,
             now_ns,
             0,
@@ -274,7 +249,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         // unknown path to it); until the path message goes out, none.
         if published_id == id {
             seq += 1;
-            let st = robot_state(ctl.phase(), seq, now_ns, id, &task.path, &tk.point);
+            let st = RobotState::at_path_point(
+                ctl.phase().mode(),
+                seq,
+                now_ns,
+                id,
+                &task.path,
+                &tk.point,
+            );
             if ports.state.send(st) {
                 rtt.sent(seq, now_ns);
             }

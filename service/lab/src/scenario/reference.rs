@@ -159,19 +159,14 @@ pub fn scenario_inputs(
 ) -> ScenarioInputs {
     let t_state = (t0 * 1000.0).floor() / 1000.0;
     let tp: TimingPoint = task.timing.eval(t_state);
-    let p = task.path.eval(tp.gamma);
-    let robot = RobotState {
-        version: CONTRACT_VERSION,
-        mode: RobotMode::Following as u32,
+    let robot = RobotState::at_path_point(
+        RobotMode::Following,
         seq,
-        stamp_ns: (t_state * 1e9).round() as u64,
+        (t_state * 1e9).round() as u64,
         path_id,
-        q: p.q,
-        qd: core::array::from_fn(|i| p.dq[i] * tp.gamma_dot),
-        gamma: tp.gamma,
-        gamma_dot: tp.gamma_dot,
-        gamma_ddot: tp.gamma_ddot,
-    };
+        &task.path,
+        &tp,
+    );
     let path = PathMessage {
         version: CONTRACT_VERSION,
         reserved: 0,

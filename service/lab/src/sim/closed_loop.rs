@@ -277,18 +277,8 @@ pub fn simulate(
         seq += 1;
         let (published, path_id) = ctl.published();
         let stamp_ns = (t * 1e9).round() as u64;
-        let robot = RobotState {
-            version: CONTRACT_VERSION,
-            mode: ctl.phase().mode() as u32,
-            seq,
-            stamp_ns,
-            path_id,
-            q: js.q,
-            qd: js.qd,
-            gamma: tp.gamma,
-            gamma_dot: tp.gamma_dot,
-            gamma_ddot: tp.gamma_ddot,
-        };
+        let robot =
+            RobotState::at_path_point(ctl.phase().mode(), seq, stamp_ns, path_id, &task.path, &tp);
         let pm = PathMessage {
             version: CONTRACT_VERSION,
             reserved: 0,
