@@ -995,10 +995,8 @@ fn an_own_stop_next_to_a_turn_of_the_residual_is_recognised() {
     let (model, cfg, task) = setup();
     // No timing tolerance: the γ residual's other root, 40 ms earlier on
     // the ramp, is then no match (its γ̇ is 2.6e-4/s off).
-    let cfg = ServiceConfig {
-        timing_tolerance: 0.0,
-        ..cfg
-    };
+    let mut cfg = cfg;
+    cfg.check.timing_tolerance = 0.0;
     let t_wc = cfg.search.t_wc;
     let law = restart_law(200.0, 0.3, task.rate(), 0.25, task.brake).unwrap();
     let at = |t_e: f64, t_s: f64| {

@@ -6,5 +6,6 @@
 mod service_config;
 
 pub use service_config::{
-    ConfigError, MAX_CPU, RawRealtime, RawServiceConfig, RealtimeConfig, ServiceConfig,
+    CheckSettings, ConfigError, MAX_CPU, RawRealtime, RawServiceConfig, RealtimeConfig,
+    ServiceConfig,
 };

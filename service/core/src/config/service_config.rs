@@ -151,11 +151,35 @@ pub enum ConfigError {
     },
 }
 
-/// Validated settings.
+/// Validated settings: the check's ([`CheckSettings`], also reached
+/// through `Deref`), the model file and the daemon's real-time settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ServiceConfig {
     /// Robot model file (as written in the file).
     pub model: String,
+    /// What the check uses.
+    pub check: CheckSettings,
+    /// Real-time settings of the daemon.
+    pub realtime: RealtimeConfig,
+}
+
+impl core::ops::Deref for ServiceConfig {
+    type Target = CheckSettings;
+    fn deref(&self) -> &CheckSettings {
+        &self.check
+    }
+}
+
+impl core::ops::DerefMut for ServiceConfig {
+    fn deref_mut(&mut self) -> &mut CheckSettings {
+        &mut self.check
+    }
+}
+
+/// The settings the safety check uses (the narrow type [`crate::cycle`]
+/// takes): no file paths, no real-time settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct CheckSettings {
     /// Check period, s.
     pub period: f64,
     /// Controller period, s.
@@ -194,8 +218,6 @@ pub struct ServiceConfig {
     pub max_human_radius: f64,
     /// Largest human capsule coordinate, m.
     pub max_coordinate: f64,
-    /// Real-time settings of the daemon.
-    pub realtime: RealtimeConfig,
 }
 
 /// Real-time settings of the daemon, validated (see
@@ -228,38 +250,40 @@ impl Default for ServiceConfig {
 fn unreachable_shipped() -> ServiceConfig {
     ServiceConfig {
         model: String::new(),
-        period: f64::NAN,
-        controller_dt: f64::NAN,
-        reaction_time: f64::NAN,
-        human_speed: f64::NAN,
-        perception_error: f64::NAN,
-        search: SearchConfig {
-            w0: 1.0,
-            w1: 0.0,
-            t_min: f64::NAN,
-            t_wc: f64::NAN,
-            max_verifications: 0,
-            resolution: f64::NAN,
-            relative_resolution: f64::NAN,
-            target: f64::NAN,
+        check: CheckSettings {
+            period: f64::NAN,
+            controller_dt: f64::NAN,
+            reaction_time: f64::NAN,
+            human_speed: f64::NAN,
+            perception_error: f64::NAN,
+            search: SearchConfig {
+                w0: 1.0,
+                w1: 0.0,
+                t_min: f64::NAN,
+                t_wc: f64::NAN,
+                max_verifications: 0,
+                resolution: f64::NAN,
+                relative_resolution: f64::NAN,
+                target: f64::NAN,
+            },
+            verify: VerifyConfig {
+                dt: f64::NAN,
+                limits: LimitSet::All,
+                check_torque_rate: false,
+            },
+            max_robot_age: 0.0,
+            max_human_age: 0.0,
+            path_tolerance: 0.0,
+            speed_tolerance: 0.0,
+            gamma_tolerance: 0.0,
+            rate_tolerance: 0.0,
+            timing_tolerance: 0.0,
+            jump_tolerance: 0.0,
+            limit_tolerance: 0.0,
+            max_future: 0.0,
+            max_human_radius: 0.0,
+            max_coordinate: 0.0,
         },
-        verify: VerifyConfig {
-            dt: f64::NAN,
-            limits: LimitSet::All,
-            check_torque_rate: false,
-        },
-        max_robot_age: 0.0,
-        max_human_age: 0.0,
-        path_tolerance: 0.0,
-        speed_tolerance: 0.0,
-        gamma_tolerance: 0.0,
-        rate_tolerance: 0.0,
-        timing_tolerance: 0.0,
-        jump_tolerance: 0.0,
-        limit_tolerance: 0.0,
-        max_future: 0.0,
-        max_human_radius: 0.0,
-        max_coordinate: 0.0,
         realtime: RealtimeConfig::default(),
     }
 }
@@ -389,110 +413,112 @@ impl ServiceConfig {
         let realtime = realtime(&r.realtime)?;
         Ok(ServiceConfig {
             model: r.model.clone(),
-            period: 1.0 / rate,
-            controller_dt: dt,
-            reaction_time: t_r,
-            human_speed: v_h,
-            perception_error: xi,
-            search: SearchConfig {
-                w0,
-                w1,
-                t_min,
-                t_wc,
-                max_verifications: st.max_verifications,
-                resolution: res,
-                relative_resolution: rel_res,
-                target,
+            check: CheckSettings {
+                period: 1.0 / rate,
+                controller_dt: dt,
+                reaction_time: t_r,
+                human_speed: v_h,
+                perception_error: xi,
+                search: SearchConfig {
+                    w0,
+                    w1,
+                    t_min,
+                    t_wc,
+                    max_verifications: st.max_verifications,
+                    resolution: res,
+                    relative_resolution: rel_res,
+                    target,
+                },
+                verify: VerifyConfig {
+                    dt,
+                    limits,
+                    check_torque_rate: st.check_torque_rate,
+                },
+                max_robot_age: range(
+                    "inputs.max_robot_age",
+                    ip.max_robot_age,
+                    1e-4,
+                    1.0,
+                    "must be in 0.0001..=1 s",
+                )?,
+                max_human_age: range(
+                    "inputs.max_human_age",
+                    ip.max_human_age,
+                    1e-4,
+                    2.0,
+                    "must be in 0.0001..=2 s",
+                )?,
+                path_tolerance: range(
+                    "inputs.path_tolerance",
+                    ip.path_tolerance,
+                    0.0,
+                    1.0,
+                    "must be in 0..=1 rad",
+                )?,
+                speed_tolerance: range(
+                    "inputs.speed_tolerance",
+                    ip.speed_tolerance,
+                    0.0,
+                    10.0,
+                    "must be in 0..=10 rad/s",
+                )?,
+                gamma_tolerance: range(
+                    "inputs.gamma_tolerance",
+                    ip.gamma_tolerance,
+                    0.0,
+                    0.1,
+                    "must be in 0..=0.1",
+                )?,
+                rate_tolerance: range(
+                    "inputs.rate_tolerance",
+                    ip.rate_tolerance,
+                    0.0,
+                    10.0,
+                    "must be in 0..=10 1/s",
+                )?,
+                timing_tolerance: range(
+                    "inputs.timing_tolerance",
+                    ip.timing_tolerance,
+                    0.0,
+                    0.1,
+                    "must be in 0..=0.1 s",
+                )?,
+                jump_tolerance: range(
+                    "inputs.jump_tolerance",
+                    ip.jump_tolerance,
+                    0.0,
+                    1.0,
+                    "must be in 0..=1 rad",
+                )?,
+                limit_tolerance: range(
+                    "inputs.limit_tolerance",
+                    ip.limit_tolerance,
+                    0.0,
+                    1.0,
+                    "must be in 0..=1",
+                )?,
+                max_future: range(
+                    "inputs.max_future",
+                    ip.max_future,
+                    0.0,
+                    0.1,
+                    "must be in 0..=0.1 s",
+                )?,
+                max_human_radius: range(
+                    "inputs.max_human_radius",
+                    ip.max_human_radius,
+                    1e-3,
+                    10.0,
+                    "must be in 0.001..=10 m",
+                )?,
+                max_coordinate: range(
+                    "inputs.max_coordinate",
+                    ip.max_coordinate,
+                    1e-3,
+                    1e4,
+                    "must be in 0.001..=10000 m",
+                )?,
             },
-            verify: VerifyConfig {
-                dt,
-                limits,
-                check_torque_rate: st.check_torque_rate,
-            },
-            max_robot_age: range(
-                "inputs.max_robot_age",
-                ip.max_robot_age,
-                1e-4,
-                1.0,
-                "must be in 0.0001..=1 s",
-            )?,
-            max_human_age: range(
-                "inputs.max_human_age",
-                ip.max_human_age,
-                1e-4,
-                2.0,
-                "must be in 0.0001..=2 s",
-            )?,
-            path_tolerance: range(
-                "inputs.path_tolerance",
-                ip.path_tolerance,
-                0.0,
-                1.0,
-                "must be in 0..=1 rad",
-            )?,
-            speed_tolerance: range(
-                "inputs.speed_tolerance",
-                ip.speed_tolerance,
-                0.0,
-                10.0,
-                "must be in 0..=10 rad/s",
-            )?,
-            gamma_tolerance: range(
-                "inputs.gamma_tolerance",
-                ip.gamma_tolerance,
-                0.0,
-                0.1,
-                "must be in 0..=0.1",
-            )?,
-            rate_tolerance: range(
-                "inputs.rate_tolerance",
-                ip.rate_tolerance,
-                0.0,
-                10.0,
-                "must be in 0..=10 1/s",
-            )?,
-            timing_tolerance: range(
-                "inputs.timing_tolerance",
-                ip.timing_tolerance,
-                0.0,
-                0.1,
-                "must be in 0..=0.1 s",
-            )?,
-            jump_tolerance: range(
-                "inputs.jump_tolerance",
-                ip.jump_tolerance,
-                0.0,
-                1.0,
-                "must be in 0..=1 rad",
-            )?,
-            limit_tolerance: range(
-                "inputs.limit_tolerance",
-                ip.limit_tolerance,
-                0.0,
-                1.0,
-                "must be in 0..=1",
-            )?,
-            max_future: range(
-                "inputs.max_future",
-                ip.max_future,
-                0.0,
-                0.1,
-                "must be in 0..=0.1 s",
-            )?,
-            max_human_radius: range(
-                "inputs.max_human_radius",
-                ip.max_human_radius,
-                1e-3,
-                10.0,
-                "must be in 0.001..=10 m",
-            )?,
-            max_coordinate: range(
-                "inputs.max_coordinate",
-                ip.max_coordinate,
-                1e-3,
-                1e4,
-                "must be in 0.001..=10000 m",
-            )?,
             realtime,
         })
     }

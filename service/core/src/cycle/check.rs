@@ -4,7 +4,7 @@ use super::inputs::{
     AcceptedRobot, CommandedStops, CycleInputs, History, InputError, validate_inputs,
 };
 use super::ns_to_s;
-use crate::config::ServiceConfig;
+use crate::config::CheckSettings;
 use crate::kinematics::{forward_kinematics, ssl_end_points};
 use crate::model::RobotModel;
 use crate::scalar::V3;
@@ -64,7 +64,7 @@ pub struct CycleWorkspace {
 
 impl CycleWorkspace {
     /// Fresh state: `t_s,prev = t_wc`.
-    pub fn new(cfg: &ServiceConfig) -> Self {
+    pub fn new(cfg: &CheckSettings) -> Self {
         Self {
             verify: VerifyWorkspace::new(),
             kin: KinematicsWorkspace::default(),
@@ -102,7 +102,7 @@ const REST: f64 = 1e-9;
 /// One safety check. Deterministic in its arguments; allocates nothing.
 pub fn cycle(
     model: &RobotModel,
-    cfg: &ServiceConfig,
+    cfg: &CheckSettings,
     ws: &mut CycleWorkspace,
     inp: &CycleInputs<'_>,
 ) -> SafetyCommand {

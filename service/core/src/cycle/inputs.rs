@@ -30,7 +30,7 @@
 //!   ([`Check::SpeedOffPath`]).
 
 use super::ns_to_s;
-use crate::config::ServiceConfig;
+use crate::config::CheckSettings;
 use crate::model::RobotModel;
 use ssm_shm_types::{
     CONTRACT_VERSION, DOF, GAMMA_ROUNDING, HumanState, MAX_HUMAN_CAPSULES, PathError, PathMessage,
@@ -319,7 +319,7 @@ fn age_check(
 }
 
 /// `γ`, `γ̇` of the state against the expected point `e`.
-fn on_point(r: &RobotState, e: &TimingPoint, cfg: &ServiceConfig) -> Result<(), Check> {
+fn on_point(r: &RobotState, e: &TimingPoint, cfg: &CheckSettings) -> Result<(), Check> {
     let dt = cfg.timing_tolerance;
     if !((r.gamma - e.gamma).abs() <= cfg.gamma_tolerance + e.gamma_dot.abs() * dt) {
         return Err(Check::OffLaw);
@@ -391,7 +391,7 @@ fn extremum(f: impl Fn(f64) -> f64, s: f64, mut a: f64, mut b: f64) -> f64 {
 /// golden-section search for that extremum, and if it crosses zero, for
 /// the roots on both sides (two roots closer than a step); at most
 /// [`OWN_STOP_REFINEMENTS`] of them.
-fn on_own_stop(r: &RobotState, law: &TimingLaw, t_s: f64, cfg: &ServiceConfig) -> bool {
+fn on_own_stop(r: &RobotState, law: &TimingLaw, t_s: f64, cfg: &CheckSettings) -> bool {
     let t_wc = cfg.search.t_wc;
     let at = |t_e: f64| stop_point(&own_stop_plan(law, t_e, t_wc), t_s);
     let res = |t_e: f64| at(t_e).gamma - r.gamma;
@@ -459,7 +459,7 @@ fn expectation(
     mode: RobotMode,
     path: &PathMessage,
     stops: &CommandedStops,
-    cfg: &ServiceConfig,
+    cfg: &CheckSettings,
 ) -> Result<(), Check> {
     let t_s = ns_to_s(r.stamp_ns);
     let law = &path.timing;
@@ -498,7 +498,7 @@ fn expectation(
 /// documentation).
 pub fn validate_inputs<'a>(
     model: &RobotModel,
-    cfg: &ServiceConfig,
+    cfg: &CheckSettings,
     inp: &CycleInputs<'a>,
     history: &History<'_>,
 ) -> Result<Validated<'a>, InputError> {
