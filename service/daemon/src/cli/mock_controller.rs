@@ -10,7 +10,7 @@ use ssm_client::ports::{ControllerPorts, RoundTrip};
 use ssm_core::stop::VerifyWorkspace;
 use ssm_daemon::{monotonic_ns, sleep_until};
 use ssm_lab::scenario::reference_task;
-use ssm_lab::sim::{PhaseTimes, choose_restart};
+use ssm_lab::sim::{PhaseTimes, restart_for};
 use ssm_shm_types::{
     CONTRACT_VERSION, JointPath, PathMessage, Reason, RobotState, SafetyCommand, TimingLaw,
 };
@@ -227,15 +227,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let came_to_rest = tk.phase == Phase::Stop;
         if ctl.phase() == Phase::Rest
             && (tick % per_check == 0 || ramp_started || came_to_rest)
-            && let Some(l) = choose_restart(
-                &model,
-                &mut vws,
-                &task,
-                t + 0.5 * cfg.reaction_time,
-                ctl.rest_gamma(),
-                rate,
-                cfg.controller_dt,
-            )
+            && let Some(l) = restart_for(&model, &mut vws, &task, &ctl, t, &cfg)
         {
             ctl.publish(l);
         }

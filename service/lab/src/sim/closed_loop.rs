@@ -14,7 +14,7 @@ use crate::scenario::{HumanModel, Task, walking_human};
 use ssm_client::controller::ControllerCore;
 pub use ssm_client::controller::Phase;
 use ssm_client::restart_law;
-use ssm_core::config::ServiceConfig;
+use ssm_core::config::{CheckSettings, ServiceConfig};
 use ssm_core::cycle::{CycleInputs, CycleWorkspace, InputError, cycle};
 use ssm_core::model::RobotModel;
 use ssm_core::stop::{VerifyWorkspace, joint_state, min_stop_time, torque_utilization};
@@ -199,6 +199,35 @@ pub fn choose_restart(
     })
 }
 
+/// When a controller at rest starts its restart ramp, in reaction times
+/// after the instant it publishes the law: half a reaction time ahead, so
+/// that the check that reads the law sees it still holding.
+pub const RESTART_LEAD: f64 = 0.5;
+
+/// The restart law a controller at rest (`ctl`) publishes at `t` s on
+/// `task`: the ramp starts [`RESTART_LEAD`] reaction times ahead, from
+/// where it rests, back to the task's nominal rate; the shortest of
+/// [`choose_restart`]. The one rule of the simulator and the mock
+/// controller.
+pub fn restart_for(
+    model: &RobotModel,
+    ws: &mut VerifyWorkspace,
+    task: &Task,
+    ctl: &ControllerCore,
+    t: f64,
+    cfg: &CheckSettings,
+) -> Option<TimingLaw> {
+    choose_restart(
+        model,
+        ws,
+        task,
+        t + RESTART_LEAD * cfg.reaction_time,
+        ctl.rest_gamma(),
+        task.rate(),
+        cfg.controller_dt,
+    )
+}
+
 /// Run `task` with `human` in closed loop. The check uses `check_model`;
 /// `oracle`, if given, is the model with the true parameters known, whose
 /// stop time is recorded beside the check's at every counted check.
@@ -258,15 +287,7 @@ pub fn simulate(
         }
         // At rest: publish the restart law, ramp half a reaction time ahead.
         if ctl.phase() == Phase::Rest {
-            match choose_restart(
-                check_model,
-                &mut restart_ws,
-                task,
-                t + 0.5 * cfg.reaction_time,
-                ctl.rest_gamma(),
-                rate,
-                dt,
-            ) {
+            match restart_for(check_model, &mut restart_ws, task, &ctl, t, cfg) {
                 Some(l) => {
                     ctl.publish(l);
                 }

@@ -8,7 +8,10 @@ mod closed_loop;
 mod evaluate;
 pub mod experiments;
 
-pub use closed_loop::{Phase, PhaseTimes, Sample, SimOptions, SimResult, choose_restart, simulate};
+pub use closed_loop::{
+    Phase, PhaseTimes, RESTART_LEAD, Sample, SimOptions, SimResult, choose_restart, restart_for,
+    simulate,
+};
 pub use evaluate::{TorqueEvaluation, evaluate_torques};
 
 #[cfg(test)]
