@@ -259,7 +259,7 @@ fn check_model(m: &RobotModel) -> Result<(), TestCaseError> {
             );
         }
     }
-    for (j, body) in m.bary.intervals.iter().enumerate() {
+    for (j, body) in m.bary().intervals.iter().enumerate() {
         for iv in body {
             prop_assert!(
                 iv.is_valid(),
@@ -269,7 +269,7 @@ fn check_model(m: &RobotModel) -> Result<(), TestCaseError> {
             );
         }
     }
-    let t = &m.tables;
+    let t = &m.tables();
     for j in 0..t.m_lo.len() {
         fin(
             "box tables",
@@ -864,7 +864,7 @@ fn finding_d_huge_finite_model_value_overflows_the_uncertainty_box() {
     assert!(text != PANDA);
     // Found: Ok, with bary.intervals[0][4] = [1.8e308, inf].
     let sut = RobotModel::from_toml_str(&text);
-    let e = sut.map(|m| m.bary.intervals[0]).unwrap_err();
+    let e = sut.map(|m| m.bary().intervals[0]).unwrap_err();
     assert!(e.to_string().contains("joints[0].link.com[0]"), "{e}");
 }
 

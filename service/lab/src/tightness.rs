@@ -56,7 +56,7 @@ pub fn extremal_params(
     joint: usize,
     s: f64,
 ) -> ParamSample {
-    let t = &model.tables;
+    let t = &model.tables();
     let boxes = model.box_bodies();
     let mut bodies = [LinkInertia::<f64>::zero(); NUM_BODIES];
     for j in 0..NUM_BODIES {

@@ -183,38 +183,43 @@ pub struct RobotModel {
     /// Robot capsules.
     pub ssl: [SslSpec; NUM_SSL],
     /// The uncertainty box (links and payload) mapped onto barycentric
-    /// parameters; derived from `uncertainty` and `payload`.
-    pub bary: BaryBox,
-    /// The same box as midpoints and radii per body; derived.
-    pub tables: BoxTables,
+    /// parameters; derived from `uncertainty` and `payload` by
+    /// [`Self::rebuild`] only ([`Self::bary`] outside the crate).
+    pub(crate) bary: BaryBox,
+    /// The same box as midpoints and radii per body; derived likewise
+    /// ([`Self::tables`] outside the crate).
+    pub(crate) tables: BoxTables,
 }
 
 impl RobotModel {
-    /// The same model with another payload mass bound (kg, ≥ 0, finite).
+    /// The uncertainty box on barycentric parameters (derived).
+    pub fn bary(&self) -> &BaryBox {
+        &self.bary
+    }
+
+    /// The uncertainty box as midpoints and radii per body (derived).
+    pub fn tables(&self) -> &BoxTables {
+        &self.tables
+    }
+
+    /// Derive [`Self::bary`] and [`Self::tables`] from the uncertainty box
+    /// and the payload bound: the one path of every derived value (model
+    /// file, payload override, known parameters).
+    pub(crate) fn rebuild(&mut self) {
+        let bodies = self.box_bodies();
+        self.bary = BaryBox::new(&bodies);
+        self.tables = BoxTables::new(&bodies);
+    }
+
+    /// The same model with another payload mass bound (kg), validated as
+    /// `payload.mass_max` in the model file is (finite, ≥ 0, not absurdly
+    /// large).
     pub fn with_payload_max(&self, mass_max: f64) -> Result<Self, super::ModelError> {
-        if !mass_max.is_finite() {
-            return Err(super::ModelError::invalid(
-                "payload.mass_max",
-                super::Problem::NotFinite,
-            ));
-        }
-        if mass_max.abs() > super::MAX_MAGNITUDE {
-            return Err(super::ModelError::invalid(
-                "payload.mass_max",
-                super::Problem::TooLarge(mass_max),
-            ));
-        }
-        if mass_max < 0.0 {
-            return Err(super::ModelError::invalid(
-                "payload.mass_max",
-                super::Problem::Negative(mass_max),
-            ));
-        }
+        let mass_max = super::validate::non_negative("payload.mass_max", mass_max)?;
         let mut m = self.clone();
         m.payload.mass_max = mass_max;
         m.payload.mass_min = m.payload.mass_min.min(mass_max);
-        m.bary = BaryBox::new(&m.box_bodies());
-        m.tables = BoxTables::new(&m.box_bodies());
+        m.rebuild();
         Ok(m)
     }
 
@@ -242,8 +247,7 @@ impl RobotModel {
             com_min: pl.com.0,
             com_max: pl.com.0,
         };
-        m.bary = BaryBox::new(&m.box_bodies());
-        m.tables = BoxTables::new(&m.box_bodies());
+        m.rebuild();
         m
     }
 

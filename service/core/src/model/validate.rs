@@ -44,7 +44,7 @@ fn positive(field: &str, x: f64) -> Result<f64> {
     }
 }
 
-fn non_negative(field: &str, x: f64) -> Result<f64> {
+pub(super) fn non_negative(field: &str, x: f64) -> Result<f64> {
     finite(field, x)?;
     if x >= 0.0 {
         Ok(x)
@@ -360,8 +360,7 @@ impl RobotModel {
             bary: BaryBox::new(&[LinkInertia::zero(); crate::model::NUM_BODIES]),
             tables: BoxTables::new(&[LinkInertia::zero(); crate::model::NUM_BODIES]),
         };
-        model.bary = BaryBox::new(&model.box_bodies());
-        model.tables = BoxTables::new(&model.box_bodies());
+        model.rebuild();
         Ok(model)
     }
 }

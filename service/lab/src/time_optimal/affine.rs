@@ -234,8 +234,8 @@ impl PointModel {
         a: f64,
         b: f64,
     ) -> [[Aff; 2]; DOF] {
-        let bb = &model.bary;
-        let t = &model.tables;
+        let bb = &model.bary();
+        let t = &model.tables();
         core::array::from_fn(|i| {
             let (mut hp, mut hn, mut mag) = (Aff::ZERO, Aff::ZERO, Aff::ZERO);
             for j in i..NUM_BODIES {
