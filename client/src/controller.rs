@@ -20,26 +20,27 @@
 
 use ssm_shm_types::{Action, RobotMode, SafetyCommand, StopPlan, TimingLaw, TimingPoint};
 
-/// What the controller is doing.
+/// What the controller is doing: the wire's [`RobotMode`] words, with
+/// following split into the task's own law and a restart law.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
-    /// Following the task's nominal law.
-    Nominal,
-    /// Executing a stop.
-    Stop,
-    /// At rest after a stop.
-    Rest,
-    /// Following a restart law.
-    Restart,
+    /// Following the task's nominal law ([`RobotMode::Following`]).
+    Following,
+    /// Executing a stop ([`RobotMode::Stopping`]).
+    Stopping,
+    /// At rest after a stop ([`RobotMode::Stopped`]).
+    Stopped,
+    /// Following a restart law ([`RobotMode::Following`]).
+    Restarting,
 }
 
 impl Phase {
     /// The mode reported in the robot state.
     pub fn mode(self) -> RobotMode {
         match self {
-            Phase::Nominal | Phase::Restart => RobotMode::Following,
-            Phase::Stop => RobotMode::Stopping,
-            Phase::Rest => RobotMode::Stopped,
+            Phase::Following | Phase::Restarting => RobotMode::Following,
+            Phase::Stopping => RobotMode::Stopping,
+            Phase::Stopped => RobotMode::Stopped,
         }
     }
 }
@@ -67,7 +68,7 @@ pub struct ControllerCore {
     pending: Option<StopPlan>,
     published: TimingLaw,
     published_id: u64,
-    /// The published law is the hold law of [`Phase::Rest`], not one to
+    /// The published law is the hold law of [`Phase::Stopped`], not one to
     /// restart on.
     published_hold: bool,
     t_wc: f64,
@@ -101,7 +102,7 @@ impl ControllerCore {
     /// (or for `watchdog_timeout` s after a command without a plan).
     pub fn new(law: TimingLaw, id: u64, t: f64, t_wc: f64, watchdog_timeout: f64) -> Self {
         Self {
-            phase: Phase::Nominal,
+            phase: Phase::Following,
             law,
             plan: StopPlan::default(),
             rest_gamma: 0.0,
@@ -128,7 +129,7 @@ impl ControllerCore {
         (&self.published, self.published_id)
     }
 
-    /// γ at rest (meaningful in [`Phase::Rest`]).
+    /// γ at rest (meaningful in [`Phase::Stopped`]).
     pub fn rest_gamma(&self) -> f64 {
         self.rest_gamma
     }
@@ -159,7 +160,7 @@ impl ControllerCore {
     }
 
     fn own_stop(&mut self, t: f64, why: OwnStop) {
-        if self.pending.is_none() && matches!(self.phase, Phase::Nominal | Phase::Restart) {
+        if self.pending.is_none() && matches!(self.phase, Phase::Following | Phase::Restarting) {
             let plan = Self::own_stop_plan(&self.law, t, self.t_wc);
             // At rest already (or at the end): nothing to stop.
             self.pending = Some(if plan.t_s > 0.0 {
@@ -181,29 +182,29 @@ impl ControllerCore {
             self.own_stop(t, OwnStop::Watchdog);
         }
         let mut engaged = None;
-        if matches!(self.phase, Phase::Nominal | Phase::Restart)
+        if matches!(self.phase, Phase::Following | Phase::Restarting)
             && let Some(p) = self.pending
             && t >= p.t_star - 1e-12
         {
-            self.phase = Phase::Stop;
+            self.phase = Phase::Stopping;
             self.plan = p;
             self.pending = None;
             engaged = Some(p);
         }
         let point = match self.phase {
-            Phase::Nominal | Phase::Restart => self.law.eval(t),
+            Phase::Following | Phase::Restarting => self.law.eval(t),
             // A stop engaged just before the end of the path would carry γ
             // past 1, where the path ends (and holds its last point): the
             // robot is at the end, at rest.
-            Phase::Stop => Self::stop_point(&self.plan, t),
-            Phase::Rest => TimingPoint {
+            Phase::Stopping => Self::stop_point(&self.plan, t),
+            Phase::Stopped => TimingPoint {
                 gamma: self.rest_gamma,
                 ..Default::default()
             },
         };
         let phase = self.phase;
-        if self.phase == Phase::Stop && t >= self.plan.t_star + self.plan.t_s {
-            self.phase = Phase::Rest;
+        if self.phase == Phase::Stopping && t >= self.plan.t_star + self.plan.t_s {
+            self.phase = Phase::Stopped;
             self.rest_gamma = point.gamma;
             // At rest the published law must hold where the robot stands
             // (the service checks it); the caller replaces it by a restart
@@ -215,7 +216,8 @@ impl ControllerCore {
         }
         // The task is done when γ reaches 1, also by a stop that ended there.
         let finished = point.gamma >= 1.0 - 1e-12
-            && (matches!(phase, Phase::Nominal | Phase::Restart) || self.phase == Phase::Rest);
+            && (matches!(phase, Phase::Following | Phase::Restarting)
+                || self.phase == Phase::Stopped);
         Tick {
             point,
             phase,
@@ -236,7 +238,7 @@ impl ControllerCore {
         // deadline stays.
         let stop = cmd.action == Action::Stop as u32;
         match self.phase {
-            Phase::Nominal | Phase::Restart if stop && self.pending.is_none() => {
+            Phase::Following | Phase::Restarting if stop && self.pending.is_none() => {
                 let why = if cmd.plan_valid != 1 {
                     Some(OwnStop::NoPlan(cmd.reason))
                 } else if cmd.path_id != self.published_id {
@@ -252,9 +254,9 @@ impl ControllerCore {
                     Some(why) => self.own_stop(t, why),
                 }
             }
-            Phase::Rest if !stop && cmd.path_id == self.published_id && !self.published_hold => {
+            Phase::Stopped if !stop && cmd.path_id == self.published_id && !self.published_hold => {
                 self.law = self.published;
-                self.phase = Phase::Restart;
+                self.phase = Phase::Restarting;
             }
             _ => {}
         }
@@ -286,17 +288,17 @@ mod tests {
         let mut sut = ControllerCore::new(law, 1, 1.0, 0.5, 0.05);
         let s = law.eval(1.01);
         let plan = StopPlan::new(1.01, s.gamma, s.gamma_dot, s.gamma_ddot, 0.1);
-        assert_eq!(sut.tick(1.0).phase, Phase::Nominal);
+        assert_eq!(sut.tick(1.0).phase, Phase::Following);
         sut.on_command(&stop_cmd(plan, 1), 1.0);
         let tk = sut.tick(1.011);
-        assert_eq!(tk.phase, Phase::Stop);
+        assert_eq!(tk.phase, Phase::Stopping);
         assert_eq!(tk.point, plan.eval(1.011));
         sut.on_command(&SafetyCommand::default(), 1.05); // continue: ignored while stopping
         for k in 0..200 {
             sut.on_command(&stop_cmd(plan, 1), 1.012 + k as f64 * 0.001);
             sut.tick(1.012 + k as f64 * 0.001);
         }
-        assert_eq!(sut.phase(), Phase::Rest);
+        assert_eq!(sut.phase(), Phase::Stopped);
         assert!((sut.rest_gamma() - (plan.gamma + plan.distance())).abs() < 1e-12);
         // At rest it publishes a law that holds where it stands, and a
         // continue for that law is not a restart.
@@ -311,7 +313,7 @@ mod tests {
             },
             1.25,
         );
-        assert_eq!(sut.phase(), Phase::Rest);
+        assert_eq!(sut.phase(), Phase::Stopped);
         let id = sut.publish(cruise(2.0));
         sut.on_command(
             &SafetyCommand {
@@ -320,7 +322,7 @@ mod tests {
             },
             1.3,
         );
-        assert_eq!(sut.phase(), Phase::Restart);
+        assert_eq!(sut.phase(), Phase::Restarting);
         assert_eq!(sut.watchdog_stops, 0);
     }
 
@@ -346,7 +348,7 @@ mod tests {
             assert!(tk.point.gamma <= 1.0 && tk.point.gamma_dot >= 0.0, "{tk:?}");
             last = Some(tk);
         }
-        assert_eq!(sut.phase(), Phase::Rest);
+        assert_eq!(sut.phase(), Phase::Stopped);
         assert_eq!(sut.rest_gamma(), 1.0);
         assert!(last.is_some_and(|t| t.finished));
     }
@@ -357,7 +359,7 @@ mod tests {
         let mut sut = ControllerCore::new(law, 1, 0.0, 0.3, 0.02);
         sut.tick(0.01);
         let tk = sut.tick(0.03); // 30 ms without a command > 20 ms timeout
-        assert_eq!(tk.phase, Phase::Stop);
+        assert_eq!(tk.phase, Phase::Stopping);
         assert_eq!(tk.engaged.map(|p| p.t_s), Some(0.3));
         assert_eq!(sut.watchdog_stops, 1);
 

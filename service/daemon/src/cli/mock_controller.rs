@@ -121,7 +121,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         seq += 1;
         let at_start = task.timing.eval(now_ns as f64 * 1e-9); // γ = 0, at rest
         let _ = ports.state.send(RobotState::at_path_point(
-            Phase::Nominal.mode(),
+            Phase::Following.mode(),
             seq,
             now_ns,
             0,
@@ -224,8 +224,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         // period may never be read by the service, yet name the states
         // it reads (an unknown path).
         let ramp_started = ctl.published().0.eval(t).gamma_dot > 0.0;
-        let came_to_rest = tk.phase == Phase::Stop;
-        if ctl.phase() == Phase::Rest
+        let came_to_rest = tk.phase == Phase::Stopping;
+        if ctl.phase() == Phase::Stopped
             && (tick % per_check == 0 || ramp_started || came_to_rest)
             && let Some(l) = restart_for(&model, &mut vws, &task, &ctl, t, &cfg)
         {

@@ -85,11 +85,11 @@ impl PhaseTimes {
     /// being `rate`.
     pub fn add(&mut self, phase: Phase, gamma_dot: f64, rate: f64, dt: f64) {
         *match phase {
-            Phase::Nominal => &mut self.nominal,
-            Phase::Stop => &mut self.stop,
-            Phase::Rest => &mut self.rest,
-            Phase::Restart if gamma_dot < rate * (1.0 - 1e-9) => &mut self.restart,
-            Phase::Restart => &mut self.nominal,
+            Phase::Following => &mut self.nominal,
+            Phase::Stopping => &mut self.stop,
+            Phase::Stopped => &mut self.rest,
+            Phase::Restarting if gamma_dot < rate * (1.0 - 1e-9) => &mut self.restart,
+            Phase::Restarting => &mut self.nominal,
         } += dt;
     }
 
@@ -286,7 +286,7 @@ pub fn simulate(
             continue;
         }
         // At rest: publish the restart law, ramp half a reaction time ahead.
-        if ctl.phase() == Phase::Rest {
+        if ctl.phase() == Phase::Stopped {
             match restart_for(check_model, &mut restart_ws, task, &ctl, t, cfg) {
                 Some(l) => {
                     ctl.publish(l);
@@ -329,7 +329,7 @@ pub fn simulate(
             res.rejected += 1;
             res.first_rejection.get_or_insert((t - t0, e));
         }
-        let following = matches!(ctl.phase(), Phase::Nominal | Phase::Restart);
+        let following = matches!(ctl.phase(), Phase::Following | Phase::Restarting);
         if following && let Some(s) = ws.report.search {
             res.stop_times.push(s.t_s);
             res.radii.push(cmd.radii);

@@ -41,7 +41,7 @@ fn with_the_human_far_away_the_task_takes_its_nominal_time_without_stops() {
     assert_eq!(sut.checks, 2020);
     assert_eq!(sut.stop_times.len(), 2018);
     assert_eq!(sut.radii.len(), 2018);
-    assert!(sut.samples.iter().all(|s| s.phase == Phase::Nominal));
+    assert!(sut.samples.iter().all(|s| s.phase == Phase::Following));
     assert_eq!(sut.samples.len(), 10_101);
     let pt = sut.phase_times;
     assert!((pt.nominal - tt).abs() < 1e-9, "{pt:?}");
@@ -71,8 +71,8 @@ fn the_walking_human_causes_stops_and_restarts_and_the_task_still_ends() {
     assert_eq!((sut.rejected, sut.first_rejection), (0, None));
     let tt = sut.task_time.expect("finishes");
     assert!(tt > 10.0);
-    assert!(sut.samples.iter().any(|s| s.phase == Phase::Restart));
-    assert!(sut.samples.iter().any(|s| s.phase == Phase::Rest));
+    assert!(sut.samples.iter().any(|s| s.phase == Phase::Restarting));
+    assert!(sut.samples.iter().any(|s| s.phase == Phase::Stopped));
     assert_eq!(sut.stop_intervals.len() as u32, sut.stops);
     // The phase times add up to the task time; each is the count of the
     // 1 kHz samples in that phase before the last waypoint.
@@ -86,8 +86,8 @@ fn the_walking_human_causes_stops_and_restarts_and_the_task_still_ends() {
             .count() as f64
             * cfg.controller_dt
     };
-    assert!((pt.stop - before_end(Phase::Stop)).abs() < 1e-6);
-    assert!((pt.rest - before_end(Phase::Rest)).abs() < 1e-6);
+    assert!((pt.stop - before_end(Phase::Stopping)).abs() < 1e-6);
+    assert!((pt.rest - before_end(Phase::Stopped)).abs() < 1e-6);
     // Restarting: on a restart law below the nominal rate; after its ramp
     // the robot follows at the nominal rate, counted as nominal.
     let rate = task.rate();
@@ -96,7 +96,7 @@ fn the_walking_human_causes_stops_and_restarts_and_the_task_still_ends() {
         .windows(2)
         .filter(|w| {
             w[1].t < tt + 1e-9
-                && w[0].phase == Phase::Restart
+                && w[0].phase == Phase::Restarting
                 && (w[1].gamma - w[0].gamma) / cfg.controller_dt < rate * (1.0 - 1e-6)
         })
         .count() as f64
@@ -105,7 +105,7 @@ fn the_walking_human_causes_stops_and_restarts_and_the_task_still_ends() {
         (pt.restart - ramps).abs() < 0.05 * pt.restart + 0.01,
         "{pt:?} vs {ramps}"
     );
-    assert!(pt.restart < before_end(Phase::Restart) - 0.1, "{pt:?}");
+    assert!(pt.restart < before_end(Phase::Restarting) - 0.1, "{pt:?}");
     // Every stop is at least a few ms, every stop interval is counted.
     let stopping: f64 = sut.stop_intervals.iter().map(|(a, b)| b - a).sum();
     assert!(
