@@ -35,7 +35,7 @@ fn serve(dir: &std::path::Path, prefix: &str, cycles: &str) -> Proc {
             shipped_config(),
             "--prefix",
             prefix,
-            "--cycles",
+            "--checks",
             cycles,
         ],
         &[],

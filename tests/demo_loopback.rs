@@ -44,7 +44,7 @@ fn the_demo_stops_for_the_human_resumes_and_finishes_the_task() {
     // executed them and resumed (it finished).
     assert!(svc["reasons"]["danger"].as_u64().unwrap() > 0, "{svc}");
     assert!(ctl["stops"].as_u64().unwrap() > 0, "{ctl}");
-    assert!(svc["cycles"].as_u64().unwrap() > 1000);
+    assert!(svc["checks"].as_u64().unwrap() > 1000);
     // Every state the controller sent, in every phase (following,
     // stopping, at rest, restarting), is what it claims.
     assert_eq!(svc["reasons"]["invalid_input"], 0, "{svc}");

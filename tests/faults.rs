@@ -181,7 +181,7 @@ fn service_killed_mid_motion_controller_stops_and_a_new_service_takes_over() {
     w.moving(Duration::from_secs(20), "no restart", &[&svc2, &ctl]);
     assert!(svc2.terminate().success(), "{}", svc2.log());
     let rep = read_json(&report.join("service.json"));
-    assert!(rep["cycles"].as_u64().unwrap() > 0);
+    assert!(rep["checks"].as_u64().unwrap() > 0);
     ctl.signal(libc::SIGTERM);
     assert!(ctl.wait_exit(Duration::from_secs(10)).is_some());
     let c = read_json(&dir.join("controller").join("controller.json"));

@@ -1,5 +1,5 @@
 //! Property-based fuzzing of the inputs of the safety check
-//! (`ssm_core::cycle::cycle`): whatever the three messages hold, the
+//! (`ssm_core::check::check`): whatever the three messages hold, the
 //! check returns a command and never panics; a command that lets the robot
 //! continue comes only from inputs that pass validation; every rejection
 //! is a stop whose reason is the one of the typed [`InputError`].
@@ -53,11 +53,11 @@ use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 use ssm_client::controller::ControllerCore;
 use ssm_core::RobotModel;
-use ssm_core::config::ServiceConfig;
-use ssm_core::cycle::{
-    Check, CommandedStops, CycleInputs, CycleReport, CycleWorkspace, InputError, cycle, ns_to_s,
+use ssm_core::check::{
+    Check, CheckInputs, CheckReport, CheckWorkspace, CommandedStops, InputError, check, ns_to_s,
     validate_inputs,
 };
+use ssm_core::config::ServiceConfig;
 use ssm_lab::scenario::{HumanModel, Task};
 use ssm_lab::scenario::{ScenarioInputs, reference_task, scenario_inputs};
 use ssm_shm_types::{
@@ -191,13 +191,13 @@ fn run_fresh(
     now_ns: u64,
     stops: &CommandedStops,
 ) -> SafetyCommand {
-    let mut ws = CycleWorkspace::new(cfg);
+    let mut ws = CheckWorkspace::new(cfg);
     ws.stops = *stops;
-    cycle(model, cfg, &mut ws, &inputs_of(s, now_ns))
+    check(model, cfg, &mut ws, &inputs_of(s, now_ns))
 }
 
-fn inputs_of(s: &ScenarioInputs, now_ns: u64) -> CycleInputs<'_> {
-    CycleInputs {
+fn inputs_of(s: &ScenarioInputs, now_ns: u64) -> CheckInputs<'_> {
+    CheckInputs {
         now_ns,
         robot: Some(&s.robot),
         path: Some(&s.path),
@@ -298,7 +298,7 @@ fn is_input_reason(r: u32) -> bool {
 /// Necessary conditions for accepting an input set, written from the
 /// message documentation and the settings (independent of
 /// `validate_inputs`): `Err` names the first one violated.
-fn acceptable(fx: &Fixture, inp: &CycleInputs<'_>, before: &CycleWorkspace) -> Result<(), String> {
+fn acceptable(fx: &Fixture, inp: &CheckInputs<'_>, before: &CheckWorkspace) -> Result<(), String> {
     let (cfg, l) = (&fx.cfg, &fx.model.limits);
     let (Some(r), Some(p), Some(h)) = (inp.robot, inp.path, inp.human) else {
         return Err("a message is missing".into());
@@ -425,12 +425,12 @@ fn acceptable(fx: &Fixture, inp: &CycleInputs<'_>, before: &CycleWorkspace) -> R
 /// set meets [`acceptable`], and an accepted command holds finite numbers.
 fn run_checked(
     fx: &Fixture,
-    ws: &mut CycleWorkspace,
-    inp: &CycleInputs<'_>,
-) -> Result<(SafetyCommand, CycleReport), TestCaseError> {
+    ws: &mut CheckWorkspace,
+    inp: &CheckInputs<'_>,
+) -> Result<(SafetyCommand, CheckReport), TestCaseError> {
     let before = ws.clone();
     let validated = validate_inputs(&fx.model, &fx.cfg, inp, &ws.history());
-    let cmd = cycle(&fx.model, &fx.cfg, ws, inp);
+    let cmd = check(&fx.model, &fx.cfg, ws, inp);
     let report = ws.report;
     let outcome = match &validated {
         // Variants with fields by name only: `BadPath(SegmentCount)`.
@@ -825,7 +825,7 @@ fn check_raw(case: &RawCase) -> Result<(), TestCaseError> {
         s.human.stamp_ns = base.human.stamp_ns;
     }
     let now_ns = b.now_ns.wrapping_add_signed(case.now_offset_ns);
-    let mut ws = CycleWorkspace::new(&fx.cfg);
+    let mut ws = CheckWorkspace::new(&fx.cfg);
     run_checked(fx, &mut ws, &inputs_of(&s, now_ns))?;
     Ok(())
 }
@@ -1343,7 +1343,7 @@ fn continuous(fx: &Fixture, r: &RobotState, last: Option<(u64, [f64; DOF])>) -> 
 
 /// What the workspace remembers of the last accepted robot state:
 /// `(seq, stamp, q)`.
-fn last_robot(ws: &CycleWorkspace) -> Option<(u64, u64, [f64; DOF])> {
+fn last_robot(ws: &CheckWorkspace) -> Option<(u64, u64, [f64; DOF])> {
     ws.last_robot_seq
         .map(|s| (s, ws.last_robot_stamp, ws.last_robot_q))
 }
@@ -1428,7 +1428,7 @@ fn expect(
     base: &Baseline,
     s: &ScenarioInputs,
     now_ns: u64,
-    before: &CycleWorkspace,
+    before: &CheckWorkspace,
 ) -> Expect {
     use Expect::*;
     use Field::*;
@@ -1608,8 +1608,8 @@ fn one_case() -> impl Strategy<Value = OneCase> {
     )
 }
 
-fn workspace(fx: &Fixture, b: &Baseline, primed: bool) -> CycleWorkspace {
-    let mut ws = CycleWorkspace::new(&fx.cfg);
+fn workspace(fx: &Fixture, b: &Baseline, primed: bool) -> CheckWorkspace {
+    let mut ws = CheckWorkspace::new(&fx.cfg);
     ws.stops = b.stops;
     if primed {
         ws.last_robot_seq = Some(b.inputs.robot.seq);
@@ -1738,7 +1738,7 @@ fn oracle_examples() {
     let (mut s, mut now) = (b.inputs, b.now_ns);
     apply(&m, &mut s, &mut now);
     assert_eq!(
-        expect(fx, m.field, b, &s, now, &CycleWorkspace::new(&fx.cfg)),
+        expect(fx, m.field, b, &s, now, &CheckWorkspace::new(&fx.cfg)),
         Expect::Reject(Reason::StaleInput)
     );
     // The robot state against what it claims.
@@ -1969,7 +1969,7 @@ fn went_back(accepted: Accepted, seq: u64, stamp: u64) -> bool {
 /// of the checks.
 fn sequence_verdict(
     fx: &Fixture,
-    inp: &CycleInputs<'_>,
+    inp: &CheckInputs<'_>,
     accepted: (RobotAccepted, Accepted),
     stops: &CommandedStops,
 ) -> Expect {
@@ -2055,7 +2055,7 @@ fn check_sequence(task: usize, t_start: f64, steps: &[Step]) -> Result<(), TestC
     let current = sample(t_start, 0).path;
     let mut other = current;
     other.id = PATH_ID + 1;
-    let mut ws = CycleWorkspace::new(&fx.cfg);
+    let mut ws = CheckWorkspace::new(&fx.cfg);
     let mut robots = Sent::<RobotState>::default();
     let mut humans = Sent::<HumanState>::default();
     let mut accepted: (RobotAccepted, Accepted) = (None, None);
@@ -2131,7 +2131,7 @@ fn check_sequence(task: usize, t_start: f64, steps: &[Step]) -> Result<(), TestC
             PathPick::Other => Some(&other),
             PathPick::Missing => None,
         };
-        let inp = CycleInputs {
+        let inp = CheckInputs {
             now_ns,
             robot: robot.as_ref(),
             path,
@@ -2203,7 +2203,7 @@ fn sequences_stop_whenever_a_rejected_input_is_used() {
 /// one for the classes the properties rely on.
 #[test]
 fn reason_classes() {
-    use ssm_core::cycle::Source;
+    use ssm_core::check::Source;
     assert_eq!(
         InputError::Missing(Source::Human).reason(),
         Reason::StaleInput
@@ -2284,10 +2284,10 @@ fn finding_b_rejected_restart_sample_lets_a_replay_through() {
     let fx = &*FIXTURE;
     let task = &fx.tasks[0];
     let at = |t: f64, seq: u64| scenario_inputs(task, &far_human(), t, seq, PATH_ID);
-    let mut ws = CycleWorkspace::new(&fx.cfg);
+    let mut ws = CheckWorkspace::new(&fx.cfg);
     // 1. Seq 1000 stamped 100.900 s: accepted.
     let good = at(100.9, 1000);
-    let cmd = cycle(
+    let cmd = check(
         &fx.model,
         &fx.cfg,
         &mut ws,
@@ -2296,19 +2296,19 @@ fn finding_b_rejected_restart_sample_lets_a_replay_through() {
     assert_eq!(cmd.action, Action::Continue as u32);
     // 2. Seq 1 stamped 100.901 s (a restart), no human sample: rejected.
     let restart = at(100.901, 1);
-    let inp = CycleInputs {
+    let inp = CheckInputs {
         now_ns: s_to_ns(100.901),
         robot: Some(&restart.robot),
         path: Some(&restart.path),
         human: None,
     };
-    let cmd = cycle(&fx.model, &fx.cfg, &mut ws, &inp);
+    let cmd = check(&fx.model, &fx.cfg, &mut ws, &inp);
     assert_eq!(cmd.reason, Reason::StaleInput as u32);
     // 3. Seq 999 stamped 100.899 s (older than the last accepted sample in
     //    both sequence number and stamp), human fresh: must be out of order.
     let mut replay = at(100.902, 1001);
     replay.robot = at(100.899, 999).robot;
-    let cmd = cycle(
+    let cmd = check(
         &fx.model,
         &fx.cfg,
         &mut ws,
@@ -2328,9 +2328,9 @@ fn finding_c_old_session_straggler_is_accepted_after_a_restart() {
     let fx = &*FIXTURE;
     let task = &fx.tasks[0];
     let at = |t: f64, seq: u64| scenario_inputs(task, &far_human(), t, seq, PATH_ID);
-    let mut ws = CycleWorkspace::new(&fx.cfg);
+    let mut ws = CheckWorkspace::new(&fx.cfg);
     let old = at(100.9, 1000);
-    let cmd = cycle(
+    let cmd = check(
         &fx.model,
         &fx.cfg,
         &mut ws,
@@ -2339,7 +2339,7 @@ fn finding_c_old_session_straggler_is_accepted_after_a_restart() {
     assert_eq!(cmd.action, Action::Continue as u32);
     let mut restart = at(100.902, 1);
     restart.human.seq = 1001; // only the controller restarted
-    let cmd = cycle(
+    let cmd = check(
         &fx.model,
         &fx.cfg,
         &mut ws,
@@ -2350,7 +2350,7 @@ fn finding_c_old_session_straggler_is_accepted_after_a_restart() {
     // Old session, seq 1001 stamped 100.901 s < 100.902 s (last accepted).
     let mut straggler = at(100.903, 1002);
     straggler.robot = at(100.901, 1001).robot;
-    let cmd = cycle(
+    let cmd = check(
         &fx.model,
         &fx.cfg,
         &mut ws,

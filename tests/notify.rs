@@ -155,7 +155,7 @@ fn without_a_watchdog_there_are_no_pings_but_ready_and_stopping() {
             shipped_config(),
             "--prefix",
             &prefix,
-            "--cycles",
+            "--checks",
             "100",
         ],
         &[

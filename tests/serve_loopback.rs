@@ -75,7 +75,7 @@ fn serve_answers_over_shared_memory() {
             shipped_config(),
             "--prefix",
             &prefix,
-            "--cycles",
+            "--checks",
             "6000",
             "--log-every",
             "1",
@@ -179,10 +179,10 @@ fn serve_answers_over_shared_memory() {
     let status = daemon.terminate();
     assert!(status.success(), "{status:?}\n{}", daemon.log());
     let v = read_json(&report.join("service.json"));
-    assert!(v["cycles"].as_u64().unwrap() >= 20, "{v}");
+    assert!(v["checks"].as_u64().unwrap() >= 20, "{v}");
     assert!(v["reasons"]["stale_input"].as_u64().unwrap() >= 20, "{v}");
     assert!(v["reasons"]["invalid_input"].as_u64().unwrap() >= 1, "{v}");
-    for k in ["cycle_us", "input_age_us", "jitter_us"] {
+    for k in ["check_us", "input_age_us", "jitter_us"] {
         for p in ["p50", "p99", "p999", "max"] {
             assert!(v[k][p].is_number(), "{k}.{p}: {v}");
         }

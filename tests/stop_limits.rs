@@ -10,8 +10,8 @@
 #![allow(clippy::unwrap_used, clippy::panic)] // test code
 
 use ssm_core::RobotModel;
+use ssm_core::check::{CheckInputs, CheckWorkspace, check, ns_to_s};
 use ssm_core::config::ServiceConfig;
-use ssm_core::cycle::{CycleInputs, CycleWorkspace, cycle, ns_to_s};
 use ssm_core::dynamics::{DynamicsWorkspace, robust_torque_bounds};
 use ssm_core::stop::{LimitSet, VerifyWorkspace, joint_state, torque_utilization};
 use ssm_lab::scenario::{HumanModel, Task};
@@ -97,20 +97,20 @@ fn verified_plans(
         end: [1.0, 1.2],
         ..HumanModel::default()
     };
-    let mut ws = CycleWorkspace::new(cfg);
+    let mut ws = CheckWorkspace::new(cfg);
     let mut out = Vec::new();
     let t0 = task.timing.start();
     let checks = ((task.timing.end() - t0) / cfg.period) as usize;
     for n in 0..checks {
         let t = t0 + 0.0017 + n as f64 * cfg.period;
         let s = scenario_inputs(task, &human, t, n as u64 + 1, 1);
-        let inp = CycleInputs {
+        let inp = CheckInputs {
             now_ns: (t * 1e9).round() as u64,
             robot: Some(&s.robot),
             path: Some(&s.path),
             human: Some(&s.human),
         };
-        let cmd = cycle(model, cfg, &mut ws, &inp);
+        let cmd = check(model, cfg, &mut ws, &inp);
         if n % every == 0 && cmd.plan_valid == 1 && ws.report.search.is_some_and(|s| s.verified) {
             out.push((cmd.plan, ns_to_s(s.robot.stamp_ns)));
         }

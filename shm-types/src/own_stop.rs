@@ -1,7 +1,7 @@
 //! The controller's own stop and the state a stop plan puts the robot in:
 //! pure functions the controller executes (`ssm_client`'s
 //! `ControllerCore`) and the service expects of a stopping robot (input
-//! validation in `ssm_core::cycle`), so both sides compute them
+//! validation in `ssm_core::check`), so both sides compute them
 //! identically.
 //! [`ssm_client`'s `ControllerCore`]: https://example.invalid/ssm
 

@@ -30,8 +30,8 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod check;
 pub mod config;
-pub mod cycle;
 pub mod dynamics;
 pub mod kinematics;
 pub mod model;

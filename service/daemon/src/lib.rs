@@ -1,4 +1,4 @@
-//! The `ssm` daemon: the thin real-time runtime around the pure [`cycle`]
+//! The `ssm` daemon: the thin real-time runtime around the pure [`check`]
 //! of `ssm_core` (this package also builds the `ssm` binary, whose
 //! subcommands are the daemon, the mocks and the offline tools of
 //! `ssm_lab`).
@@ -13,7 +13,7 @@
 //! 2. drain the three input subscribers, keeping the newest sample of
 //!    each (buffer 1 and safe overflow: there is at most one), and the
 //!    robot's once more if its state names neither of the two paths kept;
-//! 3. run [`cycle`] with `now_ns` = the clock read right after the inputs
+//! 3. run [`check`] with `now_ns` = the clock read right after the inputs
 //!    (so every sample used was stamped at or before it);
 //! 4. publish exactly one [`SafetyCommand`], also when inputs are missing
 //!    (a stop, never silence);
@@ -50,8 +50,8 @@ pub use realtime::{RealtimeStatus, apply_realtime};
 pub use stats::{Latency, Percentiles, ServeReport, Stats, resident_kib, write_report};
 
 use iceoryx2::prelude::*;
+use ssm_core::check::{CheckInputs, CheckWorkspace, InputError, check};
 use ssm_core::config::ServiceConfig;
-use ssm_core::cycle::{CycleInputs, CycleWorkspace, InputError, cycle};
 use ssm_core::model::RobotModel;
 use ssm_shm_types::{PathMessage, Reason, RobotState};
 use std::path::PathBuf;
@@ -75,7 +75,7 @@ pub struct ServeOptions {
     /// Where to write `service.json` and `service_latency.png` at exit.
     pub report_dir: Option<PathBuf>,
     /// Stop after this many checks (tests); `None`: until SIGINT/SIGTERM.
-    pub max_cycles: Option<u64>,
+    pub max_checks: Option<u64>,
     /// Interval of the one-line summary log.
     pub log_every: Duration,
 }
@@ -90,7 +90,7 @@ impl ServeOptions {
             prefix: String::new(),
             node_name: NODE_NAME.to_owned(),
             report_dir: None,
-            max_cycles: None,
+            max_checks: None,
             log_every: Duration::from_secs(10),
         }
     }
@@ -101,7 +101,7 @@ fn termination_requested(node: &Node<ipc::Service>) -> bool {
     node.wait(Duration::ZERO).is_err()
 }
 
-/// Run the safety service until SIGINT/SIGTERM or `max_cycles` checks;
+/// Run the safety service until SIGINT/SIGTERM or `max_checks` checks;
 /// then write the report (if a folder is given) and return it.
 ///
 /// # Errors
@@ -137,7 +137,7 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
         tracing::warn!(error = %e, "cannot reduce the timer slack; wake-ups may be up to 50 µs late");
     }
     let mut stats = Stats::new()?;
-    let mut ws = CycleWorkspace::new(cfg);
+    let mut ws = CheckWorkspace::new(cfg);
     let (mut robot, mut human) = (None, None);
     let mut paths = PathPair::default();
     stats.realtime = apply_realtime(&cfg.realtime);
@@ -147,7 +147,7 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
     tracing::info!(
         services = %names,
         rate_hz = 1.0 / cfg.period,
-        max_cycles = ?opts.max_cycles,
+        max_checks = ?opts.max_checks,
         watchdog = ?notifier.watchdog(),
         "ssm serve: running"
     );
@@ -159,11 +159,11 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
     let clock = |r: std::io::Result<u64>| r.map_err(DaemonError::Clock);
     let mut deadline = clock(monotonic_ns())?.saturating_add(period_ns);
     let mut next_log = deadline.saturating_add(log_every_ns);
-    let mut logged = (0u64, 0u64); // cycles, stops at the last summary
+    let mut logged = (0u64, 0u64); // checks, stops at the last summary
     let mut last_reason = Reason::StaleInput;
     let mut next_input_warning = 0u64;
     let mut terminated = termination_requested(&node);
-    while !terminated && opts.max_cycles.is_none_or(|m| stats.cycles < m) {
+    while !terminated && opts.max_checks.is_none_or(|m| stats.checks < m) {
         match sleep_until(deadline).map_err(DaemonError::Clock)? {
             Wake::Reached => {}
             Wake::Interrupted => {
@@ -199,11 +199,11 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
         if let Some(r) = &robot {
             stats.input_age.record(t_check.saturating_sub(r.stamp_ns));
         }
-        let cmd = cycle(
+        let cmd = check(
             &opts.model,
             cfg,
             &mut ws,
-            &CycleInputs {
+            &CheckInputs {
                 now_ns: t_check,
                 robot: robot.as_ref(),
                 path: paths.for_robot(robot.as_ref()),
@@ -236,7 +236,7 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
 
         let t1 = clock(monotonic_ns())?;
         let compute = t1.saturating_sub(t0);
-        stats.cycle.record(compute);
+        stats.check.record(compute);
         let met = compute.saturating_add(late) <= period_ns;
         if !met {
             stats.deadline_misses += 1;
@@ -260,7 +260,7 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
             }
             summary(&stats, logged, last_reason, "ssm serve");
             notifier.status(&status_line(&stats, last_reason));
-            logged = (stats.cycles, stats.stops);
+            logged = (stats.checks, stats.stops);
         }
         terminated = termination_requested(&node);
     }
@@ -273,7 +273,7 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
         if terminated {
             "ssm serve: terminated by signal"
         } else {
-            "ssm serve: cycle limit reached"
+            "ssm serve: check limit reached"
         },
     );
     drop(ports);
@@ -329,10 +329,10 @@ impl PathPair {
 
 /// The `STATUS=` line for systemd (`systemctl status ssm`).
 fn status_line(stats: &Stats, last: Reason) -> String {
-    let c = stats.cycle.summary();
+    let c = stats.check.summary();
     format!(
         "{} checks, {} stops, last {}, {} deadline misses, check p99 {:.0} µs max {:.0} µs",
-        stats.cycles,
+        stats.checks,
         stats.stops,
         last.name(),
         stats.deadline_misses,
@@ -343,17 +343,17 @@ fn status_line(stats: &Stats, last: Reason) -> String {
 
 /// One summary line: totals, and checks/stops since `since`.
 fn summary(stats: &Stats, since: (u64, u64), last: Reason, what: &'static str) {
-    let c = stats.cycle.summary();
+    let c = stats.check.summary();
     let a = stats.input_age.summary();
     let j = stats.jitter.summary();
     tracing::info!(
-        cycles = stats.cycles,
-        new_cycles = stats.cycles - since.0,
+        checks = stats.checks,
+        new_checks = stats.checks - since.0,
         new_stops = stats.stops - since.1,
         last_reason = last.name(),
         misses = stats.deadline_misses,
-        cycle_p99_us = c.p99,
-        cycle_max_us = c.max,
+        check_p99_us = c.p99,
+        check_max_us = c.max,
         age_p99_us = a.p99,
         jitter_p99_us = j.p99,
         jitter_max_us = j.max,

@@ -92,7 +92,7 @@ pub struct Percentiles {
 #[derive(Debug, Clone)]
 pub struct Stats {
     /// Checks run (= commands built).
-    pub cycles: u64,
+    pub checks: u64,
     /// Checks whose compute time plus start lateness exceeded the period,
     /// plus ticks skipped because the loop fell a whole period behind.
     pub deadline_misses: u64,
@@ -107,7 +107,7 @@ pub struct Stats {
     /// Failed receives (any input).
     pub receive_errors: u64,
     /// Compute time of a check: inputs read, check, command sent.
-    pub cycle: Latency,
+    pub check: Latency,
     /// Age of the robot state at the check (`t0 − stamp`, 0 if stamped
     /// ahead); only checks that had a robot state.
     pub input_age: Latency,
@@ -144,14 +144,14 @@ impl Stats {
     /// As [`Latency::new`].
     pub fn new() -> Result<Self, DaemonError> {
         Ok(Self {
-            cycles: 0,
+            checks: 0,
             deadline_misses: 0,
             skipped_ticks: 0,
             stops: 0,
             reasons: [0; Reason::ALL.len()],
             send_errors: 0,
             receive_errors: 0,
-            cycle: Latency::new()?,
+            check: Latency::new()?,
             input_age: Latency::new()?,
             jitter: Latency::new()?,
             watchdog_pings: 0,
@@ -164,7 +164,7 @@ impl Stats {
     /// Count a command.
     #[inline]
     pub fn count(&mut self, cmd: &SafetyCommand) {
-        self.cycles += 1;
+        self.checks += 1;
         if cmd.action == Action::Stop as u32 {
             self.stops += 1;
         }
@@ -176,10 +176,10 @@ impl Stats {
     /// The report.
     pub fn report(&self) -> ServeReport {
         ServeReport {
-            cycles: self.cycles,
+            checks: self.checks,
             deadline_misses: self.deadline_misses,
             skipped_ticks: self.skipped_ticks,
-            cycle_us: self.cycle.summary(),
+            check_us: self.check.summary(),
             input_age_us: self.input_age.summary(),
             jitter_us: self.jitter.summary(),
             stops: self.stops,
@@ -203,13 +203,13 @@ impl Stats {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ServeReport {
     /// Checks run.
-    pub cycles: u64,
+    pub checks: u64,
     /// Late checks and skipped ticks.
     pub deadline_misses: u64,
     /// Ticks skipped.
     pub skipped_ticks: u64,
     /// Compute time per check, µs.
-    pub cycle_us: Percentiles,
+    pub check_us: Percentiles,
     /// Robot state age at the check, µs.
     pub input_age_us: Percentiles,
     /// Lateness of the check's start after its tick, µs.
@@ -255,8 +255,8 @@ pub fn write_report(dir: &Path, stats: &Stats) -> Result<ServeReport, DaemonErro
         source: std::io::Error::other(e),
     })?;
     std::fs::write(&json_path, text + "\n").map_err(io(&json_path))?;
-    if !stats.cycle.is_empty() {
-        let p = report.cycle_us;
+    if !stats.check.is_empty() {
+        let p = report.check_us;
         let lines = [
             ("p50", p.p50),
             ("p99", p.p99),
@@ -268,9 +268,9 @@ pub fn write_report(dir: &Path, stats: &Stats) -> Result<ServeReport, DaemonErro
             &dir.join("service_latency.png"),
             &format!(
                 "ssm serve: compute time per check ({} checks)",
-                report.cycles
+                report.checks
             ),
-            &stats.cycle.buckets_us(),
+            &stats.check.buckets_us(),
             &lines,
         )?;
     }
@@ -302,11 +302,11 @@ mod tests {
             ..Default::default()
         });
         let r = st.report();
-        assert_eq!(r.cycles, 1);
+        assert_eq!(r.checks, 1);
         assert_eq!(r.stops, 1);
         assert_eq!(r.reasons["stale_input"], 1);
         assert_eq!(r.reasons.len(), Reason::ALL.len());
         let v = serde_json::to_value(&r).unwrap();
-        assert!(v["cycle_us"]["p999"].is_number());
+        assert!(v["check_us"]["p999"].is_number());
     }
 }

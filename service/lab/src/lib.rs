@@ -10,7 +10,7 @@
 //! * [`scenario`]: the reference experiment's models (random tasks, the
 //!   walking human, the inputs of the check);
 //! * [`sim`]: the closed-loop simulator around the very same
-//!   `ssm_core::cycle::cycle` the daemon runs;
+//!   `ssm_core::check::check` the daemon runs;
 //! * [`report`]: the figures (PNG);
 //! * [`files`]: reading model and settings files (the core parses text).
 //!

@@ -74,7 +74,7 @@
 //!   path-consistent stop.
 //!
 //! Allocation: a few small vectors per call and the QP's matrices per
-//! iteration (a baseline, not the service's cycle).
+//! iteration (a baseline, not the service's check).
 
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{

@@ -176,7 +176,7 @@ impl core::ops::DerefMut for ServiceConfig {
     }
 }
 
-/// The settings the safety check uses (the narrow type [`crate::cycle`]
+/// The settings the safety check uses (the narrow type [`crate::check`]
 /// takes): no file paths, no real-time settings.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CheckSettings {

@@ -8,7 +8,7 @@
 //!
 //! where the derivatives of `M` and `V` come from dual numbers (exact to
 //! rounding, no finite differences). Costs 8 evaluations of `M`: a test
-//! and reporting tool, not for the cycle.
+//! and reporting tool, not for the check.
 
 use super::friction::friction_torque;
 use crate::kinematics::{Frames, forward_kinematics};

@@ -8,7 +8,7 @@
 
 use super::load_model;
 use super::simulate::Waypoints;
-use ssm_core::cycle::{CycleInputs, CycleWorkspace, cycle, ns_to_s};
+use ssm_core::check::{CheckInputs, CheckWorkspace, check, ns_to_s};
 use ssm_core::dynamics::DynamicsWorkspace;
 use ssm_core::stop::{LimitSet, VerifyWorkspace, verify_stop};
 use ssm_lab::scenario::HumanModel;
@@ -25,8 +25,8 @@ pub struct Args {
     #[arg(long)]
     json: bool,
     /// Safety checks to run.
-    #[arg(long, default_value_t = 10_000)]
-    cycles: usize,
+    #[arg(long, alias = "cycles", default_value_t = 10_000)]
+    checks: usize,
     /// Payload mass bound in kg (default: the model file's).
     #[arg(long)]
     payload_max: Option<f64>,
@@ -98,14 +98,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     )?;
     let human = HumanModel::default();
     let checks_per_task = (10.0 / cfg.period).round() as usize;
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     // The same inputs checked under the other limit set, for comparison.
     let mut other_cfg = cfg.clone();
     other_cfg.verify.limits = match cfg.verify.limits {
         LimitSet::All => LimitSet::Torque,
         LimitSet::Torque => LimitSet::All,
     };
-    let mut other_ws = CycleWorkspace::new(&other_cfg);
+    let mut other_ws = CheckWorkspace::new(&other_cfg);
     let (mut other_us, mut other_stop_ms, mut other_setpoints, mut other_verifications) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new());
     let mut vws = VerifyWorkspace::new();
@@ -120,7 +120,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     let topp_cfg = TimeOptimalConfig::default();
     let mut sqp_prev = cfg.search.t_wc;
-    let (mut cycle_us, mut sqp_us) = (Vec::with_capacity(args.cycles), Vec::new());
+    let (mut check_us, mut sqp_us) = (Vec::with_capacity(args.checks), Vec::new());
     let (mut stop_ms, mut sqp_stop_ms, mut ratios) = (Vec::new(), Vec::new(), Vec::new());
     let (mut fallbacks, mut moving, mut unverified, mut danger) = (0usize, 0usize, 0usize, 0usize);
     let mut verifications = Vec::new();
@@ -130,11 +130,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut slowest = (0.0f64, 0.0f64, 0u32);
     let mut fallback_reasons = std::collections::BTreeMap::<String, usize>::new();
     let mut setpoints = Vec::new();
-    let every = (args.cycles / args.reference_samples.max(1)).max(1);
+    let every = (args.checks / args.reference_samples.max(1)).max(1);
     let mut task = reference_task_with(&model, args.seed, 100.0, args.waypoints.spread())
         .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
     let mut task_no = 0u64;
-    for n in 0..args.cycles {
+    for n in 0..args.checks {
         let k = n % checks_per_task;
         if n > 0 && k == 0 {
             task_no += 1;
@@ -145,7 +145,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         let t0 = task.timing.start() + k as f64 * cfg.period;
         let s = scenario_inputs(&task, &human, t0, n as u64 + 1, task_no + 1);
         let now_ns = (t0 * 1e9).round() as u64;
-        let inp = CycleInputs {
+        let inp = CheckInputs {
             now_ns,
             robot: Some(&s.robot),
             path: Some(&s.path),
@@ -153,9 +153,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         };
         let geo0 = ws.verify.between.geometry_evaluations;
         let t = Instant::now();
-        let cmd = cycle(&model, &cfg, &mut ws, &inp);
+        let cmd = check(&model, &cfg, &mut ws, &inp);
         let us = t.elapsed().as_secs_f64() * 1e6;
-        cycle_us.push(us);
+        check_us.push(us);
         let geo = (ws.verify.between.geometry_evaluations - geo0) as f64;
         geometry.push(geo);
         if us > slowest.0 {
@@ -165,7 +165,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             danger += 1;
         }
         let t = Instant::now();
-        let _ = cycle(&model, &other_cfg, &mut other_ws, &inp);
+        let _ = check(&model, &other_cfg, &mut other_ws, &inp);
         other_us.push(t.elapsed().as_secs_f64() * 1e6);
         if let Some(o) = other_ws.report.search {
             other_stop_ms.push(o.t_s * 1e3);
@@ -253,35 +253,35 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     let torque_verify_name = LimitSet::Torque.name();
     let out = serde_json::json!({
-        "cycles": args.cycles,
-        "cycle_us": summary(cycle_us),
+        "checks": args.checks,
+        "check_us": summary(check_us),
         "stop_time_ms": {"mean": mean(&stop_ms), "max": stop_ms.iter().copied().fold(f64::NAN, f64::max)},
         "fallback_fraction": if moving > 0 { fallbacks as f64 / moving as f64 } else { 0.0 },
         "fallback_reasons": fallback_reasons,
         "sqp_baseline": {
-            "cycle_us": summary(sqp_us),
+            "check_us": summary(sqp_us),
             "stop_time_ms": {"mean": mean(&sqp_stop_ms)},
             "unverified_fraction": if moving > 0 { unverified as f64 / moving as f64 } else { 0.0 },
             "verified_against": torque_verify_name,
         },
         "time_optimal_ratio": {"mean": mean(&ratios), "max": ratios.iter().copied().fold(f64::NAN, f64::max), "min": ratios.iter().copied().fold(f64::NAN, f64::min), "samples": ratios.len(), "min_joint_speed": REFERENCE_MIN_SPEED, "limits": "torque"},
-        "moving_cycles": moving,
-        "danger_cycles": danger,
+        "moving_checks": moving,
+        "danger_checks": danger,
         "mean_verifications": mean(&verifications),
         "mean_setpoints": mean(&setpoints),
-        "setpoints_per_cycle": summary(setpoints.clone()),
-        "verifications_per_cycle": summary(verifications.clone()),
-        "geometry_evaluations_per_cycle": summary(geometry),
-        "slowest_cycle": {"us": slowest.0, "geometry_evaluations": slowest.1, "setpoints": slowest.2},
+        "setpoints_per_check": summary(setpoints.clone()),
+        "verifications_per_check": summary(verifications.clone()),
+        "geometry_evaluations_per_check": summary(geometry),
+        "slowest_check": {"us": slowest.0, "geometry_evaluations": slowest.1, "setpoints": slowest.2},
         "payload_max_kg": model.payload.mass_max,
         "limits": cfg.verify.limits.name(),
         "waypoints": args.waypoints.label(),
         "other_limits": {
             "limits": other_cfg.verify.limits.name(),
-            "cycle_us": summary(other_us),
+            "check_us": summary(other_us),
             "stop_time_ms": {"mean": mean(&other_stop_ms), "max": other_stop_ms.iter().copied().fold(f64::NAN, f64::max)},
-            "setpoints_per_cycle": summary(other_setpoints),
-            "verifications_per_cycle": summary(other_verifications),
+            "setpoints_per_check": summary(other_setpoints),
+            "verifications_per_check": summary(other_verifications),
         },
         "torque_rate_limit": cfg.verify.check_torque_rate,
     });

@@ -183,7 +183,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     println!(
         "  service:     {} checks, {} deadline misses, {} stop commands",
-        svc["cycles"], svc["deadline_misses"], svc["stops"]
+        svc["checks"], svc["deadline_misses"], svc["stops"]
     );
     let p = |v: &serde_json::Value| {
         format!(
@@ -194,7 +194,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             f(&v["max"])
         )
     };
-    println!("  check time:  {}", p(&svc["cycle_us"]));
+    println!("  check time:  {}", p(&svc["check_us"]));
     println!("  jitter:      {}", p(&svc["jitter_us"]));
     println!(
         "  round trip:  {}  (state published -> command answering it, polled at 1 kHz)",

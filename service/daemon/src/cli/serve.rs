@@ -23,8 +23,8 @@ pub struct Args {
     #[arg(long, default_value = "")]
     prefix: String,
     /// Stop after this many checks (default: run until SIGINT/SIGTERM).
-    #[arg(long)]
-    cycles: Option<u64>,
+    #[arg(long, alias = "cycles")]
+    checks: Option<u64>,
     /// Seconds between summary log lines.
     #[arg(long, default_value_t = 10.0)]
     log_every: f64,
@@ -46,13 +46,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut opts = ServeOptions::new(cfg, model);
     opts.prefix.clone_from(&args.prefix);
     opts.report_dir.clone_from(&args.report);
-    opts.max_cycles = args.cycles;
+    opts.max_checks = args.checks;
     opts.log_every = log_every;
     let report = serve(&opts)?;
     if let Some(dir) = &args.report {
         eprintln!(
             "ssm serve: {} checks, {} deadline misses; report in {}",
-            report.cycles,
+            report.checks,
             report.deadline_misses,
             dir.display()
         );

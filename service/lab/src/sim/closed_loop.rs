@@ -1,7 +1,7 @@
 //! One closed-loop run: an ideal-tracking 1 kHz controller follows path +
 //! timing law, engages stop plans at their `t*`, and restarts by the
 //! restart policy; the safety check runs at its configured rate and calls
-//! [`cycle`]; the human walks as in docs/method.md §6.
+//! [`check`]; the human walks as in docs/method.md §6.
 //!
 //! The controller is [`ControllerCore`], shared with the mock controller
 //! (its policy is documented there); at rest the simulator publishes the
@@ -14,8 +14,8 @@ use crate::scenario::{HumanModel, Task, walking_human};
 use ssm_client::controller::ControllerCore;
 pub use ssm_client::controller::Phase;
 use ssm_client::restart_law;
+use ssm_core::check::{CheckInputs, CheckWorkspace, InputError, check};
 use ssm_core::config::{CheckSettings, ServiceConfig};
-use ssm_core::cycle::{CycleInputs, CycleWorkspace, InputError, cycle};
 use ssm_core::model::RobotModel;
 use ssm_core::stop::{VerifyWorkspace, joint_state, min_stop_time, torque_utilization};
 use ssm_shm_types::{
@@ -244,7 +244,7 @@ pub fn simulate(
     let t0 = task.timing.start();
     let rate = task.rate();
     let mut res = SimResult::default();
-    let mut ws = CycleWorkspace::new(cfg);
+    let mut ws = CheckWorkspace::new(cfg);
     let mut oracle_ws = VerifyWorkspace::new();
     let mut oracle_prev = cfg.search.t_wc;
     let mut restart_ws = VerifyWorkspace::new();
@@ -317,13 +317,13 @@ pub fn simulate(
             ..Default::default()
         };
         hs.capsules[..caps.len()].copy_from_slice(&caps);
-        let inp = CycleInputs {
+        let inp = CheckInputs {
             now_ns: stamp_ns,
             robot: Some(&robot),
             path: Some(&pm),
             human: Some(&hs),
         };
-        let cmd = cycle(check_model, cfg, &mut ws, &inp);
+        let cmd = check(check_model, cfg, &mut ws, &inp);
         res.checks += 1;
         if let Some(e) = ws.report.input_error {
             res.rejected += 1;

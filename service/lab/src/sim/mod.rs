@@ -1,8 +1,8 @@
 //! The offline simulator: the reference experiments of the method
-//! (docs/method.md §6) in closed loop around the very same [`cycle`] the
+//! (docs/method.md §6) in closed loop around the very same [`check`] the
 //! daemon runs.
 //!
-//! [`cycle`]: ssm_core::cycle::cycle
+//! [`check`]: ssm_core::check::check
 
 mod closed_loop;
 mod evaluate;

@@ -1,8 +1,8 @@
 //! The safety check on the reference scenario (criterion).
 //!
-//! Run: `cargo bench -p ssm-lab --bench cycle`.
+//! Run: `cargo bench -p ssm-lab --bench check`.
 //!
-//! Each `cycle/*` benchmark walks through 2,000 checks 5 ms apart and
+//! Each `check/*` benchmark walks through 2,000 checks 5 ms apart and
 //! starts a fresh workspace when it wraps around (else every later check
 //! would see its states go back in time and measure only the out-of-order
 //! rejection); `validate/*` times the input validation alone.
@@ -10,8 +10,8 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use ssm_client::controller::ControllerCore;
 use ssm_core::RobotModel;
+use ssm_core::check::{CheckInputs, CheckWorkspace, check, validate_inputs};
 use ssm_core::config::ServiceConfig;
-use ssm_core::cycle::{CycleInputs, CycleWorkspace, cycle, validate_inputs};
 use ssm_lab::scenario::HumanModel;
 use ssm_lab::scenario::{ScenarioInputs, reference_task, scenario_inputs};
 use ssm_shm_types::RobotMode;
@@ -24,23 +24,23 @@ fn walk(
     cfg: &ServiceConfig,
     inputs: &[(u64, ScenarioInputs)],
 ) {
-    let mut ws = CycleWorkspace::new(cfg);
+    let mut ws = CheckWorkspace::new(cfg);
     let mut k = 0usize;
     c.bench_function(name, |b| {
         b.iter(|| {
             k += 1;
             if k == inputs.len() {
                 k = 0;
-                ws = CycleWorkspace::new(cfg);
+                ws = CheckWorkspace::new(cfg);
             }
             let (now_ns, s) = &inputs[k];
-            let inp = CycleInputs {
+            let inp = CheckInputs {
                 now_ns: *now_ns,
                 robot: Some(&s.robot),
                 path: Some(&s.path),
                 human: Some(&s.human),
             };
-            black_box(cycle(model, cfg, &mut ws, &inp))
+            black_box(check(model, cfg, &mut ws, &inp))
         })
     });
 }
@@ -57,7 +57,7 @@ fn bench(c: &mut Criterion) {
             ((t0(n) * 1e9).round() as u64, s)
         })
         .collect();
-    walk(c, "cycle/reference_scenario", &model, &cfg, &following);
+    walk(c, "check/reference_scenario", &model, &cfg, &following);
     // The same checks with the robot on the controller's own t_wc stop,
     // engaged 0.1 s before each stamp (a new stop every check: the
     // validation searches its engagement time).
@@ -78,10 +78,10 @@ fn bench(c: &mut Criterion) {
             (*now_ns, s)
         })
         .collect();
-    walk(c, "cycle/stopping_own_stop", &model, &cfg, &stopping);
+    walk(c, "check/stopping_own_stop", &model, &cfg, &stopping);
     // The validation alone (a fresh history: no continuity check, no
     // commanded plan; the stopping states are found on their own stop).
-    let fresh = CycleWorkspace::new(&cfg);
+    let fresh = CheckWorkspace::new(&cfg);
     for (name, set) in [
         ("validate/following", &following),
         ("validate/stopping_own_stop", &stopping),
@@ -91,7 +91,7 @@ fn bench(c: &mut Criterion) {
             b.iter(|| {
                 k = (k + 1) % set.len();
                 let (now_ns, s) = &set[k];
-                let inp = CycleInputs {
+                let inp = CheckInputs {
                     now_ns: *now_ns,
                     robot: Some(&s.robot),
                     path: Some(&s.path),

@@ -1,7 +1,7 @@
 //! The safety check itself (docs/architecture.md §5, steps 1–5).
 
 use super::inputs::{
-    AcceptedRobot, CommandedStops, CycleInputs, History, InputError, validate_inputs,
+    AcceptedRobot, CheckInputs, CommandedStops, History, InputError, validate_inputs,
 };
 use super::ns_to_s;
 use crate::config::CheckSettings;
@@ -17,7 +17,7 @@ use ssm_shm_types::{
 
 /// Diagnostics of the last check (not part of the command).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
-pub struct CycleReport {
+pub struct CheckReport {
     /// The stop-time search, if it ran.
     pub search: Option<SearchOutcome>,
     /// The input error, if the inputs were rejected.
@@ -34,7 +34,7 @@ pub struct CycleReport {
 
 /// Everything the check keeps between calls; built once.
 #[derive(Debug, Clone)]
-pub struct CycleWorkspace {
+pub struct CheckWorkspace {
     /// Verification buffers.
     pub verify: VerifyWorkspace,
     /// Kinematics buffers.
@@ -59,10 +59,10 @@ pub struct CycleWorkspace {
     /// of them, or on its own stop).
     pub stops: CommandedStops,
     /// Diagnostics of the last check.
-    pub report: CycleReport,
+    pub report: CheckReport,
 }
 
-impl CycleWorkspace {
+impl CheckWorkspace {
     /// Fresh state: `t_s,prev = t_wc`.
     pub fn new(cfg: &CheckSettings) -> Self {
         Self {
@@ -77,7 +77,7 @@ impl CycleWorkspace {
             sessions: 0,
             command_seq: 0,
             stops: CommandedStops::new(),
-            report: CycleReport::default(),
+            report: CheckReport::default(),
         }
     }
 
@@ -100,14 +100,14 @@ impl CycleWorkspace {
 const REST: f64 = 1e-9;
 
 /// One safety check. Deterministic in its arguments; allocates nothing.
-pub fn cycle(
+pub fn check(
     model: &RobotModel,
     cfg: &CheckSettings,
-    ws: &mut CycleWorkspace,
-    inp: &CycleInputs<'_>,
+    ws: &mut CheckWorkspace,
+    inp: &CheckInputs<'_>,
 ) -> SafetyCommand {
     ws.command_seq += 1;
-    ws.report = CycleReport::default();
+    ws.report = CheckReport::default();
     let mut cmd = SafetyCommand {
         version: CONTRACT_VERSION,
         action: Action::Stop as u32,

@@ -40,7 +40,7 @@ use ssm_shm_types::{own_stop_plan, stop_point};
 
 /// The inputs of one check: the newest sample of each channel (or none).
 #[derive(Debug, Clone, Copy)]
-pub struct CycleInputs<'a> {
+pub struct CheckInputs<'a> {
     /// Time of the check `t0`, ns (monotonic).
     pub now_ns: u64,
     /// Newest robot state.
@@ -499,7 +499,7 @@ fn expectation(
 pub fn validate_inputs<'a>(
     model: &RobotModel,
     cfg: &CheckSettings,
-    inp: &CycleInputs<'a>,
+    inp: &CheckInputs<'a>,
     history: &History<'_>,
 ) -> Result<Validated<'a>, InputError> {
     let now = ns_to_s(inp.now_ns);

@@ -2,8 +2,8 @@
 
 #![allow(clippy::unwrap_used, clippy::panic)] // test code
 
+use ssm_core::check::*;
 use ssm_core::config::ServiceConfig;
-use ssm_core::cycle::*;
 use ssm_core::model::RobotModel;
 use ssm_lab::scenario::HumanModel;
 use ssm_lab::scenario::{ScenarioInputs, reference_task, scenario_inputs};
@@ -28,23 +28,23 @@ fn setup() -> (RobotModel, ServiceConfig, ssm_lab::scenario::Task) {
 fn run(
     model: &RobotModel,
     cfg: &ServiceConfig,
-    ws: &mut CycleWorkspace,
+    ws: &mut CheckWorkspace,
     s: &ScenarioInputs,
     t0: f64,
 ) -> ssm_shm_types::SafetyCommand {
-    let inp = CycleInputs {
+    let inp = CheckInputs {
         now_ns: (t0 * 1e9).round() as u64,
         robot: Some(&s.robot),
         path: Some(&s.path),
         human: Some(&s.human),
     };
-    cycle(model, cfg, ws, &inp)
+    check(model, cfg, ws, &inp)
 }
 
 #[test]
 fn a_far_human_lets_the_robot_continue_with_a_verified_plan() {
     let (model, cfg, task) = setup();
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let t0 = 100.9;
     let s = scenario_inputs(&task, &far_human(), t0, 1, 1);
     let cmd = run(&model, &cfg, &mut ws, &s, t0);
@@ -81,7 +81,7 @@ fn a_far_human_lets_the_robot_continue_with_a_verified_plan() {
 #[test]
 fn a_human_at_the_hand_makes_the_robot_stop_with_the_verified_plan() {
     let (model, cfg, task) = setup();
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let t0 = 100.9;
     let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
     // Put a forearm capsule 0.3 m from the hand.
@@ -103,7 +103,7 @@ fn a_human_at_the_hand_makes_the_robot_stop_with_the_verified_plan() {
 #[test]
 fn a_robot_at_rest_is_compliant_even_with_a_human_close() {
     let (model, cfg, _) = setup();
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     // A law that holds still: the path end reached long ago.
     let w = [
         [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
@@ -184,7 +184,7 @@ fn every_bad_input_is_a_typed_stop() {
         ),
     ];
     for (edit, reason, err) in cases {
-        let mut ws = CycleWorkspace::new(&cfg);
+        let mut ws = CheckWorkspace::new(&cfg);
         let mut s = good;
         edit(&mut s);
         let cmd = run(&model, &cfg, &mut ws, &s, t0);
@@ -194,7 +194,7 @@ fn every_bad_input_is_a_typed_stop() {
         assert_eq!(ws.report.input_error, Some(err));
     }
     // Sequence going back.
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     assert_eq!(
         run(&model, &cfg, &mut ws, &good, t0).action,
         Action::Continue as u32
@@ -239,13 +239,13 @@ fn every_bad_input_is_a_typed_stop() {
     assert_eq!(cmd.action, Action::Continue as u32, "{:?}", ws.report);
     assert_eq!(ws.sessions, 2);
     // Missing human.
-    let inp = CycleInputs {
+    let inp = CheckInputs {
         now_ns: (t0 * 1e9) as u64,
         robot: Some(&good.robot),
         path: Some(&good.path),
         human: None,
     };
-    let cmd = cycle(&model, &cfg, &mut ws, &inp);
+    let cmd = check(&model, &cfg, &mut ws, &inp);
     assert_eq!(
         (cmd.action, cmd.reason),
         (Action::Stop as u32, Reason::StaleInput as u32)
@@ -259,7 +259,7 @@ fn the_check_is_deterministic() {
     let task = reference_task(&model, 6, 100.0).unwrap();
     let runs: Vec<Vec<ssm_shm_types::SafetyCommand>> = (0..2)
         .map(|_| {
-            let mut ws = CycleWorkspace::new(&cfg);
+            let mut ws = CheckWorkspace::new(&cfg);
             (0..200)
                 .map(|n| {
                     let t0 = 100.0 + n as f64 * 0.005;
@@ -278,7 +278,7 @@ fn the_check_is_deterministic() {
 #[test]
 fn a_stop_plan_commanded_is_the_shared_stop_law_from_the_predicted_state() {
     let (model, cfg, task) = setup();
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let t0 = 101.3;
     let s = scenario_inputs(&task, &far_human(), t0, 1, 1);
     let cmd = run(&model, &cfg, &mut ws, &s, t0);
@@ -356,7 +356,7 @@ fn at_rest(gamma: f64) -> ssm_shm_types::TimingPoint {
 
 fn assert_invalid(
     cmd: &ssm_shm_types::SafetyCommand,
-    ws: &CycleWorkspace,
+    ws: &CheckWorkspace,
     err: InputError,
     what: &str,
 ) {
@@ -370,7 +370,7 @@ fn assert_invalid(
     assert_eq!(ws.report.input_error, Some(err), "{what}");
 }
 
-fn assert_accepted(cmd: &ssm_shm_types::SafetyCommand, ws: &CycleWorkspace, what: &str) {
+fn assert_accepted(cmd: &ssm_shm_types::SafetyCommand, ws: &CheckWorkspace, what: &str) {
     assert!(
         ws.report.input_error.is_none(),
         "{what}: rejected {:?}",
@@ -391,7 +391,7 @@ fn at_rest_with_joint_speeds_and_a_human_inside_the_zones_is_invalid_input() {
         let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
         s.robot.mode = mode as u32;
         human_near_hand(&model, &mut s, 0.2);
-        let mut ws = CycleWorkspace::new(&cfg);
+        let mut ws = CheckWorkspace::new(&cfg);
         let honest = run(&model, &cfg, &mut ws, &s, t0);
         assert_eq!(honest.reason, Reason::RobotAtRest as u32, "{mode:?}");
         assert!(
@@ -400,7 +400,7 @@ fn at_rest_with_joint_speeds_and_a_human_inside_the_zones_is_invalid_input() {
             honest.min_clearance
         );
         s.robot.qd = [2.0; 7];
-        let mut ws = CycleWorkspace::new(&cfg);
+        let mut ws = CheckWorkspace::new(&cfg);
         let cmd = run(&model, &cfg, &mut ws, &s, t0);
         let check = match mode {
             Following => Check::SpeedOffPath,
@@ -426,7 +426,7 @@ fn a_gamma_dot_off_the_law_is_invalid_input() {
         let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
         s.robot.mode = mode as u32;
         s.robot.gamma_dot = 0.05;
-        let mut ws = CycleWorkspace::new(&cfg);
+        let mut ws = CheckWorkspace::new(&cfg);
         let cmd = run(&model, &cfg, &mut ws, &s, t0);
         let check = match mode {
             Following => Check::RateOffLaw,
@@ -444,7 +444,7 @@ fn a_gamma_dot_off_the_law_is_invalid_input() {
     let mut p = task.timing.eval(ns_to_s(s.robot.stamp_ns));
     p.gamma_dot *= 1.2;
     let bad = with_state(&s, &p, ns_to_s(s.robot.stamp_ns), Following);
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let cmd = run(&model, &cfg, &mut ws, &bad, t0);
     assert_invalid(
         &cmd,
@@ -460,7 +460,7 @@ fn a_gamma_dot_off_the_law_is_invalid_input() {
 #[test]
 fn a_state_that_jumps_from_one_end_of_the_path_to_the_other_in_1_ms_is_invalid_input() {
     let (model, cfg, task) = setup();
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let t0 = 200.0;
     let mut a = scenario_inputs(&task, &far_human(), t0, 1, 1);
     a.path.timing = ssm_shm_types::TimingLaw::hold(t0 - 1.0, 0.0).unwrap();
@@ -486,7 +486,7 @@ fn a_state_that_jumps_from_one_end_of_the_path_to_the_other_in_1_ms_is_invalid_i
         2,
     );
     // Alone, the second state is fine.
-    let mut fresh = CycleWorkspace::new(&cfg);
+    let mut fresh = CheckWorkspace::new(&cfg);
     let cmd = run(&model, &cfg, &mut fresh, &b, t1);
     assert_accepted(&cmd, &fresh, "at rest at γ = 1");
     let cmd = run(&model, &cfg, &mut ws, &b, t1);
@@ -517,7 +517,7 @@ fn stopped_where_the_law_is_not_is_invalid_input() {
     let law_gamma = task.timing.eval(t_s).gamma;
     assert!((law_gamma - 0.057).abs() < 5e-4, "{law_gamma}");
     let lie = with_state(&s, &at_rest(0.007), t_s, ssm_shm_types::RobotMode::Stopped);
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let cmd = run(&model, &cfg, &mut ws, &lie, t0);
     assert_invalid(
         &cmd,
@@ -528,7 +528,7 @@ fn stopped_where_the_law_is_not_is_invalid_input() {
     // The law holds, but at 0.057.
     let mut held = lie;
     held.path.timing = ssm_shm_types::TimingLaw::hold(t_s, law_gamma).unwrap();
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let cmd = run(&model, &cfg, &mut ws, &held, t0);
     assert_invalid(
         &cmd,
@@ -538,7 +538,7 @@ fn stopped_where_the_law_is_not_is_invalid_input() {
     );
     // Where the hold is: accepted.
     held.path.timing = ssm_shm_types::TimingLaw::hold(t_s, 0.007).unwrap();
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let cmd = run(&model, &cfg, &mut ws, &held, t0);
     assert_accepted(&cmd, &ws, "stopped on its hold");
     assert_eq!(cmd.reason, Reason::RobotAtRest as u32);
@@ -551,13 +551,13 @@ fn sequence_number_zero_is_rejected() {
     let t0 = 100.9;
     let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
     s.robot.seq = 0;
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let cmd = run(&model, &cfg, &mut ws, &s, t0);
     assert_invalid(&cmd, &ws, InputError::ZeroSeq(Source::Robot), "robot seq 0");
     assert_eq!(cmd.state_seq, 0);
     let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
     s.human.seq = 0;
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let cmd = run(&model, &cfg, &mut ws, &s, t0);
     assert_invalid(&cmd, &ws, InputError::ZeroSeq(Source::Human), "human seq 0");
 }
@@ -569,14 +569,14 @@ fn a_rejected_check_claims_no_clearance() {
     let t0 = 100.9;
     let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
     s.robot.q[0] = f64::NAN;
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let cmd = run(&model, &cfg, &mut ws, &s, t0);
     assert_eq!(cmd.action, Action::Stop as u32);
     assert!(cmd.min_clearance.is_nan(), "{}", cmd.min_clearance);
     // No capsule in the sample: nothing to be near, f64::MAX.
     let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
     s.human.count = 0;
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let cmd = run(&model, &cfg, &mut ws, &s, t0);
     assert_eq!(cmd.action, Action::Continue as u32);
     assert_eq!(cmd.min_clearance, f64::MAX);
@@ -592,9 +592,9 @@ fn an_old_human_sample_grows_the_zones_by_the_distance_walked_since() {
     let fresh = scenario_inputs(&task, &far_human(), t0, 1, 1);
     let mut old = fresh;
     old.human.stamp_ns -= 300_000_000;
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let a = run(&model, &cfg, &mut ws, &fresh, t0);
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let b = run(&model, &cfg, &mut ws, &old, t0);
     assert_eq!(a.plan, b.plan);
     for k in 0..4 {
@@ -617,7 +617,7 @@ fn the_swept_distance_starts_at_the_robot_state_s_stamp() {
     let t_state = t0 - 0.004;
     let p = task.timing.eval(t_state);
     s = with_state(&s, &p, t_state, ssm_shm_types::RobotMode::Following);
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let cmd = run(&model, &cfg, &mut ws, &s, t0);
     assert_accepted(&cmd, &ws, "4 ms old state");
     // Independently: δ from the sample's geometry, the law from the stamp
@@ -680,7 +680,7 @@ fn the_swept_distance_starts_at_the_robot_state_s_stamp() {
 fn a_stopping_state_must_be_on_a_commanded_plan_or_its_own_stop() {
     use ssm_shm_types::RobotMode::*;
     let (model, cfg, task) = setup();
-    let mut ws = CycleWorkspace::new(&cfg);
+    let mut ws = CheckWorkspace::new(&cfg);
     let mut plans = Vec::new();
     // Three checks with a human at the hand: three stop commands.
     for n in 0..3u64 {
@@ -726,7 +726,7 @@ fn a_stopping_state_must_be_on_a_commanded_plan_or_its_own_stop() {
     let t = first.t_star + 0.05;
     let s0 = scenario_inputs(&task, &far_human(), t, 1, 1);
     let s = with_state(&s0, &first.eval(t), t, Stopping);
-    let mut fresh = CycleWorkspace::new(&cfg);
+    let mut fresh = CheckWorkspace::new(&cfg);
     let cmd = run(&model, &cfg, &mut fresh, &s, t);
     assert_invalid(
         &cmd,
@@ -762,7 +762,7 @@ fn a_stopping_state_on_the_controller_s_own_stop_is_accepted() {
         let p = ControllerCore::stop_point(&plan, t);
         let s0 = scenario_inputs(&task, &far_human(), t, 1, 1);
         let s = with_state(&s0, &p, t, Stopping);
-        let mut ws = CycleWorkspace::new(&cfg);
+        let mut ws = CheckWorkspace::new(&cfg);
         let cmd = run(&model, &cfg, &mut ws, &s, t);
         assert_accepted(&cmd, &ws, &format!("own stop at {t_e}, state at {t}"));
         // The same γ with a rate the stop does not have.
@@ -770,7 +770,7 @@ fn a_stopping_state_on_the_controller_s_own_stop_is_accepted() {
         off.robot.gamma_dot = p.gamma_dot * 0.5 + 0.01;
         let q1 = task.path.eval(off.robot.gamma).dq;
         off.robot.qd = core::array::from_fn(|i| q1[i] * off.robot.gamma_dot);
-        let mut ws = CycleWorkspace::new(&cfg);
+        let mut ws = CheckWorkspace::new(&cfg);
         let cmd = run(&model, &cfg, &mut ws, &off, t);
         assert_invalid(
             &cmd,
@@ -872,7 +872,7 @@ fn every_consistency_check_accepts_just_inside_its_tolerance_and_rejects_just_ou
     };
     for (f, inside) in [(0.99, true), (1.01, false)] {
         for (check, t0, s, prev) in cases(f) {
-            let mut ws = CycleWorkspace::new(&cfg);
+            let mut ws = CheckWorkspace::new(&cfg);
             if let Some(p) = prev {
                 let t = ns_to_s(p.robot.stamp_ns);
                 let cmd = run(&model, &cfg, &mut ws, &p, t);
@@ -958,7 +958,7 @@ fn every_own_stop_state_is_recognised() {
                 r.stamp_ns = (t * 1e9).round() as u64;
                 let mut h = s.human;
                 h.stamp_ns = r.stamp_ns;
-                let inp = CycleInputs {
+                let inp = CheckInputs {
                     now_ns: r.stamp_ns,
                     robot: Some(&r),
                     path: Some(&s.path),
@@ -1029,7 +1029,7 @@ fn an_own_stop_next_to_a_turn_of_the_residual_is_recognised() {
         let s0 = scenario_inputs(&task, &far_human(), t_s, 1, 1);
         let mut s = with_state(&s0, &at(t_e, t_s), t_s, Stopping);
         s.path.timing = law;
-        let mut ws = CycleWorkspace::new(&cfg);
+        let mut ws = CheckWorkspace::new(&cfg);
         let cmd = run(&model, &cfg, &mut ws, &s, t_s);
         assert_accepted(
             &cmd,

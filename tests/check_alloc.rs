@@ -5,8 +5,8 @@
 #![allow(clippy::unwrap_used, clippy::panic)] // test code
 
 use ssm_core::RobotModel;
+use ssm_core::check::{CheckInputs, CheckWorkspace, check};
 use ssm_core::config::ServiceConfig;
-use ssm_core::cycle::{CycleInputs, CycleWorkspace, cycle};
 use ssm_core::stop::LimitSet;
 use ssm_lab::scenario::HumanModel;
 use ssm_lab::scenario::{reference_task, scenario_inputs};
@@ -59,19 +59,19 @@ fn run(model: &RobotModel, cfg: &ServiceConfig) -> (usize, [usize; 16], usize) {
             ((t0 * 1e9).round() as u64, s)
         })
         .collect();
-    let mut ws = CycleWorkspace::new(cfg);
+    let mut ws = CheckWorkspace::new(cfg);
     let mut reasons = [0usize; 16];
     let mut fallbacks = 0;
     ALLOCATIONS.store(0, Ordering::SeqCst);
     COUNTING.store(true, Ordering::SeqCst);
     for (now_ns, s) in &inputs {
-        let inp = CycleInputs {
+        let inp = CheckInputs {
             now_ns: *now_ns,
             robot: Some(&s.robot),
             path: Some(&s.path),
             human: Some(&s.human),
         };
-        let cmd = cycle(model, cfg, &mut ws, &inp);
+        let cmd = check(model, cfg, &mut ws, &inp);
         reasons[cmd.reason as usize % 16] += 1;
         fallbacks += usize::from(cmd.flags & FLAG_FALLBACK != 0);
     }
@@ -99,7 +99,7 @@ fn two_thousand_checks_allocate_nothing_under_every_limit_set_and_the_fallback()
         ("torque + torque rate", &torque_rate),
     ] {
         let (allocs, reasons, _) = run(&model, cfg);
-        assert_eq!(allocs, 0, "the cycle allocated ({name})");
+        assert_eq!(allocs, 0, "the check allocated ({name})");
         // The run covered the branches that matter: continue, danger,
         // invalid input.
         assert!(
@@ -111,6 +111,6 @@ fn two_thousand_checks_allocate_nothing_under_every_limit_set_and_the_fallback()
     // the fallback.
     let heavy = model.with_payload_max(30.0).unwrap();
     let (allocs, _, fallbacks) = run(&heavy, &base);
-    assert_eq!(allocs, 0, "the cycle allocated (fallback)");
+    assert_eq!(allocs, 0, "the check allocated (fallback)");
     assert!(fallbacks > 100, "{fallbacks} fallbacks");
 }

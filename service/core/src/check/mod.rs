@@ -23,27 +23,27 @@
 //! its own with `t_wc`).
 //!
 //! ```
-//! use ssm_core::cycle::{cycle, CycleInputs, CycleWorkspace};
+//! use ssm_core::check::{check, CheckInputs, CheckWorkspace};
 //! use ssm_core::{config::ServiceConfig, RobotModel};
 //! use ssm_shm_types::{Action, Reason};
 //!
 //! let model = RobotModel::panda().unwrap();
 //! let cfg = ServiceConfig::default();
-//! let mut ws = CycleWorkspace::new(&cfg);
+//! let mut ws = CheckWorkspace::new(&cfg);
 //! // No input at all: a stop, never silence.
-//! let cmd = cycle(&model, &cfg, &mut ws, &CycleInputs { now_ns: 1_000_000, robot: None, path: None, human: None });
+//! let cmd = check(&model, &cfg, &mut ws, &CheckInputs { now_ns: 1_000_000, robot: None, path: None, human: None });
 //! assert_eq!(cmd.action, Action::Stop as u32);
 //! assert_eq!(cmd.reason, Reason::StaleInput as u32);
 //! ```
 
-mod check;
 mod inputs;
+mod run;
 
-pub use check::{CycleReport, CycleWorkspace, cycle};
 pub use inputs::{
-    AcceptedRobot, Check, CommandedStops, CycleInputs, History, InputError, OWN_STOP_REFINEMENTS,
+    AcceptedRobot, Check, CheckInputs, CommandedStops, History, InputError, OWN_STOP_REFINEMENTS,
     OWN_STOP_SCAN, STOP_PLAN_MEMORY, Source, Validated, order, validate_inputs,
 };
+pub use run::{CheckReport, CheckWorkspace, check};
 
 /// Nanoseconds of the monotonic clock to seconds.
 #[inline]
