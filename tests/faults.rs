@@ -223,14 +223,22 @@ fn controller_and_tracker_die_and_come_back_while_the_service_runs() {
     // It comes back (sequence numbers from 1 again): picked up.
     let back = monotonic_ns().unwrap();
     let ctl2 = controller(&dir, "controller2", &prefix);
-    w.moving(
-        Duration::from_secs(30),
-        "new controller not followed",
-        &[&svc, &ctl2],
+    // Judged on samples stamped after it came back: the subscribers may
+    // still hold the killed controller's last (moving) states.
+    let state = w.robot.until(Duration::from_secs(30), |r| {
+        r.stamp_ns > back && r.mode == RobotMode::Following as u32 && r.gamma_dot > 1e-3
+    });
+    let state = state.unwrap_or_else(|| panic!("new controller not moving:\n{}", ctl2.log()));
+    let answered = w.command.until(Duration::from_secs(30), |c| {
+        c.stamp_ns > state.stamp_ns
+            && c.action == Action::Continue as u32
+            && c.reason == Reason::Clear as u32
+    });
+    assert!(
+        answered.is_some(),
+        "new controller not followed:\n{}",
+        svc.log()
     );
-    let answered = w.command.latest.unwrap();
-    let state = w.robot.latest.unwrap();
-    assert!(answered.stamp_ns > back && state.stamp_ns > back);
 
     // The tracker dies: stop, with the reason.
     trk.kill9();

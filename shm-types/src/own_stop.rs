@@ -3,7 +3,6 @@
 //! `ControllerCore`) and the service expects of a stopping robot (input
 //! validation in `ssm_core::check`), so both sides compute them
 //! identically.
-//! [`ssm_client`'s `ControllerCore`]: https://example.invalid/ssm
 
 use crate::{StopPlan, TimingLaw, TimingPoint};
 

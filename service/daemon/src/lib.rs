@@ -15,7 +15,7 @@
 //!    robot's once more if its state names neither of the two paths kept;
 //! 3. run [`check`] with `now_ns` = the clock read right after the inputs
 //!    (so every sample used was stamped at or before it);
-//! 4. publish exactly one [`SafetyCommand`], also when inputs are missing
+//! 4. publish exactly one [`SafetyCommand`](ssm_shm_types::SafetyCommand), also when inputs are missing
 //!    (a stop, never silence);
 //! 5. record compute time, robot-state age and start lateness in
 //!    preallocated HDR histograms, count deadline misses and reasons.
@@ -63,7 +63,7 @@ pub const NODE_NAME: &str = ssm_shm_types::services::SERVICE_NODE_NAME;
 /// What [`serve`] runs.
 #[derive(Debug, Clone)]
 pub struct ServeOptions {
-    /// Validated settings (rate: [`ServiceConfig::period`]).
+    /// Validated settings (rate: [`CheckSettings::period`](ssm_core::config::CheckSettings::period)).
     pub config: ServiceConfig,
     /// The robot model.
     pub model: RobotModel,

@@ -12,7 +12,7 @@
 //!        t_min ≤ T ≤ min(t_max, T_rev),   T_rev = −4γ̇*/γ̈* if γ̈* < 0 (no path reversal)
 //! ```
 //!
-//! `util_i` is [`torque_utilization`](ssm_core::stop::torque_utilization) (the
+//! `util_i` is [`ssm_core::stop::torque_utilization`] (the
 //! service's robust enclosure ÷ τ_max) on the stop plan
 //! `StopPlan::new(t*, γ*, γ̇*, γ̈*, T)`. The constraint points sit at fixed
 //! *fractions* of the stop, so they move with `T`, as in the paper; `u_0 = 0`

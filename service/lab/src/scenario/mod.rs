@@ -22,6 +22,6 @@ pub use reference::{
 /// The restart law (in the client: a controller at rest publishes it).
 pub use ssm_client::restart_law;
 pub use trajectory::{
-    KinematicLimits, MAX_BACKTRACKS, MAX_LEG_DRAWS, READY_POSE, Spread, Task, TaskError,
-    random_task,
+    BRAKE_TIME, KinematicLimits, MAX_BACKTRACKS, MAX_LEG_DRAWS, READY_POSE, Spread, Task,
+    TaskError, random_task,
 };

@@ -9,8 +9,8 @@ mod evaluate;
 pub mod experiments;
 
 pub use closed_loop::{
-    Phase, PhaseTimes, RESTART_LEAD, Sample, SimOptions, SimResult, choose_restart, restart_for,
-    simulate,
+    Phase, PhaseTimes, RAMP_CANDIDATES, RAMP_KINEMATIC_SHARE, RESTART_LEAD, Sample, SimOptions,
+    SimResult, choose_restart, restart_for, simulate,
 };
 pub use evaluate::{TorqueEvaluation, evaluate_torques};
 
