@@ -318,7 +318,6 @@ pub fn curvature(
 mod tests {
     use super::*;
     use crate::stop::joint_state;
-    use ssm_shm_types::TimingLaw;
 
     /// The margins bound the rise between points 1 ms apart, checked on a
     /// dense scan of the same stops (20 points per millisecond), and the
@@ -326,12 +325,7 @@ mod tests {
     #[test]
     fn no_sampled_value_between_setpoints_exceeds_the_setpoints_plus_the_margin() {
         let model = RobotModel::panda().unwrap();
-        let w = [
-            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
-            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
-        ];
-        let path = JointPath::rest_to_rest(&w).unwrap();
-        let law = TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
+        let (path, law) = crate::stop::test_leg();
         let mut ws = BetweenWorkspace::default();
         let mut dws = crate::dynamics::DynamicsWorkspace::new();
         for (t_star, t_s) in [(0.6, 0.08), (1.2, 0.02), (0.9, 0.005), (0.45, 0.2)] {

@@ -148,17 +148,12 @@ pub fn jerk_lower_bound(model: &RobotModel, path: &JointPath, start: &TimingPoin
 mod tests {
     use super::*;
     use crate::stop::joint_state;
-    use ssm_shm_types::{StopPlan, TimingLaw};
+    use ssm_shm_types::StopPlan;
 
     #[test]
     fn shorter_stops_break_the_jerk_limit_at_once_and_the_bound_is_sharp() {
         let model = RobotModel::panda().unwrap();
-        let w = [
-            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
-            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
-        ];
-        let path = JointPath::rest_to_rest(&w).unwrap();
-        let law = TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
+        let (path, law) = crate::stop::test_leg();
         for t_star in [0.2, 0.5, 0.9, 1.3, 1.7] {
             let s = law.eval(t_star);
             let t_lo = jerk_lower_bound(&model, &path, &s);
@@ -191,12 +186,7 @@ mod tests {
     #[test]
     fn the_sampled_kinematic_bound_is_infeasible_and_one_step_below_a_pass() {
         let model = RobotModel::panda().unwrap();
-        let w = [
-            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
-            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
-        ];
-        let path = JointPath::rest_to_rest(&w).unwrap();
-        let law = TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
+        let (path, law) = crate::stop::test_leg();
         let res = 0.0005;
         for t_star in [0.3, 0.9, 1.4] {
             let s = law.eval(t_star);

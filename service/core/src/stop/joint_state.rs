@@ -36,16 +36,11 @@ pub fn joint_state(path: &JointPath, tp: &TimingPoint) -> JointState {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ssm_shm_types::{StopPlan, TimingLaw};
+    use ssm_shm_types::StopPlan;
 
     #[test]
     fn chain_rule_matches_finite_differences_along_a_stop() {
-        let w = [
-            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
-            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
-        ];
-        let path = JointPath::rest_to_rest(&w).unwrap();
-        let law = TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
+        let (path, law) = crate::stop::test_leg();
         let s0 = law.eval(0.7);
         let plan = StopPlan::new(0.7, s0.gamma, s0.gamma_dot, s0.gamma_ddot, 0.3);
         let h = 1e-6;

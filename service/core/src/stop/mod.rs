@@ -20,3 +20,17 @@ pub use verify::{
     Limit, LimitSet, Verification, VerifyConfig, VerifyWorkspace, Violation, torque_utilization,
     verify_stop,
 };
+
+/// The test leg of the stop and zone tests: one rest-to-rest quintic from
+/// a bent Panda pose, timed over 2 s, then at rest by 2.05 s.
+#[cfg(test)]
+pub(crate) fn test_leg() -> (ssm_shm_types::JointPath, ssm_shm_types::TimingLaw) {
+    let w = [
+        [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
+        [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
+    ];
+    (
+        ssm_shm_types::JointPath::rest_to_rest(&w).unwrap(),
+        ssm_shm_types::TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap(),
+    )
+}

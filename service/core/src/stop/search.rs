@@ -304,16 +304,8 @@ mod tests {
     use ssm_shm_types::TimingLaw;
 
     fn setup() -> (RobotModel, JointPath, TimingLaw) {
-        let model = RobotModel::panda().unwrap();
-        let w = [
-            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
-            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
-        ];
-        (
-            model,
-            JointPath::rest_to_rest(&w).unwrap(),
-            TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap(),
-        )
+        let (path, law) = crate::stop::test_leg();
+        (RobotModel::panda().unwrap(), path, law)
     }
 
     const VCFG: VerifyConfig = VerifyConfig {

@@ -589,17 +589,11 @@ pub fn verify_stop(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ssm_shm_types::TimingLaw;
 
     #[test]
     fn coarse_to_fine_order_visits_every_point_once() {
         let model = RobotModel::panda().unwrap();
-        let w = [
-            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
-            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
-        ];
-        let path = JointPath::rest_to_rest(&w).unwrap();
-        let law = TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
+        let (path, law) = crate::stop::test_leg();
         let mut ws = VerifyWorkspace::new();
         let cfg = VerifyConfig {
             dt: 0.001,

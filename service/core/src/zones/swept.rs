@@ -77,7 +77,7 @@ pub fn swept_distance<F: Fn(f64) -> TimingPoint>(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use ssm_shm_types::{StopPlan, TimingLaw};
+    use ssm_shm_types::StopPlan;
 
     /// Along a straight-ish motion the swept distance towards a fixed
     /// direction matches the change of the extreme point's coordinate
@@ -85,12 +85,7 @@ mod tests {
     #[test]
     fn swept_distance_bounds_the_displacement_of_the_extreme_points() {
         let model = RobotModel::panda().unwrap();
-        let w = [
-            [0.0, -0.3, 0.0, -2.0, 0.0, 1.6, 0.8],
-            [0.8, 0.2, -0.5, -1.2, 0.4, 2.0, -0.3],
-        ];
-        let path = JointPath::rest_to_rest(&w).unwrap();
-        let law = TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
+        let (path, law) = crate::stop::test_leg();
         let s = law.eval(0.9);
         let plan = StopPlan::new(0.9, s.gamma, s.gamma_dot, s.gamma_ddot, 0.2);
         let delta = [
