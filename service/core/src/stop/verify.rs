@@ -35,9 +35,7 @@
 
 use super::between::{BetweenWorkspace, Margins, curvature};
 use super::joint_state::joint_state;
-use crate::dynamics::{
-    DynamicsWorkspace, Regressor, body_motion, regressor, robust_bounds_from_regressor,
-};
+use crate::dynamics::{DynamicsWorkspace, Regressor, body_motion, regressor, robust_torque_bounds};
 use crate::model::{NUM_BARY, NUM_BODIES, RobotModel};
 use ssm_shm_types::{DOF, JointPath, StopPlan, TimingPoint};
 
@@ -204,9 +202,7 @@ pub fn torque_utilization(
     tp: &TimingPoint,
 ) -> [f64; DOF] {
     let s = joint_state(path, tp);
-    body_motion(model, &s.q, &s.qd, &s.qdd, &mut ws.motion);
-    regressor(&ws.motion, &mut ws.regressor);
-    let b = robust_bounds_from_regressor(model, &ws.regressor, &s.qd);
+    let b = robust_torque_bounds(model, ws, &s.q, &s.qd, &s.qdd);
     core::array::from_fn(|i| b[i].lo.abs().max(b[i].hi.abs()) / model.limits.tau_max[i])
 }
 
@@ -475,10 +471,7 @@ pub fn verify_stop(
     let mut eval = |k: usize, out: &mut Verification| -> [f64; DOF] {
         let t = pts.time(k);
         let s = joint_state(path, &plan.eval(t));
-        let dws = &mut ws.dynamics;
-        body_motion(model, &s.q, &s.qd, &s.qdd, &mut dws.motion);
-        regressor(&dws.motion, &mut dws.regressor);
-        let b = robust_bounds_from_regressor(model, &dws.regressor, &s.qd);
+        let b = robust_torque_bounds(model, &mut ws.dynamics, &s.q, &s.qd, &s.qdd);
         out.setpoints += 1;
         core::array::from_fn(|i| b[i].lo.abs().max(b[i].hi.abs()))
     };

@@ -177,15 +177,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         };
         // The stop under the torque limits only: what the SQP and the
         // time-optimal reference (both torque-only) compare with.
-        let torque_search = if cfg.verify.limits == LimitSet::Torque {
-            Some(search)
+        let (torque_search, torque_verify) = if cfg.verify.limits == LimitSet::Torque {
+            (Some(search), &cfg.verify)
         } else {
-            other_ws.report.search
-        };
-        let torque_verify = if cfg.verify.limits == LimitSet::Torque {
-            &cfg.verify
-        } else {
-            &other_cfg.verify
+            (other_ws.report.search, &other_cfg.verify)
         };
         moving += 1;
         verifications.push(f64::from(search.verifications));
