@@ -29,7 +29,6 @@ use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
 use ssm_core::config::{ConfigError, ServiceConfig};
 use ssm_core::model::{ModelError, RobotModel};
-use ssm_shm_types::DOF;
 use std::collections::BTreeMap;
 use std::ops::Range;
 
@@ -203,14 +202,15 @@ fn check_model(m: &RobotModel) -> Result<(), TestCaseError> {
         Ok(())
     };
     fin("gravity", &m.gravity)?;
-    for (i, d) in m.dh.iter().enumerate() {
-        fin(
-            &format!("dh[{i}]"),
-            &[d.alpha, d.a, d.d, d.theta_offset, d.sin_alpha, d.cos_alpha],
-        )?;
+    prop_assert!((1..=ssm_shm_types::MAX_DOF).contains(&m.dof));
+    for (i, d) in m.joints.iter().enumerate() {
+        fin(&format!("joints[{i}].pos"), &d.pos)?;
+        for row in &d.rot.0 {
+            fin(&format!("joints[{i}].rot"), row)?;
+        }
     }
     let l = &m.limits;
-    for i in 0..DOF {
+    for i in 0..m.dof {
         fin("q limits", &[l.q_min[i], l.q_max[i]])?;
         prop_assert!(l.q_min[i] < l.q_max[i]);
         for (name, v) in [
@@ -237,11 +237,11 @@ fn check_model(m: &RobotModel) -> Result<(), TestCaseError> {
     }
     for s in &m.ssl {
         prop_assert!(s.radius.is_finite() && s.radius > 0.0);
-        prop_assert!(s.a.frame <= DOF + 1 && s.b.frame <= DOF + 1);
+        prop_assert!(s.a.frame <= m.dof + 1 && s.b.frame <= m.dof + 1);
         fin("ssl points", &[s.a.point, s.b.point].concat())?;
     }
     let u = &m.uncertainty;
-    for i in 0..DOF {
+    for i in 0..m.dof {
         let b = &u.links[i];
         let ivs = [b.mass]
             .iter()

@@ -129,6 +129,12 @@ impl ControllerCore {
         (&self.published, self.published_id)
     }
 
+    /// The published law is the hold law of [`Phase::Stopped`] (none to
+    /// restart on has been published since the robot came to rest).
+    pub fn holding(&self) -> bool {
+        self.published_hold
+    }
+
     /// γ at rest (meaningful in [`Phase::Stopped`]).
     pub fn rest_gamma(&self) -> f64 {
         self.rest_gamma
@@ -254,7 +260,15 @@ impl ControllerCore {
                     Some(why) => self.own_stop(t, why),
                 }
             }
-            Phase::Stopped if !stop && cmd.path_id == self.published_id && !self.published_hold => {
+            // Commit only while the law still holds the robot where it
+            // rests: a continue that arrives after the law's ramp began
+            // would ask for a jump in speed the robot cannot follow.
+            Phase::Stopped
+                if !stop
+                    && cmd.path_id == self.published_id
+                    && !self.published_hold
+                    && self.published.eval(t).gamma_dot <= 0.0 =>
+            {
                 self.law = self.published;
                 self.phase = Phase::Restarting;
             }
@@ -324,6 +338,34 @@ mod tests {
         );
         assert_eq!(sut.phase(), Phase::Restarting);
         assert_eq!(sut.watchdog_stops, 0);
+    }
+
+    #[test]
+    fn a_continue_that_arrives_after_the_ramp_began_is_not_a_restart() {
+        let law = cruise(0.0);
+        let mut sut = ControllerCore::new(law, 1, 1.0, 0.5, 0.05);
+        let s = law.eval(1.0);
+        let plan = StopPlan::new(1.0, s.gamma, s.gamma_dot, s.gamma_ddot, 0.1);
+        sut.on_command(&stop_cmd(plan, 1), 1.0);
+        for k in 0..150 {
+            sut.tick(1.0 + k as f64 * 0.001);
+        }
+        assert_eq!(sut.phase(), Phase::Stopped);
+        let go = |id| SafetyCommand {
+            path_id: id,
+            ..Default::default()
+        };
+        // Ramp at 1.2, continue at 1.25: committing would jump in speed.
+        let late = sut.publish(cruise(1.2));
+        sut.on_command(&go(late), 1.25);
+        assert_eq!(sut.phase(), Phase::Stopped);
+        assert!(!sut.holding());
+        // The same law re-timed ahead, answered in time: a restart.
+        let id = sut.publish(cruise(1.3));
+        sut.on_command(&go(late), 1.26); // names the old law: ignored
+        assert_eq!(sut.phase(), Phase::Stopped);
+        sut.on_command(&go(id), 1.27);
+        assert_eq!(sut.phase(), Phase::Restarting);
     }
 
     #[test]

@@ -17,8 +17,8 @@
 //! the contract as a document.
 //!
 //! ```
-//! use ssm_shm_types::{JointPath, StopPlan, TimingLaw, DOF};
-//! let w = [[0.0; DOF], [0.5; DOF]];
+//! use ssm_shm_types::{JointPath, StopPlan, TimingLaw};
+//! let w = [[0.0; 7], [0.5; 7]]; // two waypoints of a 7-joint arm
 //! let path = JointPath::rest_to_rest(&w).unwrap();
 //! let law = TimingLaw::to_rest(10.0, 11.8, 12.2).unwrap();
 //! let now = law.eval(11.0);
@@ -50,14 +50,26 @@ pub use poly::POLY_COEFFS;
 pub use stop::StopPlan;
 pub use timing::{GAMMA_ROUNDING, MAX_TIMING_SEGMENTS, TimingLaw, TimingPoint};
 
-/// Number of actuated joints of the monitored arm (the Franka Emika Panda).
+/// Most actuated joints of a monitored arm.
 ///
 /// Every joint-space array in the messages and in the safety core has this
-/// length; a model file with another count is rejected at load time.
-pub const DOF: usize = 7;
+/// capacity; a message says how many of its entries are used (its `dof`),
+/// the rest are zero. A robot file with more joints is rejected at load
+/// time.
+pub const MAX_DOF: usize = 8;
 
-/// Number of robot sphere-swept lines (capsules) that form the safety zones.
-pub const NUM_SSL: usize = 4;
+/// `values` (a robot's joints) as a joint-space array: zero beyond them;
+/// entries beyond [`MAX_DOF`] are dropped.
+pub fn pad(values: &[f64]) -> [f64; MAX_DOF] {
+    let mut out = [0.0; MAX_DOF];
+    for (o, v) in out.iter_mut().zip(values) {
+        *o = *v;
+    }
+    out
+}
+
+/// Most robot sphere-swept lines (capsules) that form the safety zones.
+pub const MAX_SSL: usize = 12;
 
 // The layouts are part of the contract (iceoryx2 also checks size and
 // alignment when a port opens a service): a change here is a change of
@@ -66,12 +78,12 @@ const _: () = {
     use core::mem::{align_of, size_of};
     assert!(size_of::<StopPlan>() == 40);
     assert!(size_of::<Capsule>() == 56);
-    assert!(size_of::<JointPath>() == 5520);
+    assert!(size_of::<JointPath>() == 6288);
     assert!(size_of::<TimingLaw>() == 912);
-    assert!(size_of::<RobotState>() == 168);
-    assert!(size_of::<PathMessage>() == 6456);
+    assert!(size_of::<RobotState>() == 192);
+    assert!(size_of::<PathMessage>() == 7224);
     assert!(size_of::<HumanState>() == 920);
-    assert!(size_of::<SafetyCommand>() == 144);
+    assert!(size_of::<SafetyCommand>() == 216);
     assert!(align_of::<RobotState>() == 8);
     assert!(align_of::<PathMessage>() == 8);
     assert!(align_of::<HumanState>() == 8);

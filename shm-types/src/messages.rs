@@ -11,12 +11,12 @@
 use crate::path::JointPath;
 use crate::stop::StopPlan;
 use crate::timing::TimingLaw;
-use crate::{DOF, NUM_SSL};
+use crate::{MAX_DOF, MAX_SSL};
 use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this contract; bump on any change of a message layout or
 /// meaning.
-pub const CONTRACT_VERSION: u32 = 1;
+pub const CONTRACT_VERSION: u32 = 2;
 
 /// Capacity of the human capsule list.
 pub const MAX_HUMAN_CAPSULES: usize = 16;
@@ -48,12 +48,16 @@ impl RobotMode {
 /// The robot's state, published by the controller at every tick (1 kHz).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("ssm::RobotState::v1")]
+#[type_name("ssm::RobotState::v2")]
 pub struct RobotState {
     /// [`CONTRACT_VERSION`].
     pub version: u32,
     /// [`RobotMode`] as `u32`.
     pub mode: u32,
+    /// Joints in use (the model's DOF); `q` and `qd` beyond it are zero.
+    pub dof: u32,
+    /// Padding (zero).
+    pub reserved: u32,
     /// Sequence number (a count), +1 per sample.
     pub seq: u64,
     /// Sample time, ns of `CLOCK_MONOTONIC` (`u64`). Also fixes the
@@ -61,10 +65,10 @@ pub struct RobotState {
     pub stamp_ns: u64,
     /// Id of the path message the robot follows.
     pub path_id: u64,
-    /// Joint positions, rad.
-    pub q: [f64; DOF],
-    /// Joint velocities, rad/s.
-    pub qd: [f64; DOF],
+    /// Joint positions, rad (the first `dof`).
+    pub q: [f64; MAX_DOF],
+    /// Joint velocities, rad/s (the first `dof`).
+    pub qd: [f64; MAX_DOF],
     /// Path coordinate γ (dimensionless, `[0, 1]`).
     pub gamma: f64,
     /// γ̇, 1/s.
@@ -90,6 +94,8 @@ impl RobotState {
         Self {
             version: CONTRACT_VERSION,
             mode: mode as u32,
+            dof: path.dof,
+            reserved: 0,
             seq,
             stamp_ns,
             path_id,
@@ -105,7 +111,7 @@ impl RobotState {
 /// The path and the timing law the robot follows when allowed to continue.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("ssm::PathMessage::v1")]
+#[type_name("ssm::PathMessage::v2")]
 pub struct PathMessage {
     /// [`CONTRACT_VERSION`].
     pub version: u32,
@@ -137,7 +143,7 @@ pub struct Capsule {
 /// The human tracker's sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("ssm::HumanState::v1")]
+#[type_name("ssm::HumanState::v2")]
 pub struct HumanState {
     /// [`CONTRACT_VERSION`].
     pub version: u32,
@@ -221,7 +227,7 @@ impl Reason {
 /// The service's command, one per safety check.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("ssm::SafetyCommand::v1")]
+#[type_name("ssm::SafetyCommand::v2")]
 pub struct SafetyCommand {
     /// [`CONTRACT_VERSION`].
     pub version: u32,
@@ -238,15 +244,19 @@ pub struct SafetyCommand {
     pub stamp_ns: u64,
     /// Sequence number of the robot state it answers (0 if none).
     pub state_seq: u64,
-    /// Id of the path the plan refers to.
+    /// Id of the path message it answers, the one the plan refers to (0
+    /// if none).
     pub path_id: u64,
+    /// Sequence number of the human sample it answers (0 if none).
+    pub human_seq: u64,
     /// The stop plan verified at this check, engaged or not (`t*` in
     /// seconds of `CLOCK_MONOTONIC`, `t_s` in seconds).
     pub plan: StopPlan,
     /// Worst-case stop time, s (a duration): for stopping on one's own.
     pub t_wc: f64,
-    /// Safety-zone radii `r_SZ,k`, m.
-    pub radii: [f64; NUM_SSL],
+    /// Safety-zone radii `r_SZ,k`, m (the first `num_radii`, one per robot
+    /// capsule of the model; zero beyond).
+    pub radii: [f64; MAX_SSL],
     /// Smallest `d − r_SZ,k − r_h,j` over all capsule pairs, m (negative:
     /// inside a zone). `f64::MAX` when the human sample holds no capsule
     /// (nobody to be near); NaN when the check computed none (its inputs
@@ -255,8 +265,8 @@ pub struct SafetyCommand {
     pub min_clearance: f64,
     /// Bit 0: the stop time is the unverified fallback `t_wc`.
     pub flags: u32,
-    /// Padding (zero).
-    pub reserved: u32,
+    /// Radii in use: the model's robot capsules.
+    pub num_radii: u32,
 }
 
 /// [`SafetyCommand::flags`]: the plan's stop time is the fallback.
@@ -271,7 +281,7 @@ mod tests {
     /// `γ(t) = γ₀ + γ̇ t` (central difference, independent of `q′`).
     #[test]
     fn a_state_at_a_path_point_moves_as_its_path_says() {
-        let w = [[0.0; DOF], [0.5, -0.3, 0.2, -1.0, 0.1, 0.7, -0.4]];
+        let w = [[0.0; 7], [0.5, -0.3, 0.2, -1.0, 0.1, 0.7, -0.4]];
         let path = JointPath::rest_to_rest(&w).unwrap();
         let (g, gd, gdd) = (0.37, 0.8, -0.2);
         let point = TimingPoint {
@@ -285,11 +295,13 @@ mod tests {
             (s.version, s.mode, s.seq, s.stamp_ns, s.path_id),
             (CONTRACT_VERSION, 1, 5, 7, 9)
         );
+        assert_eq!(s.dof, 7);
+        assert_eq!(s.q[7], 0.0);
         assert_eq!((s.gamma, s.gamma_dot, s.gamma_ddot), (g, gd, gdd));
         assert_eq!(s.q, path.eval(g).q);
         let h = 1e-6;
         let (a, b) = (path.eval(g - gd * h).q, path.eval(g + gd * h).q);
-        for i in 0..DOF {
+        for i in 0..7 {
             let fd = (b[i] - a[i]) / (2.0 * h);
             assert!(
                 (s.qd[i] - fd).abs() < 1e-6,

@@ -8,7 +8,7 @@
 //! relative tolerance 1e-9): a kink would be a velocity jump when a stop
 //! carries the robot across it.
 
-use crate::DOF;
+use crate::MAX_DOF;
 use crate::poly::{POLY_COEFFS, close, eval3};
 use iceoryx2::prelude::ZeroCopySend;
 
@@ -51,6 +51,12 @@ pub enum PathError {
     /// A timing law does not end at rest (`γ̇ = γ̈ = 0` at its last break):
     /// a robot following it would have to stop in no time where it ends.
     NotAtRestAtEnd,
+    /// A path's joint count is 0 or above [`MAX_DOF`], its waypoints
+    /// differ in length, or a coefficient of a joint beyond it is not zero.
+    Dof {
+        /// Joints given.
+        found: usize,
+    },
 }
 
 /// Shortest segment of a path (in γ, dimensionless) or a timing law (in
@@ -78,6 +84,15 @@ pub(crate) fn terms_bounded(c: &[f64], h: f64) -> bool {
     true
 }
 
+/// The common length of `rows` (between 1 and [`MAX_DOF`]).
+fn uniform_len<R: AsRef<[T]>, T>(rows: &[R]) -> Result<usize, PathError> {
+    let dof = rows.first().map_or(0, |r| r.as_ref().len());
+    if dof == 0 || dof > MAX_DOF || rows.iter().any(|r| r.as_ref().len() != dof) {
+        return Err(PathError::Dof { found: dof });
+    }
+    Ok(dof)
+}
+
 impl core::fmt::Display for PathError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
@@ -102,6 +117,10 @@ impl core::fmt::Display for PathError {
             PathError::OutsidePath => {
                 write!(f, "the timing law leaves the path (γ outside [0, 1])")
             }
+            PathError::Dof { found } => write!(
+                f,
+                "{found} joints (or unused joints with coefficients); between 1 and {MAX_DOF} are supported"
+            ),
             PathError::NotAtRestAtEnd => write!(
                 f,
                 "the timing law does not end at rest (γ̇ and γ̈ must vanish at its last break)"
@@ -116,47 +135,53 @@ impl core::error::Error for PathError {}
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct PathPoint {
     /// `q(γ)`, rad.
-    pub q: [f64; DOF],
+    pub q: [f64; MAX_DOF],
     /// `q′(γ) = dq/dγ`, rad (per unit of γ; times γ̇ gives rad/s).
-    pub dq: [f64; DOF],
+    pub dq: [f64; MAX_DOF],
     /// `q″(γ)`, rad (per unit of γ²).
-    pub ddq: [f64; DOF],
+    pub ddq: [f64; MAX_DOF],
     /// `q‴(γ)`, rad (per unit of γ³).
-    pub dddq: [f64; DOF],
+    pub dddq: [f64; MAX_DOF],
 }
 
 /// A joint-space path, plain data (`#[repr(C)]`, fixed size).
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("ssm::JointPath::v1")]
+#[type_name("ssm::JointPath::v2")]
 pub struct JointPath {
     /// Segments in use.
     pub n_segments: u32,
-    /// Padding (zero).
-    pub reserved: u32,
+    /// Joints in use (≤ [`MAX_DOF`]); the coefficients of the others are
+    /// zero.
+    pub dof: u32,
     /// `breaks[0] = 0 < … < breaks[n_segments] = 1`, values of `γ`
     /// (dimensionless).
     pub breaks: [f64; MAX_PATH_SEGMENTS + 1],
     /// `coeffs[k][joint][n]`: power-form coefficients in the local
     /// variable `s ∈ [0, 1]` of segment `k`: `q = Σ coeffs[k][joint][n] sⁿ`,
     /// rad (`s` is dimensionless, so every coefficient is in rad).
-    pub coeffs: [[[f64; POLY_COEFFS]; DOF]; MAX_PATH_SEGMENTS],
+    pub coeffs: [[[f64; POLY_COEFFS]; MAX_DOF]; MAX_PATH_SEGMENTS],
 }
 
 impl Default for JointPath {
     fn default() -> Self {
         Self {
             n_segments: 0,
-            reserved: 0,
+            dof: 0,
             breaks: [0.0; MAX_PATH_SEGMENTS + 1],
-            coeffs: [[[0.0; POLY_COEFFS]; DOF]; MAX_PATH_SEGMENTS],
+            coeffs: [[[0.0; POLY_COEFFS]; MAX_DOF]; MAX_PATH_SEGMENTS],
         }
     }
 }
 
 impl JointPath {
     /// A path from breaks and coefficients, validated.
-    pub fn new(breaks: &[f64], coeffs: &[[[f64; POLY_COEFFS]; DOF]]) -> Result<Self, PathError> {
+    /// `coeffs[k][joint]` for the path's joints (each segment the same
+    /// count, at most [`MAX_DOF`]).
+    pub fn new<C: AsRef<[[f64; POLY_COEFFS]]>>(
+        breaks: &[f64],
+        coeffs: &[C],
+    ) -> Result<Self, PathError> {
         let n = coeffs.len();
         if n == 0 || n > MAX_PATH_SEGMENTS || breaks.len() != n + 1 {
             return Err(PathError::SegmentCount {
@@ -164,12 +189,16 @@ impl JointPath {
                 max: MAX_PATH_SEGMENTS,
             });
         }
+        let dof = uniform_len(coeffs)?;
         let mut p = JointPath {
             n_segments: n as u32,
+            dof: dof as u32,
             ..Default::default()
         };
         p.breaks[..=n].copy_from_slice(breaks);
-        p.coeffs[..n].copy_from_slice(coeffs);
+        for (k, c) in coeffs.iter().enumerate() {
+            p.coeffs[k][..dof].copy_from_slice(c.as_ref());
+        }
         p.validate()?;
         Ok(p)
     }
@@ -179,7 +208,9 @@ impl JointPath {
     /// segments of equal length in `γ`. With a linear timing law each leg
     /// is a rest-to-rest quintic in time (docs/method.md §6), and `q′ = q″ = 0`
     /// at every waypoint.
-    pub fn rest_to_rest(waypoints: &[[f64; DOF]]) -> Result<Self, PathError> {
+    /// Each waypoint holds the path's joints (the same count, at most
+    /// [`MAX_DOF`]).
+    pub fn rest_to_rest<W: AsRef<[f64]>>(waypoints: &[W]) -> Result<Self, PathError> {
         let n = waypoints.len().saturating_sub(1);
         if n == 0 || n > MAX_PATH_SEGMENTS {
             return Err(PathError::SegmentCount {
@@ -187,8 +218,11 @@ impl JointPath {
                 max: MAX_PATH_SEGMENTS,
             });
         }
+        let dof = uniform_len(waypoints)?;
+        let w = |k: usize, j: usize| waypoints[k].as_ref()[j];
         let mut p = JointPath {
             n_segments: n as u32,
+            dof: dof as u32,
             ..Default::default()
         };
         for k in 0..=n {
@@ -196,8 +230,8 @@ impl JointPath {
         }
         p.breaks[n] = 1.0;
         for k in 0..n {
-            for j in 0..DOF {
-                let (a, d) = (waypoints[k][j], waypoints[k + 1][j] - waypoints[k][j]);
+            for j in 0..dof {
+                let (a, d) = (w(k, j), w(k + 1, j) - w(k, j));
                 p.coeffs[k][j] = [a, 0.0, 0.0, 10.0 * d, -15.0 * d, 6.0 * d];
             }
         }
@@ -210,8 +244,8 @@ impl JointPath {
     /// path stays C²). A timing law must end at rest; over the hold it can
     /// brake `γ` while the arm already stands at its last waypoint, so each
     /// leg stays exactly the rest-to-rest quintic in time.
-    pub fn rest_to_rest_with_hold(
-        waypoints: &[[f64; DOF]],
+    pub fn rest_to_rest_with_hold<W: AsRef<[f64]>>(
+        waypoints: &[W],
         hold_from: f64,
     ) -> Result<Self, PathError> {
         let n = waypoints.len().saturating_sub(1);
@@ -224,8 +258,11 @@ impl JointPath {
         if !(hold_from > 0.0 && hold_from < 1.0) {
             return Err(PathError::BadBreaks);
         }
+        let dof = uniform_len(waypoints)?;
+        let w = |k: usize, j: usize| waypoints[k].as_ref()[j];
         let mut p = JointPath {
             n_segments: (n + 1) as u32,
+            dof: dof as u32,
             ..Default::default()
         };
         for k in 0..=n {
@@ -234,13 +271,13 @@ impl JointPath {
         p.breaks[n] = hold_from;
         p.breaks[n + 1] = 1.0;
         for k in 0..n {
-            for j in 0..DOF {
-                let (a, d) = (waypoints[k][j], waypoints[k + 1][j] - waypoints[k][j]);
+            for j in 0..dof {
+                let (a, d) = (w(k, j), w(k + 1, j) - w(k, j));
                 p.coeffs[k][j] = [a, 0.0, 0.0, 10.0 * d, -15.0 * d, 6.0 * d];
             }
         }
-        for j in 0..DOF {
-            p.coeffs[n][j] = [waypoints[n][j], 0.0, 0.0, 0.0, 0.0, 0.0];
+        for j in 0..dof {
+            p.coeffs[n][j] = [w(n, j), 0.0, 0.0, 0.0, 0.0, 0.0];
         }
         p.validate()?;
         Ok(p)
@@ -254,6 +291,15 @@ impl JointPath {
                 found: n,
                 max: MAX_PATH_SEGMENTS,
             });
+        }
+        let dof = self.dof as usize;
+        if dof == 0
+            || dof > MAX_DOF
+            || self.coeffs[..n]
+                .iter()
+                .any(|c| c[dof..].iter().flatten().any(|x| *x != 0.0))
+        {
+            return Err(PathError::Dof { found: dof });
         }
         let b = &self.breaks[..=n];
         if b.iter().any(|x| !x.is_finite())
@@ -278,7 +324,7 @@ impl JointPath {
         }
         for k in 1..n {
             let (h0, h1) = (b[k] - b[k - 1], b[k + 1] - b[k]);
-            for j in 0..DOF {
+            for j in 0..dof {
                 let l = eval3(&self.coeffs[k - 1][j], 1.0);
                 let r = eval3(&self.coeffs[k][j], 0.0);
                 let scale = [1.0, 1.0 / h0, 1.0 / (h0 * h0)];
@@ -318,7 +364,7 @@ impl JointPath {
         let (k, s, h) = self.locate(gamma);
         let (i1, i2, i3) = (1.0 / h, 1.0 / (h * h), 1.0 / (h * h * h));
         let mut p = PathPoint::default();
-        for j in 0..DOF {
+        for j in 0..(self.dof as usize).min(MAX_DOF) {
             let [v, d1, d2, d3] = eval3(&self.coeffs[k][j], s);
             p.q[j] = v;
             p.dq[j] = d1 * i1;
@@ -332,6 +378,9 @@ impl JointPath {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The tests' arm: 7 joints.
+    const DOF: usize = 7;
 
     fn waypoints() -> [[f64; DOF]; 4] {
         [
@@ -426,6 +475,38 @@ mod tests {
         p.n_segments = 99;
         assert!(p.validate().is_err());
         // Evaluating a corrupted path does not panic.
+        let _ = p.eval(0.5);
+    }
+
+    #[test]
+    fn a_path_has_between_one_and_max_dof_joints_and_zero_beyond() {
+        let six = JointPath::rest_to_rest(&[[0.0; 6], [0.4; 6]]).unwrap();
+        assert_eq!(six.dof, 6);
+        assert_eq!(six.eval(0.5).q[6..], [0.0; MAX_DOF - 6]);
+        assert!((six.eval(0.5).q[5] - 0.2).abs() < 1e-12);
+        let none: [[f64; 0]; 2] = [[], []];
+        assert_eq!(
+            JointPath::rest_to_rest(&none).unwrap_err(),
+            PathError::Dof { found: 0 }
+        );
+        let nine = [[0.0; MAX_DOF + 1]; 2];
+        assert!(matches!(
+            JointPath::rest_to_rest(&nine),
+            Err(PathError::Dof { .. })
+        ));
+        let ragged: [&[f64]; 2] = [&[0.0; 6], &[0.0; 7]];
+        assert!(matches!(
+            JointPath::rest_to_rest(&ragged),
+            Err(PathError::Dof { .. })
+        ));
+        // A coefficient of an unused joint, or a joint count the
+        // coefficients do not fit: rejected on receipt.
+        let mut p = six;
+        p.coeffs[0][7][0] = 1e-3;
+        assert_eq!(p.validate().unwrap_err(), PathError::Dof { found: 6 });
+        let mut p = six;
+        p.dof = 9;
+        assert!(p.validate().is_err());
         let _ = p.eval(0.5);
     }
 }

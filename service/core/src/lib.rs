@@ -21,8 +21,9 @@
 //!
 //! let model = RobotModel::panda()?;          // config/panda.toml, validated
 //! let mut ws = dynamics::DynamicsWorkspace::new();
-//! let q = [0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.8];
-//! let still = [0.0; 7];
+//! // Joint-space arrays hold `MAX_DOF` entries, the model's `dof` in use.
+//! let q = ssm_shm_types::pad(&[0.0, -0.5, 0.0, -2.0, 0.0, 1.5, 0.8]);
+//! let still = [0.0; ssm_shm_types::MAX_DOF];
 //! let tau = dynamics::inverse_dynamics(&model, &mut ws, &q, &still, &still);
 //! let band = dynamics::robust_torque_bounds(&model, &mut ws, &q, &still, &still);
 //! assert!(band[1].contains(tau[1]));

@@ -33,7 +33,7 @@ use super::ns_to_s;
 use crate::config::CheckSettings;
 use crate::model::RobotModel;
 use ssm_shm_types::{
-    CONTRACT_VERSION, DOF, GAMMA_ROUNDING, HumanState, MAX_HUMAN_CAPSULES, PathError, PathMessage,
+    CONTRACT_VERSION, MAX_DOF, GAMMA_ROUNDING, HumanState, MAX_HUMAN_CAPSULES, PathError, PathMessage,
     Reason, RobotMode, RobotState, StopPlan, TimingLaw, TimingPoint,
 };
 use ssm_shm_types::{own_stop_plan, stop_point};
@@ -141,6 +141,10 @@ pub enum InputError {
     /// Unknown robot mode value.
     #[error("unknown robot mode")]
     BadMode,
+    /// The sample's joint count is not the model's, or an entry beyond it
+    /// is not zero.
+    #[error("{0:?} sample has another joint count than the model (or non-zero entries beyond it)")]
+    WrongDof(Source),
     /// The robot follows a path id the service has not received.
     #[error("robot follows a path the service has not received")]
     UnknownPath,
@@ -241,7 +245,7 @@ pub struct AcceptedRobot {
     /// Stamp, ns.
     pub stamp_ns: u64,
     /// Joint positions, rad.
-    pub q: [f64; DOF],
+    pub q: [f64; MAX_DOF],
 }
 
 /// What validation knows from earlier checks (kept by the workspace,
@@ -512,6 +516,15 @@ pub fn validate_inputs<'a>(
         return Err(InputError::WrongVersion(Source::Robot));
     }
     let mode = RobotMode::from_u32(robot.mode).ok_or(InputError::BadMode)?;
+    let n = model.dof;
+    if robot.dof as usize != n
+        || robot.q[n.min(MAX_DOF)..]
+            .iter()
+            .chain(robot.qd[n.min(MAX_DOF)..].iter())
+            .any(|x| *x != 0.0)
+    {
+        return Err(InputError::WrongDof(Source::Robot));
+    }
     if robot
         .q
         .iter()
@@ -535,7 +548,7 @@ pub fn validate_inputs<'a>(
     )?;
     let l = &model.limits;
     let tol = cfg.limit_tolerance;
-    for i in 0..DOF {
+    for i in 0..n {
         if robot.q[i] < l.q_min[i] - tol
             || robot.q[i] > l.q_max[i] + tol
             || robot.qd[i].abs() > l.qd_max[i] + tol
@@ -551,7 +564,7 @@ pub fn validate_inputs<'a>(
     if let Some(prev) = &history.robot {
         // The stamp is not older (ordering above).
         let dt = ns_to_s(robot.stamp_ns.saturating_sub(prev.stamp_ns));
-        if (0..DOF)
+        if (0..n)
             .any(|i| !((robot.q[i] - prev.q[i]).abs() <= l.qd_max[i] * dt + cfg.jump_tolerance))
         {
             return Err(InputError::Inconsistent(Check::Jump));
@@ -566,13 +579,16 @@ pub fn validate_inputs<'a>(
         return Err(InputError::UnknownPath);
     }
     path.path.validate().map_err(InputError::BadPath)?;
+    if path.path.dof as usize != n {
+        return Err(InputError::WrongDof(Source::Path));
+    }
     path.timing.validate().map_err(InputError::BadTiming)?;
     let on_path = path.path.eval(robot.gamma);
-    if (0..DOF).any(|i| !((on_path.q[i] - robot.q[i]).abs() <= cfg.path_tolerance)) {
+    if (0..n).any(|i| !((on_path.q[i] - robot.q[i]).abs() <= cfg.path_tolerance)) {
         return Err(InputError::OffPath);
     }
     expectation(robot, mode, path, history.stops, cfg).map_err(InputError::Inconsistent)?;
-    if (0..DOF)
+    if (0..n)
         .any(|i| !((robot.qd[i] - on_path.dq[i] * robot.gamma_dot).abs() <= cfg.speed_tolerance))
     {
         return Err(InputError::Inconsistent(Check::SpeedOffPath));

@@ -11,7 +11,7 @@ use crate::scalar::V3;
 use crate::stop::{SearchOutcome, VerifyWorkspace, min_stop_time};
 use crate::zones::{KinematicsWorkspace, closest_human, swept_distance};
 use ssm_shm_types::{
-    Action, CONTRACT_VERSION, DOF, FLAG_FALLBACK, GAMMA_ROUNDING, NUM_SSL, Reason, RobotMode,
+    Action, CONTRACT_VERSION, MAX_DOF, FLAG_FALLBACK, GAMMA_ROUNDING, MAX_SSL, Reason, RobotMode,
     SafetyCommand, StopPlan,
 };
 
@@ -29,7 +29,7 @@ pub struct CheckReport {
     /// The robot moves within the horizon of the check.
     pub moving: bool,
     /// Swept distances `S_r,k + S_s,k`, m.
-    pub swept: [f64; NUM_SSL],
+    pub swept: [f64; MAX_SSL],
 }
 
 /// Everything the check keeps between calls; built once.
@@ -48,7 +48,7 @@ pub struct CheckWorkspace {
     /// Stamp of the last accepted robot state, ns.
     pub last_robot_stamp: u64,
     /// Joint positions of the last accepted robot state (continuity).
-    pub last_robot_q: [f64; DOF],
+    pub last_robot_q: [f64; MAX_DOF],
     /// Stamp of the last accepted human sample, ns.
     pub last_human_stamp: u64,
     /// Publisher restarts seen (sequence number back, stamp newer).
@@ -72,7 +72,7 @@ impl CheckWorkspace {
             last_robot_seq: None,
             last_human_seq: None,
             last_robot_stamp: 0,
-            last_robot_q: [0.0; DOF],
+            last_robot_q: [0.0; MAX_DOF],
             last_human_stamp: 0,
             sessions: 0,
             command_seq: 0,
@@ -191,15 +191,17 @@ pub fn check(
     forward_kinematics(model, &v.robot.q, &mut ws.kin.frames);
     let ends = ssl_end_points(model, &ws.kin.frames);
     let humans = &v.human.capsules[..v.human.count as usize];
-    let mut delta = [V3::<f64>::zero(); NUM_SSL];
-    let mut gap = [f64::INFINITY; NUM_SSL];
-    for k in 0..NUM_SSL {
+    let mut delta = [V3::<f64>::zero(); MAX_SSL];
+    let mut gap = [f64::INFINITY; MAX_SSL];
+    let n_ssl = model.ssl.len().min(MAX_SSL);
+    cmd.num_radii = n_ssl as u32;
+    for k in 0..n_ssl {
         if let Some(c) = closest_human(&ends[k].0, &ends[k].1, humans) {
             delta[k] = c.delta;
             gap[k] = c.gap;
         }
     }
-    let mut swept = [0.0; NUM_SSL];
+    let mut swept = [0.0; MAX_SSL];
     if moving {
         let dt = cfg.controller_dt;
         swept_distance(
@@ -231,8 +233,8 @@ pub fn check(
     let human_age = ns_to_s(inp.now_ns.saturating_sub(v.human.stamp_ns));
     let s_h = cfg.human_speed * (human_age + cfg.reaction_time + t_s);
     let mut min_clearance = f64::INFINITY;
-    for k in 0..NUM_SSL {
-        cmd.radii[k] = model.ssl[k].radius + swept[k] + s_h + cfg.perception_error;
+    for (k, s) in model.ssl.iter().enumerate().take(n_ssl) {
+        cmd.radii[k] = s.radius + swept[k] + s_h + cfg.perception_error;
         min_clearance = min_clearance.min(gap[k] - cmd.radii[k]);
     }
     // +∞ (no capsule in the sample) is encoded as f64::MAX.

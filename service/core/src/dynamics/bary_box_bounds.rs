@@ -13,9 +13,9 @@ use super::friction::friction_torque_box;
 use super::motion::body_motion;
 use super::regressor::{Regressor, regressor};
 use super::workspace::DynamicsWorkspace;
-use crate::model::{NUM_BARY, NUM_BODIES, RobotModel};
+use crate::model::{NUM_BARY, RobotModel};
 use crate::scalar::Interval;
-use ssm_shm_types::DOF;
+use ssm_shm_types::MAX_DOF;
 
 /// Relative widening of the enclosure for floating-point rounding.
 pub const ROUNDING_PAD: f64 = 1e-12;
@@ -24,12 +24,16 @@ pub const ROUNDING_PAD: f64 = 1e-12;
 pub fn bary_box_bounds_from_regressor(
     model: &RobotModel,
     y: &Regressor,
-    qd: &[f64; DOF],
-) -> [Interval; DOF] {
+    qd: &[f64; MAX_DOF],
+) -> [Interval; MAX_DOF] {
     let bb = &model.bary;
+    let n = model.dof;
     core::array::from_fn(|i| {
+        if i >= n {
+            return Interval::point(0.0);
+        }
         let (mut c, mut r, mut mag) = (0.0, 0.0, 0.0);
-        for j in i..NUM_BODIES {
+        for j in i..=n {
             let row = &y.y[i][j];
             for k in 0..NUM_BARY {
                 c += row[k] * bb.mid[j][k];
@@ -53,10 +57,10 @@ pub fn bary_box_bounds_from_regressor(
 pub fn bary_box_bounds(
     model: &RobotModel,
     ws: &mut DynamicsWorkspace,
-    q: &[f64; DOF],
-    qd: &[f64; DOF],
-    qdd: &[f64; DOF],
-) -> [Interval; DOF] {
+    q: &[f64; MAX_DOF],
+    qd: &[f64; MAX_DOF],
+    qdd: &[f64; MAX_DOF],
+) -> [Interval; MAX_DOF] {
     body_motion(model, q, qd, qdd, &mut ws.motion);
     regressor(&ws.motion, &mut ws.regressor);
     bary_box_bounds_from_regressor(model, &ws.regressor, qd)

@@ -12,19 +12,19 @@
 
 use super::friction::friction_torque;
 use crate::kinematics::{Frames, forward_kinematics};
-use crate::model::{Friction, LinkInertia, NUM_BODIES, RobotModel};
+use crate::model::{Friction, LinkInertia, MAX_BODIES, RobotModel};
 use crate::scalar::{Dual, Real, V3};
-use ssm_shm_types::DOF;
+use ssm_shm_types::MAX_DOF;
 
 /// The terms of Lagrange's equations at one state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LagrangeTerms {
     /// Mass matrix `M(q)`.
-    pub mass: [[f64; DOF]; DOF],
+    pub mass: [[f64; MAX_DOF]; MAX_DOF],
     /// Coriolis and centrifugal torques `c(q, q̇)`.
-    pub coriolis: [f64; DOF],
+    pub coriolis: [f64; MAX_DOF],
     /// Gravity torques `g(q)`.
-    pub gravity: [f64; DOF],
+    pub gravity: [f64; MAX_DOF],
 }
 
 fn sym_apply<T: Real>(i: &[f64; 6], v: &V3<T>) -> V3<T> {
@@ -39,15 +39,16 @@ fn sym_apply<T: Real>(i: &[f64; 6], v: &V3<T>) -> V3<T> {
 /// Mass matrix and potential energy at `q`, over any real scalar.
 fn mass_and_potential<T: Real>(
     model: &RobotModel,
-    bodies: &[LinkInertia<f64>; NUM_BODIES],
-    q: &[T; DOF],
-) -> ([[T; DOF]; DOF], T) {
+    bodies: &[LinkInertia<f64>; MAX_BODIES],
+    q: &[T; MAX_DOF],
+) -> ([[T; MAX_DOF]; MAX_DOF], T) {
     let mut fr = Frames::<T>::new();
     forward_kinematics(model, q, &mut fr);
-    let mut m = [[T::zero(); DOF]; DOF];
+    let mut m = [[T::zero(); MAX_DOF]; MAX_DOF];
     let mut v = T::zero();
     let g = V3::<T>::from_f64(model.gravity);
-    for (j, b) in bodies.iter().enumerate() {
+    let n = model.dof;
+    for (j, b) in bodies.iter().enumerate().take(n + 1) {
         if b.mass == 0.0 && b.inertia.iter().all(|x| *x == 0.0) {
             continue;
         }
@@ -55,9 +56,9 @@ fn mass_and_potential<T: Real>(
         let rot = fr.rot[frame];
         let pc = fr.point(frame, &b.com.0);
         v = v - g.dot(&pc) * b.mass;
-        let njoints = (j + 1).min(DOF);
-        let mut jv = [V3::<T>::zero(); DOF];
-        let mut jw_local = [V3::<T>::zero(); DOF];
+        let njoints = (j + 1).min(n);
+        let mut jv = [V3::<T>::zero(); MAX_DOF];
+        let mut jw_local = [V3::<T>::zero(); MAX_DOF];
         for k in 0..njoints {
             let z = fr.rot[k + 1].col(2);
             jv[k] = z.cross(&pc.sub(&fr.pos[k + 1]));
@@ -76,37 +77,38 @@ fn mass_and_potential<T: Real>(
 /// Mass matrix `M(q)` of the given bodies.
 pub fn mass_matrix(
     model: &RobotModel,
-    bodies: &[LinkInertia<f64>; NUM_BODIES],
-    q: &[f64; DOF],
-) -> [[f64; DOF]; DOF] {
+    bodies: &[LinkInertia<f64>; MAX_BODIES],
+    q: &[f64; MAX_DOF],
+) -> [[f64; MAX_DOF]; MAX_DOF] {
     mass_and_potential(model, bodies, q).0
 }
 
 /// `M`, `c` and `g` at `(q, q̇)` by Lagrange's equations.
 pub fn lagrange_terms(
     model: &RobotModel,
-    bodies: &[LinkInertia<f64>; NUM_BODIES],
-    q: &[f64; DOF],
-    qd: &[f64; DOF],
+    bodies: &[LinkInertia<f64>; MAX_BODIES],
+    q: &[f64; MAX_DOF],
+    qd: &[f64; MAX_DOF],
 ) -> LagrangeTerms {
     let seeded =
-        |dir: &[f64; DOF]| -> [Dual; DOF] { core::array::from_fn(|i| Dual::new(q[i], dir[i])) };
+        |dir: &[f64; MAX_DOF]| -> [Dual; MAX_DOF] { core::array::from_fn(|i| Dual::new(q[i], dir[i])) };
     // Ṁ along q̇.
     let (m_dot, _) = mass_and_potential(model, bodies, &seeded(qd));
-    let mass: [[f64; DOF]; DOF] =
+    let mass: [[f64; MAX_DOF]; MAX_DOF] =
         core::array::from_fn(|k| core::array::from_fn(|l| m_dot[k][l].re));
-    let mut coriolis = [0.0; DOF];
-    for k in 0..DOF {
-        coriolis[k] = (0..DOF).map(|l| m_dot[k][l].eps * qd[l]).sum();
+    let n = model.dof;
+    let mut coriolis = [0.0; MAX_DOF];
+    for k in 0..n {
+        coriolis[k] = (0..n).map(|l| m_dot[k][l].eps * qd[l]).sum();
     }
-    let mut gravity = [0.0; DOF];
-    for k in 0..DOF {
-        let mut e = [0.0; DOF];
+    let mut gravity = [0.0; MAX_DOF];
+    for k in 0..n {
+        let mut e = [0.0; MAX_DOF];
         e[k] = 1.0;
         let (dm, v) = mass_and_potential(model, bodies, &seeded(&e));
         let mut quad = 0.0;
-        for a in 0..DOF {
-            for b in 0..DOF {
+        for a in 0..n {
+            for b in 0..n {
                 quad += qd[a] * dm[a][b].eps * qd[b];
             }
         }
@@ -125,15 +127,19 @@ pub fn lagrange_terms(
 /// [`inverse_dynamics_with`](super::inverse_dynamics_with).
 pub fn lagrange_inverse_dynamics(
     model: &RobotModel,
-    bodies: &[LinkInertia<f64>; NUM_BODIES],
-    friction: &[Friction<f64>; DOF],
-    q: &[f64; DOF],
-    qd: &[f64; DOF],
-    qdd: &[f64; DOF],
-) -> [f64; DOF] {
+    bodies: &[LinkInertia<f64>; MAX_BODIES],
+    friction: &[Friction<f64>; MAX_DOF],
+    q: &[f64; MAX_DOF],
+    qd: &[f64; MAX_DOF],
+    qdd: &[f64; MAX_DOF],
+) -> [f64; MAX_DOF] {
     let t = lagrange_terms(model, bodies, q, qd);
+    let n = model.dof;
     core::array::from_fn(|i| {
-        let mq: f64 = (0..DOF).map(|k| t.mass[i][k] * qdd[k]).sum();
+        if i >= n {
+            return 0.0;
+        }
+        let mq: f64 = (0..n).map(|k| t.mass[i][k] * qdd[k]).sum();
         mq + t.coriolis[i] + t.gravity[i] + friction_torque(&friction[i], qd[i])
     })
 }

@@ -9,10 +9,12 @@
 //!
 //! let model = RobotModel::panda().unwrap();
 //! let mut ws = DynamicsWorkspace::new();
-//! let (q, qd, qdd) = ([0.1; 7], [0.2; 7], [0.3; 7]);
+//! // Joint-space arrays hold MAX_DOF entries; the model uses `dof` of them.
+//! let q = ssm_shm_types::pad(&[0.1; 7]);
+//! let (qd, qdd) = (ssm_shm_types::pad(&[0.2; 7]), ssm_shm_types::pad(&[0.3; 7]));
 //! let tau = inverse_dynamics(&model, &mut ws, &q, &qd, &qdd);
 //! let band = robust_torque_bounds(&model, &mut ws, &q, &qd, &qdd);
-//! for i in 0..7 {
+//! for i in 0..model.dof {
 //!     assert!(band[i].contains(tau[i]));
 //! }
 //! ```

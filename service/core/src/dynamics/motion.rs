@@ -5,44 +5,47 @@
 //! `ω̇ᵢ = Rᵀω̇ᵢ₋₁ + (Rᵀωᵢ₋₁) × q̇ᵢ ẑ + q̈ᵢ ẑ`,
 //! `v̇ᵢ = Rᵀ(ω̇ᵢ₋₁ × p + ωᵢ₋₁ × (ωᵢ₋₁ × p) + v̇ᵢ₋₁)`, with `v̇₀ = −g`
 //! (gravity enters as an upward acceleration of the base). The flange body
-//! is fixed to link 7. Kinematic quantities are exact reals (`f64`), or
+//! is fixed to the last link. Kinematic quantities are exact reals (`f64`), or
 //! balls of them ([`MidRad`](crate::scalar::MidRad)) for a joint state
 //! over a time interval: one generic code path.
 
 use crate::kinematics::local_transform;
-use crate::model::{NUM_BODIES, RobotModel};
+use crate::model::{MAX_BODIES, RobotModel};
 use crate::scalar::{M3, Real, V3};
-use ssm_shm_types::DOF;
+use ssm_shm_types::MAX_DOF;
 
 /// Motion of every body (links 1..=7, then the flange body), own frames.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Motion<T = f64> {
     /// Rotation of body `i` in its parent's frame.
-    pub rot: [M3<T>; NUM_BODIES],
+    pub rot: [M3<T>; MAX_BODIES],
     /// Origin of body `i` in its parent's frame.
-    pub pos: [V3<T>; NUM_BODIES],
+    pub pos: [V3<T>; MAX_BODIES],
     /// Angular velocity.
-    pub omega: [V3<T>; NUM_BODIES],
+    pub omega: [V3<T>; MAX_BODIES],
     /// Angular acceleration.
-    pub omega_dot: [V3<T>; NUM_BODIES],
+    pub omega_dot: [V3<T>; MAX_BODIES],
     /// Linear acceleration of the origin, gravity included.
-    pub acc: [V3<T>; NUM_BODIES],
+    pub acc: [V3<T>; MAX_BODIES],
     /// Orientation of body `i` in the base frame.
-    pub world_rot: [M3<T>; NUM_BODIES],
+    pub world_rot: [M3<T>; MAX_BODIES],
     /// Origin of body `i` in the base frame.
-    pub world_pos: [V3<T>; NUM_BODIES],
+    pub world_pos: [V3<T>; MAX_BODIES],
+    /// Bodies in use: the model's links and the payload (`dof + 1`).
+    pub bodies: usize,
 }
 
 impl<T: Real> Default for Motion<T> {
     fn default() -> Self {
         Self {
-            rot: [M3::identity(); NUM_BODIES],
-            pos: [V3::zero(); NUM_BODIES],
-            omega: [V3::zero(); NUM_BODIES],
-            omega_dot: [V3::zero(); NUM_BODIES],
-            acc: [V3::zero(); NUM_BODIES],
-            world_rot: [M3::identity(); NUM_BODIES],
-            world_pos: [V3::zero(); NUM_BODIES],
+            rot: [M3::identity(); MAX_BODIES],
+            pos: [V3::zero(); MAX_BODIES],
+            omega: [V3::zero(); MAX_BODIES],
+            omega_dot: [V3::zero(); MAX_BODIES],
+            acc: [V3::zero(); MAX_BODIES],
+            world_rot: [M3::identity(); MAX_BODIES],
+            world_pos: [V3::zero(); MAX_BODIES],
+            bodies: 0,
         }
     }
 }
@@ -51,9 +54,9 @@ impl<T: Real> Default for Motion<T> {
 #[inline]
 pub fn body_motion<T: Real>(
     model: &RobotModel,
-    q: &[T; DOF],
-    qd: &[T; DOF],
-    qdd: &[T; DOF],
+    q: &[T; MAX_DOF],
+    qd: &[T; MAX_DOF],
+    qdd: &[T; MAX_DOF],
     out: &mut Motion<T>,
 ) {
     body_motion_with_gravity(model, model.gravity, q, qd, qdd, out);
@@ -66,9 +69,9 @@ pub fn body_motion<T: Real>(
 pub fn body_motion_with_gravity<T: Real>(
     model: &RobotModel,
     g: [f64; 3],
-    q: &[T; DOF],
-    qd: &[T; DOF],
-    qdd: &[T; DOF],
+    q: &[T; MAX_DOF],
+    qd: &[T; MAX_DOF],
+    qdd: &[T; MAX_DOF],
     out: &mut Motion<T>,
 ) {
     let mut w_prev = V3::<T>::zero();
@@ -76,13 +79,15 @@ pub fn body_motion_with_gravity<T: Real>(
     let mut a_prev = V3::from_f64([-g[0], -g[1], -g[2]]);
     let mut rw_prev = M3::<T>::identity();
     let mut pw_prev = V3::<T>::zero();
-    for i in 0..NUM_BODIES {
-        let (qi, qdi, qddi) = if i < DOF {
+    let n = model.dof;
+    out.bodies = n + 1;
+    for i in 0..=n {
+        let (qi, qdi, qddi) = if i < n {
             (q[i], qd[i], qdd[i])
         } else {
             (T::zero(), T::zero(), T::zero())
         };
-        let (r, p) = local_transform(&model.dh[i], qi);
+        let (r, p) = local_transform(&model.joints[i], qi);
         let w_in = r.tr_mul_v(&w_prev);
         let w = V3([w_in.0[0], w_in.0[1], w_in.0[2] + qdi]);
         let wd_in = r.tr_mul_v(&wd_prev);

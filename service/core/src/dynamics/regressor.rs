@@ -11,22 +11,22 @@
 //! (where `sym(a ⊗ b)` lists `aᵀ I b` per component of the symmetric `I`).
 
 use super::motion::Motion;
-use crate::model::{NUM_BARY, NUM_BODIES};
+use crate::model::{MAX_BODIES, NUM_BARY};
 use crate::scalar::{Scalar, V3};
-use ssm_shm_types::DOF;
+use ssm_shm_types::MAX_DOF;
 
 /// `Y[i][j]`: the 10 coefficients of body `j`'s parameters in joint `i`'s
 /// torque (zero for `j < i`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Regressor<T = f64> {
     /// Coefficients.
-    pub y: [[[T; NUM_BARY]; NUM_BODIES]; DOF],
+    pub y: [[[T; NUM_BARY]; MAX_BODIES]; MAX_DOF],
 }
 
 impl<T: Scalar> Default for Regressor<T> {
     fn default() -> Self {
         Self {
-            y: [[[T::zero(); NUM_BARY]; NUM_BODIES]; DOF],
+            y: [[[T::zero(); NUM_BARY]; MAX_BODIES]; MAX_DOF],
         }
     }
 }
@@ -47,11 +47,12 @@ fn sym_outer<T: Scalar>(a: &V3<T>, b: &V3<T>) -> [T; 6] {
 /// Fill `out` with the regressor of the motion `m`.
 #[inline]
 pub fn regressor<T: Scalar>(m: &Motion<T>, out: &mut Regressor<T>) {
-    for j in 0..NUM_BODIES {
+    let nb = m.bodies.min(MAX_BODIES);
+    for j in 0..nb {
         let (w, wd, a) = (&m.omega[j], &m.omega_dot[j], &m.acc[j]);
         let rj = &m.world_rot[j];
         let oj = &m.world_pos[j];
-        for i in 0..DOF {
+        for i in 0..nb.saturating_sub(1) {
             let row = &mut out.y[i][j];
             if j < i {
                 *row = [T::zero(); NUM_BARY];

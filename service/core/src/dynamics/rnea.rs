@@ -15,17 +15,18 @@
 use super::friction::{friction_torque, friction_torque_box};
 use super::motion::{Motion, body_motion};
 use super::workspace::DynamicsWorkspace;
-use crate::model::{Friction, LinkInertia, NUM_BODIES, RobotModel};
+use crate::model::{Friction, LinkInertia, MAX_BODIES, RobotModel};
 use crate::scalar::{Interval, Scalar, V3, sym_mul};
-use ssm_shm_types::DOF;
+use ssm_shm_types::MAX_DOF;
 
 /// Rigid-body joint torques (no friction) for the motion `m` and body
 /// parameters `bodies` (links, then the flange/payload body).
-pub fn rnea_backward<S: Scalar>(m: &Motion, bodies: &[LinkInertia<S>; NUM_BODIES]) -> [S; DOF] {
-    let mut tau = [S::zero(); DOF];
+pub fn rnea_backward<S: Scalar>(m: &Motion, bodies: &[LinkInertia<S>; MAX_BODIES]) -> [S; MAX_DOF] {
+    let mut tau = [S::zero(); MAX_DOF];
     let mut f_child = V3::<S>::zero();
     let mut n_child = V3::<S>::zero();
-    for i in (0..NUM_BODIES).rev() {
+    let nb = m.bodies.clamp(1, MAX_BODIES);
+    for i in (0..nb).rev() {
         let b = &bodies[i];
         let (w, wd, a) = (&m.omega[i], &m.omega_dot[i], &m.acc[i]);
         let vc = wd
@@ -36,13 +37,13 @@ pub fn rnea_backward<S: Scalar>(m: &Motion, bodies: &[LinkInertia<S>; NUM_BODIES
         let iw = sym_mul(&b.inertia, w);
         let big_n = sym_mul(&b.inertia, wd).add(&w.cross_s(&iw));
         let (mut f, mut n) = (big_f, big_n.add(&b.com.cross(&big_f)));
-        if i + 1 < NUM_BODIES {
+        if i + 1 < nb {
             let (r, p) = (&m.rot[i + 1], &m.pos[i + 1]);
             let rf = r.mul_s(&f_child);
             f = f.add(&rf);
             n = n.add(&r.mul_s(&n_child)).add(&p.cross_s(&rf));
         }
-        if i < DOF {
+        if i + 1 < nb {
             tau[i] = n.0[2];
         }
         f_child = f;
@@ -56,10 +57,10 @@ pub fn rnea_backward<S: Scalar>(m: &Motion, bodies: &[LinkInertia<S>; NUM_BODIES
 pub fn inverse_dynamics(
     model: &RobotModel,
     ws: &mut DynamicsWorkspace,
-    q: &[f64; DOF],
-    qd: &[f64; DOF],
-    qdd: &[f64; DOF],
-) -> [f64; DOF] {
+    q: &[f64; MAX_DOF],
+    qd: &[f64; MAX_DOF],
+    qdd: &[f64; MAX_DOF],
+) -> [f64; MAX_DOF] {
     inverse_dynamics_with(
         model,
         ws,
@@ -76,15 +77,15 @@ pub fn inverse_dynamics(
 pub fn inverse_dynamics_with(
     model: &RobotModel,
     ws: &mut DynamicsWorkspace,
-    q: &[f64; DOF],
-    qd: &[f64; DOF],
-    qdd: &[f64; DOF],
-    bodies: &[LinkInertia<f64>; NUM_BODIES],
-    friction: &[Friction<f64>; DOF],
-) -> [f64; DOF] {
+    q: &[f64; MAX_DOF],
+    qd: &[f64; MAX_DOF],
+    qdd: &[f64; MAX_DOF],
+    bodies: &[LinkInertia<f64>; MAX_BODIES],
+    friction: &[Friction<f64>; MAX_DOF],
+) -> [f64; MAX_DOF] {
     body_motion(model, q, qd, qdd, &mut ws.motion);
     let mut tau = rnea_backward(&ws.motion, bodies);
-    for i in 0..DOF {
+    for i in 0..model.dof {
         tau[i] += friction_torque(&friction[i], qd[i]);
     }
     tau
@@ -95,13 +96,13 @@ pub fn inverse_dynamics_with(
 pub fn interval_rnea(
     model: &RobotModel,
     ws: &mut DynamicsWorkspace,
-    q: &[f64; DOF],
-    qd: &[f64; DOF],
-    qdd: &[f64; DOF],
-) -> [Interval; DOF] {
+    q: &[f64; MAX_DOF],
+    qd: &[f64; MAX_DOF],
+    qdd: &[f64; MAX_DOF],
+) -> [Interval; MAX_DOF] {
     body_motion(model, q, qd, qdd, &mut ws.motion);
     let mut tau = rnea_backward(&ws.motion, &model.box_bodies());
-    for i in 0..DOF {
+    for i in 0..model.dof {
         tau[i] = tau[i] + friction_torque_box(&model.uncertainty.friction[i], qd[i]);
     }
     tau

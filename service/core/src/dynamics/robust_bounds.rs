@@ -20,9 +20,9 @@ use super::friction::friction_torque_box;
 use super::motion::body_motion;
 use super::regressor::{Regressor, regressor};
 use super::workspace::DynamicsWorkspace;
-use crate::model::{BoxTables, NUM_BARY, NUM_BODIES, RobotModel};
+use crate::model::{BoxTables, NUM_BARY, RobotModel};
 use crate::scalar::Interval;
-use ssm_shm_types::DOF;
+use ssm_shm_types::MAX_DOF;
 
 /// The range `[lo, hi]` of `g(c)` over the centre-of-mass box of body `j`,
 /// for the regressor row `row`, and the gradient of `g` at the midpoint.
@@ -62,13 +62,17 @@ pub fn g_range(row: &[f64; NUM_BARY], t: &BoxTables, j: usize) -> (f64, f64, f64
 pub fn robust_bounds_from_regressor(
     model: &RobotModel,
     y: &Regressor,
-    qd: &[f64; DOF],
-) -> [Interval; DOF] {
+    qd: &[f64; MAX_DOF],
+) -> [Interval; MAX_DOF] {
     let t = &model.tables;
     let bb = &model.bary;
+    let n = model.dof;
     core::array::from_fn(|i| {
+        if i >= n {
+            return Interval::point(0.0);
+        }
         let (mut lo, mut hi, mut mag) = (0.0, 0.0, 0.0);
-        for j in i..NUM_BODIES {
+        for j in i..=n {
             let row = &y.y[i][j];
             let (mut c, mut r) = (0.0, 0.0);
             for k in 0..6 {
@@ -97,10 +101,10 @@ pub fn robust_bounds_from_regressor(
 pub fn robust_torque_bounds(
     model: &RobotModel,
     ws: &mut DynamicsWorkspace,
-    q: &[f64; DOF],
-    qd: &[f64; DOF],
-    qdd: &[f64; DOF],
-) -> [Interval; DOF] {
+    q: &[f64; MAX_DOF],
+    qd: &[f64; MAX_DOF],
+    qdd: &[f64; MAX_DOF],
+) -> [Interval; MAX_DOF] {
     body_motion(model, q, qd, qdd, &mut ws.motion);
     regressor(&ws.motion, &mut ws.regressor);
     robust_bounds_from_regressor(model, &ws.regressor, qd)

@@ -1,25 +1,29 @@
-//! Forward kinematics, modified Denavit–Hartenberg (Craig).
+//! Forward kinematics over the joint placements: frame `i` is its fixed
+//! placement in frame `i − 1`, turned by `qᵢ` about its own z axis.
 
-use crate::model::{DhFrame, NUM_FRAMES, RobotModel};
+use crate::model::{JointPlacement, MAX_FRAMES, RobotModel};
 use crate::scalar::{M3, Real, V3};
-use ssm_shm_types::DOF;
+use ssm_shm_types::MAX_DOF;
 
-/// World poses of the base (index 0), the joint frames (1..=DOF) and the
-/// flange (DOF + 1).
+/// World poses of the base (index 0), the joint frames (`1..=dof`) and
+/// the flange (`dof + 1`); identity beyond.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frames<T> {
     /// Orientation: columns are the frame's axes in the base frame.
-    pub rot: [M3<T>; NUM_FRAMES + 1],
+    pub rot: [M3<T>; MAX_FRAMES + 1],
     /// Origin in the base frame.
-    pub pos: [V3<T>; NUM_FRAMES + 1],
+    pub pos: [V3<T>; MAX_FRAMES + 1],
+    /// Joints of the model that filled them (`dof + 2` poses in use).
+    pub dof: usize,
 }
 
 impl<T: Real> Frames<T> {
     /// Identity poses (a buffer to fill).
     pub fn new() -> Self {
         Self {
-            rot: [M3::identity(); NUM_FRAMES + 1],
-            pos: [V3::zero(); NUM_FRAMES + 1],
+            rot: [M3::identity(); MAX_FRAMES + 1],
+            pos: [V3::zero(); MAX_FRAMES + 1],
+            dof: 0,
         }
     }
 
@@ -39,28 +43,31 @@ impl<T: Real> Default for Frames<T> {
 }
 
 /// Transform of frame `i` in frame `i − 1` for joint value `q`:
-/// `RotX(α) · TransX(a) · RotZ(q + θ₀) · TransZ(d)`.
+/// `(rot, pos) · RotZ(q)`, i.e. rotation `rot · RotZ(q)`, origin `pos`.
 #[inline]
-pub fn local_transform<T: Real>(dh: &DhFrame, q: T) -> (M3<T>, V3<T>) {
-    let (st, ct) = (q + dh.theta_offset).sin_cos();
-    let (sa, ca) = (dh.sin_alpha, dh.cos_alpha);
-    let z = T::zero();
-    let rot = M3([
-        [ct, -st, z],
-        [st * ca, ct * ca, T::from_f64(-sa)],
-        [st * sa, ct * sa, T::from_f64(ca)],
-    ]);
-    let pos = V3::from_f64([dh.a, -sa * dh.d, ca * dh.d]);
-    (rot, pos)
+pub fn local_transform<T: Real>(j: &JointPlacement, q: T) -> (M3<T>, V3<T>) {
+    let (st, ct) = q.sin_cos();
+    let r = &j.rot.0;
+    // Columns: rot·(ct, st, 0), rot·(−st, ct, 0), rot·(0, 0, 1).
+    let row = |k: usize| {
+        [
+            ct * r[k][0] + st * r[k][1],
+            ct * r[k][1] - st * r[k][0],
+            T::from_f64(r[k][2]),
+        ]
+    };
+    (M3([row(0), row(1), row(2)]), V3::from_f64(j.pos))
 }
 
 /// Poses of all frames at joint position `q`, written into `out`.
-pub fn forward_kinematics<T: Real>(model: &RobotModel, q: &[T; DOF], out: &mut Frames<T>) {
+pub fn forward_kinematics<T: Real>(model: &RobotModel, q: &[T; MAX_DOF], out: &mut Frames<T>) {
     out.rot[0] = M3::identity();
     out.pos[0] = V3::zero();
-    for i in 0..NUM_FRAMES {
-        let qi = if i < DOF { q[i] } else { T::zero() };
-        let (r, p) = local_transform(&model.dh[i], qi);
+    let n = model.dof;
+    out.dof = n;
+    for i in 0..=n {
+        let qi = if i < n { q[i] } else { T::zero() };
+        let (r, p) = local_transform(&model.joints[i], qi);
         out.pos[i + 1] = out.pos[i].add(&out.rot[i].mul_v(&p));
         out.rot[i + 1] = out.rot[i].mul_m(&r);
     }
@@ -80,7 +87,7 @@ mod tests {
     fn panda_frame_origins_at_zero_match_a_hand_derivation() {
         let model = RobotModel::panda().unwrap();
         let mut sut = Frames::new();
-        forward_kinematics(&model, &[0.0; DOF], &mut sut);
+        forward_kinematics(&model, &[0.0; MAX_DOF], &mut sut);
         assert!(close(&sut.pos[1], [0.0, 0.0, 0.333]));
         assert!(close(&sut.pos[3], [0.0, 0.0, 0.649]));
         assert!(close(&sut.pos[4], [0.0825, 0.0, 0.649]));
@@ -95,7 +102,11 @@ mod tests {
     fn rotations_stay_orthonormal() {
         let model = RobotModel::panda().unwrap();
         let mut sut = Frames::new();
-        forward_kinematics(&model, &[0.3, -0.7, 1.1, -2.0, 0.4, 1.9, -0.8], &mut sut);
+        forward_kinematics(
+            &model,
+            &[0.3, -0.7, 1.1, -2.0, 0.4, 1.9, -0.8, 0.0],
+            &mut sut,
+        );
         for r in &sut.rot {
             let rtr = r.transpose().mul_m(r);
             for i in 0..3 {

@@ -10,7 +10,7 @@ use super::forward::Frames;
 use super::velocity::{Twists, point_velocity};
 use crate::model::RobotModel;
 use crate::scalar::{Real, V3};
-use ssm_shm_types::NUM_SSL;
+use ssm_shm_types::MAX_SSL;
 
 /// Kinematic state of one capsule, base frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -45,17 +45,17 @@ impl Default for SslState {
     }
 }
 
-/// Segment ends of every capsule.
+/// Segment ends of every capsule (the model's `ssl.len()`; zero beyond).
 pub fn ssl_end_points<T: Real>(
     model: &RobotModel,
     frames: &Frames<T>,
-) -> [(V3<T>, V3<T>); NUM_SSL] {
-    core::array::from_fn(|k| {
-        let s = &model.ssl[k];
-        (
+) -> [(V3<T>, V3<T>); MAX_SSL] {
+    core::array::from_fn(|k| match model.ssl.get(k) {
+        Some(s) => (
             frames.point(s.a.frame, &s.a.point),
             frames.point(s.b.frame, &s.b.point),
-        )
+        ),
+        None => (V3::zero(), V3::zero()),
     })
 }
 
@@ -67,16 +67,19 @@ pub fn ssl_end_points<T: Real>(
 pub fn ssl_extreme_points<T: Real>(
     model: &RobotModel,
     frames: &Frames<T>,
-) -> [(V3<T>, V3<T>); NUM_SSL] {
+) -> [(V3<T>, V3<T>); MAX_SSL] {
     let ends = ssl_end_points(model, frames);
     core::array::from_fn(|k| {
         let (a, b) = ends[k];
         let d = b.sub(&a);
         let len = d.dot(&d).sqrt();
+        let Some(s) = model.ssl.get(k) else {
+            return (a, b);
+        };
         if len.re() < 1e-6 {
             return (a, b);
         }
-        let u = d.scale(T::from_f64(model.ssl[k].radius).div(len));
+        let u = d.scale(T::from_f64(s.radius).div(len));
         (a.sub(&u), b.add(&u))
     })
 }
@@ -87,7 +90,7 @@ pub fn ssl_states(
     model: &RobotModel,
     frames: &Frames<f64>,
     tw: &Twists,
-    out: &mut [SslState; NUM_SSL],
+    out: &mut [SslState; MAX_SSL],
 ) {
     for (k, s) in model.ssl.iter().enumerate() {
         let a = frames.point(s.a.frame, &s.a.point);
@@ -123,27 +126,27 @@ mod tests {
     use super::*;
     use crate::kinematics::{forward_kinematics, frame_velocities};
     use crate::scalar::Dual;
-    use ssm_shm_types::DOF;
+    use ssm_shm_types::MAX_DOF;
 
     /// The analytic extreme-point velocities equal the exact derivative of
     /// the extreme-point positions (dual numbers seeded with q̇).
     #[test]
     fn extreme_point_velocities_match_dual_number_derivatives() {
         let model = RobotModel::panda().unwrap();
-        let q = [0.4, -0.3, 0.8, -1.7, -0.6, 1.4, 0.9];
-        let qd = [0.9, -1.2, 0.7, 1.5, -2.0, 1.1, 2.3];
+        let q = ssm_shm_types::pad(&[0.4, -0.3, 0.8, -1.7, -0.6, 1.4, 0.9]);
+        let qd = ssm_shm_types::pad(&[0.9, -1.2, 0.7, 1.5, -2.0, 1.1, 2.3]);
         let mut f = Frames::new();
         forward_kinematics(&model, &q, &mut f);
         let mut tw = Twists::default();
         frame_velocities(&f, &qd, &mut tw);
-        let mut sut = [SslState::default(); NUM_SSL];
+        let mut sut = [SslState::default(); MAX_SSL];
         ssl_states(&model, &f, &tw, &mut sut);
 
-        let qdual: [Dual; DOF] = core::array::from_fn(|i| Dual::new(q[i], qd[i]));
+        let qdual: [Dual; MAX_DOF] = core::array::from_fn(|i| Dual::new(q[i], qd[i]));
         let mut fd = Frames::new();
         forward_kinematics(&model, &qdual, &mut fd);
         let ext = ssl_extreme_points(&model, &fd);
-        for k in 0..NUM_SSL {
+        for k in 0..model.ssl.len() {
             for c in 0..3 {
                 assert!((ext[k].0.0[c].re - sut[k].a_ext.0[c]).abs() < 1e-12);
                 assert!((ext[k].0.0[c].eps - sut[k].a_ext_vel.0[c]).abs() < 1e-12);

@@ -9,7 +9,7 @@
 //! evaluation is the exact range of that component over the box; the box
 //! of `π` is the tightest box containing the image of the parameter box.
 
-use super::robot_model::{LinkInertia, NUM_BODIES};
+use super::robot_model::{LinkInertia, MAX_BODIES};
 use crate::scalar::Interval;
 
 /// Number of barycentric parameters per body.
@@ -59,23 +59,23 @@ pub fn to_barycentric_box(b: &LinkInertia<Interval>) -> [Interval; NUM_BARY] {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BaryBox {
     /// The intervals.
-    pub intervals: [[Interval; NUM_BARY]; NUM_BODIES],
+    pub intervals: [[Interval; NUM_BARY]; MAX_BODIES],
     /// Midpoints.
-    pub mid: [[f64; NUM_BARY]; NUM_BODIES],
+    pub mid: [[f64; NUM_BARY]; MAX_BODIES],
     /// Radii (rounded so that `[mid ± rad]` covers the interval).
-    pub rad: [[f64; NUM_BARY]; NUM_BODIES],
+    pub rad: [[f64; NUM_BARY]; MAX_BODIES],
     /// Largest magnitude in each interval.
-    pub mag: [[f64; NUM_BARY]; NUM_BODIES],
+    pub mag: [[f64; NUM_BARY]; MAX_BODIES],
 }
 
 impl BaryBox {
     /// From the body boxes (links, then the payload body).
-    pub fn new(bodies: &[LinkInertia<Interval>; NUM_BODIES]) -> Self {
+    pub fn new(bodies: &[LinkInertia<Interval>; MAX_BODIES]) -> Self {
         let intervals = core::array::from_fn(|j| to_barycentric_box(&bodies[j]));
-        let mut mid = [[0.0; NUM_BARY]; NUM_BODIES];
-        let mut rad = [[0.0; NUM_BARY]; NUM_BODIES];
-        let mut mag = [[0.0; NUM_BARY]; NUM_BODIES];
-        for j in 0..NUM_BODIES {
+        let mut mid = [[0.0; NUM_BARY]; MAX_BODIES];
+        let mut rad = [[0.0; NUM_BARY]; MAX_BODIES];
+        let mut mag = [[0.0; NUM_BARY]; MAX_BODIES];
+        for j in 0..MAX_BODIES {
             for k in 0..NUM_BARY {
                 let (m, r) = intervals[j][k].mid_rad();
                 mid[j][k] = m;
@@ -113,7 +113,7 @@ mod tests {
             }
         };
         for _ in 0..2000 {
-            for j in 0..NUM_BODIES {
+            for j in 0..MAX_BODIES {
                 let b = &bodies[j];
                 let s = LinkInertia {
                     mass: pick(&b.mass),

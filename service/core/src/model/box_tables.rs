@@ -1,7 +1,7 @@
 //! Midpoints and radii of the parameter box per body, precomputed once per
 //! model for the robust torque enclosure.
 
-use super::robot_model::{LinkInertia, NUM_BODIES};
+use super::robot_model::{LinkInertia, MAX_BODIES};
 use crate::scalar::Interval;
 
 /// Per body (links, then the payload body): mass ends, centre-of-mass and
@@ -10,29 +10,29 @@ use crate::scalar::Interval;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BoxTables {
     /// Lower mass bound (≥ 0).
-    pub m_lo: [f64; NUM_BODIES],
+    pub m_lo: [f64; MAX_BODIES],
     /// Upper mass bound.
-    pub m_hi: [f64; NUM_BODIES],
+    pub m_hi: [f64; MAX_BODIES],
     /// Centre-of-mass midpoint.
-    pub c_mid: [[f64; 3]; NUM_BODIES],
+    pub c_mid: [[f64; 3]; MAX_BODIES],
     /// Centre-of-mass radius.
-    pub c_rad: [[f64; 3]; NUM_BODIES],
+    pub c_rad: [[f64; 3]; MAX_BODIES],
     /// Inertia (about the centre of mass) midpoint.
-    pub i_mid: [[f64; 6]; NUM_BODIES],
+    pub i_mid: [[f64; 6]; MAX_BODIES],
     /// Inertia radius.
-    pub i_rad: [[f64; 6]; NUM_BODIES],
+    pub i_rad: [[f64; 6]; MAX_BODIES],
 }
 
 impl BoxTables {
     /// From the body boxes.
-    pub fn new(bodies: &[LinkInertia<Interval>; NUM_BODIES]) -> Self {
+    pub fn new(bodies: &[LinkInertia<Interval>; MAX_BODIES]) -> Self {
         let mut t = BoxTables {
-            m_lo: [0.0; NUM_BODIES],
-            m_hi: [0.0; NUM_BODIES],
-            c_mid: [[0.0; 3]; NUM_BODIES],
-            c_rad: [[0.0; 3]; NUM_BODIES],
-            i_mid: [[0.0; 6]; NUM_BODIES],
-            i_rad: [[0.0; 6]; NUM_BODIES],
+            m_lo: [0.0; MAX_BODIES],
+            m_hi: [0.0; MAX_BODIES],
+            c_mid: [[0.0; 3]; MAX_BODIES],
+            c_rad: [[0.0; 3]; MAX_BODIES],
+            i_mid: [[0.0; 6]; MAX_BODIES],
+            i_rad: [[0.0; 6]; MAX_BODIES],
         };
         for (j, b) in bodies.iter().enumerate() {
             t.m_lo[j] = b.mass.lo;

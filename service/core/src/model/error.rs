@@ -35,6 +35,15 @@ pub enum Problem {
         /// Required.
         expected: usize,
     },
+    /// The file lists more or fewer items than the product supports.
+    CountOutOfRange {
+        /// Found in the file.
+        found: usize,
+        /// Fewest allowed.
+        min: usize,
+        /// Most allowed.
+        max: usize,
+    },
     /// An index outside its range.
     OutOfRange {
         /// The index found.
@@ -74,6 +83,9 @@ impl fmt::Display for Problem {
             ),
             Problem::WrongCount { found, expected } => {
                 write!(f, "has {found} entries, expected {expected}")
+            }
+            Problem::CountOutOfRange { found, min, max } => {
+                write!(f, "has {found} entries; between {min} and {max} are supported")
             }
             Problem::OutOfRange { found, min, max } => {
                 write!(f, "is {found}, must be in {min}..={max}")

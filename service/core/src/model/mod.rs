@@ -15,7 +15,7 @@ pub use box_tables::BoxTables;
 pub use error::{ModelError, Problem};
 pub use param_sample::ParamSample;
 pub use robot_model::{
-    DhFrame, FramePoint, Friction, JointLimits, LinkInertia, NUM_BODIES, NUM_FRAMES, ParamBox,
-    PayloadBound, RobotModel, SslSpec,
+    FramePoint, Friction, JointLimits, JointPlacement, LinkInertia, MAX_BODIES, MAX_FRAMES,
+    ParamBox, PayloadBound, RobotModel, SslSpec,
 };
 pub use validate::MAX_MAGNITUDE;

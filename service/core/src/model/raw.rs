@@ -2,10 +2,14 @@
 //! [`RobotModel::from_raw`](super::RobotModel::from_raw) validates it.
 //!
 //! Units: metres, radians, kilograms, seconds, newton metres. Frame 0 is
-//! the base; frame `i` (1..=7) is attached to link `i` by the modified
-//! Denavit–Hartenberg convention (Craig):
-//! `RotX(alpha) · TransX(a) · RotZ(q + theta_offset) · TransZ(d)`;
-//! frame 8 is the flange, fixed to link 7.
+//! the base; frame `i` (`1..=dof`, up to `MAX_DOF` joints) is attached to
+//! link `i` and turns about its own z axis. Each joint places its frame in
+//! the previous one either by the modified Denavit–Hartenberg convention
+//! (Craig), `RotX(alpha) · TransX(a) · RotZ(q + theta_offset) · TransZ(d)`,
+//! or by a fixed `origin` (translation, then rotation) followed by
+//! `RotZ(q)`. Frame `dof + 1` is the flange, fixed to the last link.
+//! A robot file that names a URDF (`ssm_lab::robot_file`) is turned into
+//! this form.
 
 use serde::Deserialize;
 
@@ -57,14 +61,30 @@ pub struct RawDh {
     pub theta_offset: f64,
 }
 
+/// A fixed placement: translation `xyz`, then the rotation given either as
+/// URDF roll–pitch–yaw (`rpy`: `Rz(yaw) Ry(pitch) Rx(roll)`) or as a
+/// row-major matrix (`rot`), one of the two.
+#[derive(Debug, Clone, Copy, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawOrigin {
+    /// Origin in the parent frame, m.
+    pub xyz: [f64; 3],
+    /// Roll, pitch, yaw, rad.
+    pub rpy: Option<[f64; 3]>,
+    /// Rotation matrix, rows.
+    pub rot: Option<[[f64; 3]; 3]>,
+}
+
 /// One joint with its link.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawJoint {
     /// Name.
     pub name: String,
-    /// Kinematics.
-    pub dh: RawDh,
+    /// Kinematics as a DH row (or give `origin`).
+    pub dh: Option<RawDh>,
+    /// Kinematics as a fixed placement before `RotZ(q)` (or give `dh`).
+    pub origin: Option<RawOrigin>,
     /// Limits.
     pub limits: RawLimits,
     /// Joint friction.
@@ -119,9 +139,11 @@ pub struct RawLink {
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawFlange {
-    /// Fixed transform from the last joint frame (its `theta_offset` is the
-    /// fixed rotation about z).
-    pub dh: RawDh,
+    /// Fixed transform from the last joint frame as a DH row (its
+    /// `theta_offset` is the fixed rotation about z), or give `origin`.
+    pub dh: Option<RawDh>,
+    /// Fixed transform from the last joint frame.
+    pub origin: Option<RawOrigin>,
 }
 
 /// Relative uncertainty (0.05 = ±5 %) per parameter group.
@@ -154,16 +176,41 @@ pub struct RawUncertainty {
     pub viscous: f64,
     /// Coulomb friction, relative.
     pub coulomb: f64,
+    /// Absolute floors of the half-widths (a zero product of inertia still
+    /// gets a width): half-width `max(relative · |x|, floor)`.
+    #[serde(default)]
+    pub floor: RawFloor,
     /// Overrides for single links.
     #[serde(default, rename = "link")]
     pub links: Vec<RawLinkOverride>,
+}
+
+/// Absolute floors of the uncertainty half-widths (all default 0).
+#[derive(Debug, Clone, Copy, Deserialize, Default)]
+#[serde(deny_unknown_fields)]
+pub struct RawFloor {
+    /// Mass, kg.
+    #[serde(default)]
+    pub mass: f64,
+    /// Each centre-of-mass coordinate, m.
+    #[serde(default)]
+    pub com: f64,
+    /// Each inertia tensor component, kg m².
+    #[serde(default)]
+    pub inertia: f64,
+    /// Viscous friction, N m s.
+    #[serde(default)]
+    pub viscous: f64,
+    /// Coulomb friction, N m.
+    #[serde(default)]
+    pub coulomb: f64,
 }
 
 /// An override for one link (1-based, as in the DH table).
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawLinkOverride {
-    /// Link number, 1..=7.
+    /// Link number, `1..=dof`.
     pub link: usize,
     /// The overridden values.
     #[serde(flatten)]
@@ -187,7 +234,7 @@ pub struct RawPayload {
 #[derive(Debug, Clone, Copy, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RawFramePoint {
-    /// Frame number: 0 base, 1..=7 joints, 8 flange.
+    /// Frame number: 0 base, `1..=dof` joints, `dof + 1` flange.
     pub frame: usize,
     /// Coordinates in that frame, m.
     pub point: [f64; 3],

@@ -2,43 +2,54 @@
 
 use super::barycentric::BaryBox;
 use super::box_tables::BoxTables;
-use crate::scalar::{Interval, Scalar, Sym3, V3};
-use ssm_shm_types::{DOF, NUM_SSL};
+use crate::scalar::{Interval, M3, Scalar, Sym3, V3};
+use ssm_shm_types::MAX_DOF;
 
-/// Number of frames after the base: the DOF joint frames and the flange.
-pub const NUM_FRAMES: usize = DOF + 1;
-/// Number of rigid bodies in the dynamics: the DOF links and the payload
-/// body fixed at the flange.
-pub const NUM_BODIES: usize = DOF + 1;
+/// Capacity of the frames after the base: the joint frames and the
+/// flange (a model uses `dof + 1`).
+pub const MAX_FRAMES: usize = MAX_DOF + 1;
+/// Capacity of the rigid bodies in the dynamics: the links and the payload
+/// body fixed at the flange (a model uses `dof + 1`, the payload at index
+/// `dof`).
+pub const MAX_BODIES: usize = MAX_DOF + 1;
 
-/// One modified-DH transform, with `sin α`, `cos α` precomputed.
+/// Where a frame sits in its parent at `q = 0`: the fixed rotation and
+/// translation. Joint frame `i` then turns by `qᵢ` about its own z axis:
+/// `T_i(q) = (rot, pos) · RotZ(qᵢ)`. A modified-DH row is the special case
+/// `rot = RotX(α) RotZ(θ₀)`, `pos = (a, −sin α · d, cos α · d)`; a URDF
+/// joint is brought to this form by turning its child frame so that the
+/// joint axis is z (`model::urdf`).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct DhFrame {
-    /// Twist α, rad.
-    pub alpha: f64,
-    /// Length a, m.
-    pub a: f64,
-    /// Offset d, m.
-    pub d: f64,
-    /// θ − q, rad.
-    pub theta_offset: f64,
-    /// sin α.
-    pub sin_alpha: f64,
-    /// cos α.
-    pub cos_alpha: f64,
+pub struct JointPlacement {
+    /// Rotation of the frame in its parent (columns: its axes).
+    pub rot: M3<f64>,
+    /// Origin of the frame in its parent, m.
+    pub pos: [f64; 3],
 }
 
-impl DhFrame {
-    /// From the four DH numbers.
-    pub fn new(alpha: f64, a: f64, d: f64, theta_offset: f64) -> Self {
-        let (sin_alpha, cos_alpha) = alpha.sin_cos();
+impl JointPlacement {
+    /// The identity placement.
+    pub fn identity() -> Self {
         Self {
-            alpha,
-            a,
-            d,
-            theta_offset,
-            sin_alpha,
-            cos_alpha,
+            rot: M3::identity(),
+            pos: [0.0; 3],
+        }
+    }
+
+    /// From the four modified-DH numbers (Craig):
+    /// `RotX(α) · TransX(a) · RotZ(θ₀) · TransZ(d)`.
+    pub fn from_dh(alpha: f64, a: f64, d: f64, theta_offset: f64) -> Self {
+        let (sa, ca) = alpha.sin_cos();
+        let (st, ct) = theta_offset.sin_cos();
+        // RotX(α) · RotZ(θ₀).
+        let rot = M3([
+            [ct, -st, 0.0],
+            [st * ca, ct * ca, -sa],
+            [st * sa, ct * sa, ca],
+        ]);
+        Self {
+            rot,
+            pos: [a, -sa * d, ca * d],
         }
     }
 }
@@ -79,28 +90,28 @@ pub struct Friction<S> {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointLimits {
     /// Lower position limit, rad.
-    pub q_min: [f64; DOF],
+    pub q_min: [f64; MAX_DOF],
     /// Upper position limit, rad.
-    pub q_max: [f64; DOF],
+    pub q_max: [f64; MAX_DOF],
     /// Speed limit, rad/s.
-    pub qd_max: [f64; DOF],
+    pub qd_max: [f64; MAX_DOF],
     /// Acceleration limit, rad/s².
-    pub qdd_max: [f64; DOF],
+    pub qdd_max: [f64; MAX_DOF],
     /// Jerk limit, rad/s³.
-    pub jerk_max: [f64; DOF],
+    pub jerk_max: [f64; MAX_DOF],
     /// Torque limit, N m.
-    pub tau_max: [f64; DOF],
+    pub tau_max: [f64; MAX_DOF],
     /// Torque-rate limit, N m/s.
-    pub tau_rate_max: [f64; DOF],
+    pub tau_rate_max: [f64; MAX_DOF],
 }
 
 /// The box of uncertain parameters (links and friction).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ParamBox {
     /// Per link: mass, centre of mass and inertia intervals.
-    pub links: [LinkInertia<Interval>; DOF],
+    pub links: [LinkInertia<Interval>; MAX_DOF],
     /// Per joint: friction intervals.
-    pub friction: [Friction<Interval>; DOF],
+    pub friction: [Friction<Interval>; MAX_DOF],
 }
 
 /// Payload bounds: a point mass in `[0, mass_max]` with its centre in the
@@ -136,7 +147,7 @@ impl PayloadBound {
     }
 }
 
-/// A point fixed in a frame (0 base, 1..=7 joints, 8 flange).
+/// A point fixed in a frame (0 base, `1..=dof` joints, `dof + 1` flange).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FramePoint {
     /// Frame number.
@@ -164,24 +175,28 @@ pub struct SslSpec {
 pub struct RobotModel {
     /// Free-text name.
     pub name: String,
-    /// Joint names.
-    pub joint_names: [String; DOF],
+    /// Actuated joints, `1..=MAX_DOF`: every joint-space array holds this
+    /// many entries, zero beyond.
+    pub dof: usize,
+    /// Joint names (`dof` of them).
+    pub joint_names: Vec<String>,
     /// Gravity in the base frame, m/s².
     pub gravity: [f64; 3],
-    /// Joint frames 1..=DOF, then the flange (index DOF).
-    pub dh: [DhFrame; NUM_FRAMES],
+    /// Placements of the joint frames `1..=dof` (indices `0..dof`), then of
+    /// the flange (index `dof`).
+    pub joints: [JointPlacement; MAX_FRAMES],
     /// Limits.
     pub limits: JointLimits,
     /// Nominal link parameters.
-    pub links: [LinkInertia<f64>; DOF],
+    pub links: [LinkInertia<f64>; MAX_DOF],
     /// Nominal friction.
-    pub friction: [Friction<f64>; DOF],
+    pub friction: [Friction<f64>; MAX_DOF],
     /// The uncertainty box around the nominal parameters.
     pub uncertainty: ParamBox,
     /// Payload bounds.
     pub payload: PayloadBound,
-    /// Robot capsules.
-    pub ssl: [SslSpec; NUM_SSL],
+    /// Robot capsules (at most `MAX_SSL`).
+    pub ssl: Vec<SslSpec>,
     /// The uncertainty box (links and payload) mapped onto barycentric
     /// parameters; derived from `uncertainty` and `payload` by
     /// [`Self::rebuild`] only ([`Self::bary`] outside the crate).
@@ -228,7 +243,7 @@ impl RobotModel {
     /// run with it is the oracle that knows the true dynamics.
     pub fn with_known_parameters(&self, p: &super::ParamSample) -> Self {
         let mut m = self.clone();
-        for j in 0..DOF {
+        for j in 0..self.dof {
             let b = &p.bodies[j];
             m.uncertainty.links[j] = LinkInertia {
                 mass: Interval::point(b.mass),
@@ -240,7 +255,7 @@ impl RobotModel {
                 coulomb: Interval::point(p.friction[j].coulomb),
             };
         }
-        let pl = &p.bodies[DOF];
+        let pl = &p.bodies[self.dof];
         m.payload = PayloadBound {
             mass_min: pl.mass,
             mass_max: pl.mass,
@@ -257,21 +272,30 @@ impl RobotModel {
         super::ParamSample {
             bodies: self.nominal_bodies(),
             friction: self.friction,
-            stiction: [0.0; DOF],
+            stiction: [0.0; MAX_DOF],
         }
     }
 
-    /// Nominal bodies: the links, and a massless flange body.
-    pub fn nominal_bodies(&self) -> [LinkInertia<f64>; NUM_BODIES] {
-        let mut b = [LinkInertia::zero(); NUM_BODIES];
-        b[..DOF].copy_from_slice(&self.links);
+    /// Nominal bodies: the links, and a massless flange body (index
+    /// `dof`); zero beyond.
+    pub fn nominal_bodies(&self) -> [LinkInertia<f64>; MAX_BODIES] {
+        let mut b = [LinkInertia::zero(); MAX_BODIES];
+        b[..self.dof].copy_from_slice(&self.links[..self.dof]);
         b
     }
 
-    /// Bodies of the uncertainty box: link intervals, then the payload box.
-    pub fn box_bodies(&self) -> [LinkInertia<Interval>; NUM_BODIES] {
-        let mut b = [self.payload.body_box(); NUM_BODIES];
-        b[..DOF].copy_from_slice(&self.uncertainty.links);
+    /// Bodies of the uncertainty box: link intervals, then the payload box
+    /// (index `dof`); zero beyond.
+    pub fn box_bodies(&self) -> [LinkInertia<Interval>; MAX_BODIES] {
+        let mut b = [LinkInertia::zero(); MAX_BODIES];
+        b[..self.dof].copy_from_slice(&self.uncertainty.links[..self.dof]);
+        b[self.dof] = self.payload.body_box();
         b
+    }
+
+    /// Bodies in the dynamics: the links and the payload, `dof + 1`.
+    #[inline]
+    pub fn bodies(&self) -> usize {
+        self.dof + 1
     }
 }

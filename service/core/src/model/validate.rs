@@ -3,13 +3,13 @@
 use super::barycentric::BaryBox;
 use super::box_tables::BoxTables;
 use super::error::{ModelError, Problem};
-use super::raw::{InertiaReference, RawDh, RawFramePoint, RawModel, RawRelative};
+use super::raw::{InertiaReference, RawDh, RawFramePoint, RawModel, RawOrigin, RawRelative};
 use super::robot_model::{
-    DhFrame, FramePoint, Friction, JointLimits, LinkInertia, NUM_FRAMES, ParamBox, PayloadBound,
-    RobotModel, SslSpec,
+    FramePoint, Friction, JointLimits, JointPlacement, LinkInertia, MAX_FRAMES, ParamBox,
+    PayloadBound, RobotModel, SslSpec,
 };
-use crate::scalar::{Interval, V3};
-use ssm_shm_types::{DOF, NUM_SSL};
+use crate::scalar::{Interval, M3, V3};
+use ssm_shm_types::{MAX_DOF, MAX_SSL};
 
 type Result<T> = core::result::Result<T, ModelError>;
 
@@ -67,12 +67,78 @@ fn relative(field: &str, x: f64) -> Result<f64> {
     }
 }
 
-fn dh(field: &str, d: &RawDh) -> Result<DhFrame> {
+fn dh(field: &str, d: &RawDh) -> Result<JointPlacement> {
     finite(&format!("{field}.alpha"), d.alpha)?;
     finite(&format!("{field}.a"), d.a)?;
     finite(&format!("{field}.d"), d.d)?;
     finite(&format!("{field}.theta_offset"), d.theta_offset)?;
-    Ok(DhFrame::new(d.alpha, d.a, d.d, d.theta_offset))
+    Ok(JointPlacement::from_dh(d.alpha, d.a, d.d, d.theta_offset))
+}
+
+/// URDF roll–pitch–yaw: `Rz(yaw) · Ry(pitch) · Rx(roll)`.
+pub fn rpy_matrix(rpy: [f64; 3]) -> [[f64; 3]; 3] {
+    let (sr, cr) = rpy[0].sin_cos();
+    let (sp, cp) = rpy[1].sin_cos();
+    let (sy, cy) = rpy[2].sin_cos();
+    [
+        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+        [-sp, cp * sr, cp * cr],
+    ]
+}
+
+/// Largest deviation of `RᵀR` from the identity a placement may have.
+const ORTHONORMAL_TOL: f64 = 1e-9;
+
+fn origin(field: &str, o: &RawOrigin) -> Result<JointPlacement> {
+    finite_all(&format!("{field}.xyz"), &o.xyz)?;
+    let rot = match (o.rpy, o.rot) {
+        (Some(rpy), None) => {
+            finite_all(&format!("{field}.rpy"), &rpy)?;
+            rpy_matrix(rpy)
+        }
+        (None, Some(r)) => {
+            for (k, row) in r.iter().enumerate() {
+                finite_all(&format!("{field}.rot[{k}]"), row)?;
+            }
+            let m = M3(r);
+            let rtr = m.transpose().mul_m(&m);
+            let det = nalgebra::Matrix3::from_fn(|i, j| r[i][j]).determinant();
+            let off = (0..3)
+                .flat_map(|i| (0..3).map(move |j| (i, j)))
+                .map(|(i, j)| (rtr.0[i][j] - if i == j { 1.0 } else { 0.0 }).abs())
+                .fold(0.0, f64::max);
+            if off > ORTHONORMAL_TOL || det < 0.0 {
+                return Err(ModelError::invalid(
+                    format!("{field}.rot"),
+                    Problem::Other("is not a rotation (orthonormal, determinant +1)".into()),
+                ));
+            }
+            r
+        }
+        (None, None) => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        (Some(_), Some(_)) => {
+            return Err(ModelError::invalid(
+                format!("{field}.rot"),
+                Problem::Other("and rpy are both given; give one".into()),
+            ));
+        }
+    };
+    Ok(JointPlacement {
+        rot: M3(rot),
+        pos: o.xyz,
+    })
+}
+
+fn placement(field: &str, d: &Option<RawDh>, o: &Option<RawOrigin>) -> Result<JointPlacement> {
+    match (d, o) {
+        (Some(d), None) => dh(&format!("{field}.dh"), d),
+        (None, Some(o)) => origin(&format!("{field}.origin"), o),
+        _ => Err(ModelError::invalid(
+            format!("{field}.dh"),
+            Problem::Other("or origin: give exactly one of the two".into()),
+        )),
+    }
 }
 
 /// Positive definite and physically consistent (triangle inequality).
@@ -98,14 +164,14 @@ pub(crate) fn check_inertia(field: &str, i: &[f64; 6]) -> Result<()> {
     Ok(())
 }
 
-fn frame_point(field: &str, p: &RawFramePoint) -> Result<FramePoint> {
-    if p.frame > NUM_FRAMES {
+fn frame_point(field: &str, p: &RawFramePoint, dof: usize) -> Result<FramePoint> {
+    if p.frame > dof + 1 {
         return Err(ModelError::invalid(
             format!("{field}.frame"),
             Problem::OutOfRange {
                 found: p.frame,
                 min: 0,
-                max: NUM_FRAMES,
+                max: dof + 1,
             },
         ));
     }
@@ -129,8 +195,23 @@ fn origin_to_com(m: f64, c: &[f64; 3], i: &[f64; 6]) -> [f64; 6] {
     ]
 }
 
-fn rel_box(x: f64, rel: f64) -> Interval {
-    Interval::relative(x, rel)
+/// `x ± max(rel · |x|, floor)`.
+fn rel_box(x: f64, rel: f64, floor: f64) -> Interval {
+    let r = (rel * x.abs()).max(floor);
+    Interval {
+        lo: x - r,
+        hi: x + r,
+    }
+}
+
+/// [`rel_box`] clamped at 0 from below: the quantity is never negative
+/// (mass, friction coefficients).
+fn rel_box_non_negative(x: f64, rel: f64, floor: f64) -> Interval {
+    let b = rel_box(x, rel, floor);
+    Interval {
+        lo: b.lo.max(0.0),
+        hi: b.hi,
+    }
 }
 
 impl RobotModel {
@@ -148,21 +229,24 @@ impl RobotModel {
 
     /// Validate a parsed file.
     pub fn from_raw(raw: &RawModel) -> Result<Self> {
-        if raw.joints.len() != DOF {
+        let n = raw.joints.len();
+        if !(1..=MAX_DOF).contains(&n) {
             return Err(ModelError::invalid(
                 "joints",
-                Problem::WrongCount {
-                    found: raw.joints.len(),
-                    expected: DOF,
+                Problem::CountOutOfRange {
+                    found: n,
+                    min: 1,
+                    max: MAX_DOF,
                 },
             ));
         }
-        if raw.ssl.len() != NUM_SSL {
+        if !(1..=MAX_SSL).contains(&raw.ssl.len()) {
             return Err(ModelError::invalid(
                 "ssl",
-                Problem::WrongCount {
+                Problem::CountOutOfRange {
                     found: raw.ssl.len(),
-                    expected: NUM_SSL,
+                    min: 1,
+                    max: MAX_SSL,
                 },
             ));
         }
@@ -177,17 +261,25 @@ impl RobotModel {
             relative("uncertainty.viscous", u.viscous)?,
             relative("uncertainty.coulomb", u.coulomb)?,
         ];
-        let mut rel = [default_rel; DOF];
-        let mut seen = [false; DOF];
+        let fl = &u.floor;
+        let floor = [
+            non_negative("uncertainty.floor.mass", fl.mass)?,
+            non_negative("uncertainty.floor.com", fl.com)?,
+            non_negative("uncertainty.floor.inertia", fl.inertia)?,
+            non_negative("uncertainty.floor.viscous", fl.viscous)?,
+            non_negative("uncertainty.floor.coulomb", fl.coulomb)?,
+        ];
+        let mut rel = [default_rel; MAX_DOF];
+        let mut seen = [false; MAX_DOF];
         for (k, o) in u.links.iter().enumerate() {
             let field = format!("uncertainty.link[{k}]");
-            if o.link < 1 || o.link > DOF {
+            if o.link < 1 || o.link > n {
                 return Err(ModelError::invalid(
                     format!("{field}.link"),
                     Problem::OutOfRange {
                         found: o.link,
                         min: 1,
-                        max: DOF,
+                        max: n,
                     },
                 ));
             }
@@ -215,31 +307,31 @@ impl RobotModel {
             }
         }
 
-        let mut dhs = [DhFrame::new(0.0, 0.0, 0.0, 0.0); NUM_FRAMES];
+        let mut placements = [JointPlacement::identity(); MAX_FRAMES];
         let mut limits = JointLimits {
-            q_min: [0.0; DOF],
-            q_max: [0.0; DOF],
-            qd_max: [0.0; DOF],
-            qdd_max: [0.0; DOF],
-            jerk_max: [0.0; DOF],
-            tau_max: [0.0; DOF],
-            tau_rate_max: [0.0; DOF],
+            q_min: [0.0; MAX_DOF],
+            q_max: [0.0; MAX_DOF],
+            qd_max: [0.0; MAX_DOF],
+            qdd_max: [0.0; MAX_DOF],
+            jerk_max: [0.0; MAX_DOF],
+            tau_max: [0.0; MAX_DOF],
+            tau_rate_max: [0.0; MAX_DOF],
         };
-        let mut links = [LinkInertia::<f64>::zero(); DOF];
+        let mut links = [LinkInertia::<f64>::zero(); MAX_DOF];
         let mut friction = [Friction {
             viscous: 0.0,
             coulomb: 0.0,
-        }; DOF];
-        let mut box_links = [LinkInertia::<Interval>::zero(); DOF];
+        }; MAX_DOF];
+        let mut box_links = [LinkInertia::<Interval>::zero(); MAX_DOF];
         let mut box_friction = [Friction {
             viscous: Interval::point(0.0),
             coulomb: Interval::point(0.0),
-        }; DOF];
-        let joint_names: [String; DOF] = core::array::from_fn(|i| raw.joints[i].name.clone());
+        }; MAX_DOF];
+        let joint_names: Vec<String> = raw.joints.iter().map(|j| j.name.clone()).collect();
 
         for (i, j) in raw.joints.iter().enumerate() {
             let f = format!("joints[{i}]");
-            dhs[i] = dh(&format!("{f}.dh"), &j.dh)?;
+            placements[i] = placement(&f, &j.dh, &j.origin)?;
             let l = &j.limits;
             let q_min = finite(&format!("{f}.limits.q_min"), l.q_min)?;
             let q_max = finite(&format!("{f}.limits.q_max"), l.q_max)?;
@@ -280,17 +372,18 @@ impl RobotModel {
             };
 
             let [r_m, r_c, r_i, r_v, r_c2] = rel[i];
+            let [f_m, f_c, f_i, f_v, f_c2] = floor;
             box_links[i] = LinkInertia {
-                mass: rel_box(mass, r_m),
-                com: V3(core::array::from_fn(|k| rel_box(j.link.com[k], r_c))),
-                inertia: core::array::from_fn(|k| rel_box(inertia[k], r_i)),
+                mass: rel_box_non_negative(mass, r_m, f_m),
+                com: V3(core::array::from_fn(|k| rel_box(j.link.com[k], r_c, f_c))),
+                inertia: core::array::from_fn(|k| rel_box(inertia[k], r_i, f_i)),
             };
             box_friction[i] = Friction {
-                viscous: rel_box(fr.viscous, r_v),
-                coulomb: rel_box(fr.coulomb, r_c2),
+                viscous: rel_box_non_negative(fr.viscous, r_v, f_v),
+                coulomb: rel_box_non_negative(fr.coulomb, r_c2, f_c2),
             };
         }
-        dhs[DOF] = dh("flange.dh", &raw.flange.dh)?;
+        placements[n] = placement("flange", &raw.flange.dh, &raw.flange.origin)?;
 
         let p = &raw.payload;
         let mass_max = non_negative("payload.mass_max", p.mass_max)?;
@@ -308,41 +401,31 @@ impl RobotModel {
             }
         }
 
-        let mut ssl: [SslSpec; NUM_SSL] = core::array::from_fn(|_| SslSpec {
-            name: String::new(),
-            radius: 0.0,
-            a: FramePoint {
-                frame: 0,
-                point: [0.0; 3],
-            },
-            b: FramePoint {
-                frame: 0,
-                point: [0.0; 3],
-            },
-        });
+        let mut ssl = Vec::with_capacity(raw.ssl.len());
         for (k, s) in raw.ssl.iter().enumerate() {
             let f = format!("ssl[{k}]");
-            let a = frame_point(&format!("{f}.a"), &s.a)?;
-            let b = frame_point(&format!("{f}.b"), &s.b)?;
+            let a = frame_point(&format!("{f}.a"), &s.a, n)?;
+            let b = frame_point(&format!("{f}.b"), &s.b, n)?;
             if a == b {
                 return Err(ModelError::invalid(
                     format!("{f}.b"),
                     Problem::Other("equals ssl.a: a capsule needs two distinct ends".into()),
                 ));
             }
-            ssl[k] = SslSpec {
+            ssl.push(SslSpec {
                 name: s.name.clone(),
                 radius: positive(&format!("{f}.radius"), s.radius)?,
                 a,
                 b,
-            };
+            });
         }
 
         let mut model = RobotModel {
             name: raw.name.clone(),
+            dof: n,
             joint_names,
             gravity: raw.gravity,
-            dh: dhs,
+            joints: placements,
             limits,
             links,
             friction,
@@ -357,8 +440,8 @@ impl RobotModel {
                 com_max: p.com_max,
             },
             ssl,
-            bary: BaryBox::new(&[LinkInertia::zero(); crate::model::NUM_BODIES]),
-            tables: BoxTables::new(&[LinkInertia::zero(); crate::model::NUM_BODIES]),
+            bary: BaryBox::new(&[LinkInertia::zero(); crate::model::MAX_BODIES]),
+            tables: BoxTables::new(&[LinkInertia::zero(); crate::model::MAX_BODIES]),
         };
         model.rebuild();
         Ok(model)
@@ -391,10 +474,13 @@ mod tests {
         let sut = RobotModel::panda().unwrap();
         assert_eq!(sut.links[4].mass, 3.587895);
         assert_eq!(
-            sut.limits.tau_max,
+            sut.limits.tau_max[..7],
             [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0]
         );
-        assert_eq!(sut.dh[DOF].d, 0.107);
+        assert_eq!(sut.dof, 7);
+        assert_eq!(sut.limits.tau_max[7], 0.0);
+        // The flange: d = 0.107 along the last joint's z.
+        assert_eq!(sut.joints[7].pos, [0.0, 0.0, 0.107]);
         assert_eq!(sut.payload.mass_max, 1.0);
         // ±5 % mass box.
         let m = sut.uncertainty.links[0].mass;
@@ -452,13 +538,26 @@ mod tests {
     }
 
     #[test]
-    fn wrong_number_of_joints_is_rejected() {
+    fn a_joint_count_outside_one_to_max_dof_is_rejected() {
         let start = PANDA.find("[[joints]]\nname = \"panda_joint7\"").unwrap();
         let end = PANDA.find("[flange]").unwrap();
-        let text = format!("{}{}", &PANDA[..start], &PANDA[end..]);
-        let e = RobotModel::from_toml_str(&text).unwrap_err();
+        let seventh = &PANDA[start..end];
+        let nine = format!("{}{seventh}{seventh}{}", &PANDA[..end], &PANDA[end..]);
+        let e = RobotModel::from_toml_str(&nine).unwrap_err();
         assert_eq!(field_of(&e), "joints");
-        assert!(e.to_string().contains("has 6 entries, expected 7"), "{e}");
+        assert!(
+            e.to_string()
+                .contains("has 9 entries; between 1 and 8 are supported"),
+            "{e}"
+        );
+        // Eight is the capacity: the same file with one joint more loads.
+        let eight = format!("{}{seventh}{}", &PANDA[..end], &PANDA[end..]);
+        assert_eq!(RobotModel::from_toml_str(&eight).unwrap().dof, 8);
+        // Six joints: the capsules that named the flange (frame 8) now
+        // name a frame the arm does not have.
+        let six = format!("{}{}", &PANDA[..start], &PANDA[end..]);
+        let e = RobotModel::from_toml_str(&six).unwrap_err();
+        assert!(field_of(&e).ends_with(".frame"), "{e}");
     }
 
     #[test]
@@ -504,7 +603,7 @@ mod tests {
             "inertia_reference = \"com\"",
             "inertia_reference = \"origin\"",
         );
-        for l in &reference.links {
+        for l in reference.links.iter().take(reference.dof) {
             let [x, y, z] = l.com.0;
             let m = l.mass;
             let i = l.inertia;
@@ -541,7 +640,7 @@ mod tests {
         assert!(m.with_payload_max(-1.0).is_err());
         assert!(m.with_payload_max(f64::NAN).is_err());
         let sut = m.with_payload_max(1.5).unwrap();
-        assert!(sut.bary.intervals[DOF][0].contains(1.5));
-        assert!(!m.bary.intervals[DOF][0].contains(1.5));
+        assert!(sut.bary.intervals[sut.dof][0].contains(1.5));
+        assert!(!m.bary.intervals[m.dof][0].contains(1.5));
     }
 }

@@ -31,9 +31,9 @@
 
 use super::state_box::{path_box, timing_box};
 use crate::dynamics::{Motion, Regressor, body_motion_with_gravity, regressor};
-use crate::model::{NUM_BARY, NUM_BODIES, RobotModel};
+use crate::model::{NUM_BARY, RobotModel};
 use crate::scalar::{MidRad, Scalar, Taylor2};
-use ssm_shm_types::{DOF, JointPath, StopPlan};
+use ssm_shm_types::{MAX_DOF, JointPath, StopPlan};
 
 /// Stretches of `γ` whose geometric bounds are kept per path.
 pub const GEOMETRY_CHUNKS: usize = 64;
@@ -43,10 +43,10 @@ const TIMING_PIECES: usize = 8;
 
 /// Geometric bounds of one stretch of `γ`, per joint:
 /// `[Â₀, Â₁, Â₂, B̂₀, B̂₁, B̂₂, Ĝ₁, Ĝ₂]` (`X̂_n ≥ sup |X⁽ⁿ⁾(γ) π|`).
-type Geometry = [[f64; 8]; DOF];
+type Geometry = [[f64; 8]; MAX_DOF];
 
 /// A joint-space quantity as Taylor numbers over balls.
-type Jets = [Taylor2<MidRad>; DOF];
+type Jets = [Taylor2<MidRad>; MAX_DOF];
 
 /// Buffers of the between-setpoint bounds, and the geometric bounds of
 /// the last path.
@@ -77,15 +77,15 @@ impl Default for BetweenWorkspace {
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Margins {
     /// Position, rad.
-    pub position: [f64; DOF],
+    pub position: [f64; MAX_DOF],
     /// Speed, rad/s.
-    pub speed: [f64; DOF],
+    pub speed: [f64; MAX_DOF],
     /// Acceleration, rad/s².
-    pub acceleration: [f64; DOF],
+    pub acceleration: [f64; MAX_DOF],
     /// Jerk, rad/s³.
-    pub jerk: [f64; DOF],
+    pub jerk: [f64; MAX_DOF],
     /// Torque, N m (without the Coulomb switch: [`Curvature::switch`]).
-    pub torque: [f64; DOF],
+    pub torque: [f64; MAX_DOF],
 }
 
 /// Second derivatives' bounds of a stop, before the `h²/8` factor, and
@@ -94,15 +94,15 @@ pub struct Margins {
 pub struct Curvature {
     /// `sup |q̈_i|, |q⃛_i|, |q⁗_i|, |q⁽⁵⁾_i|`: for position, speed,
     /// acceleration and jerk.
-    pub kinematic: [[f64; 4]; DOF],
+    pub kinematic: [[f64; 4]; MAX_DOF],
     /// `sup |τ̈_i|` over the parameter box, N m/s².
-    pub torque: [f64; DOF],
+    pub torque: [f64; MAX_DOF],
     /// `2 β_c,i` where the stop may change the sign of `q̇_i` somewhere
     /// (`q′_i` over its `γ` holds 0), else 0; [`Self::switch`] says where.
-    pub coulomb_switch: [f64; DOF],
-    path_sups: [[f64; 6]; DOF],
+    pub coulomb_switch: [f64; MAX_DOF],
+    path_sups: [[f64; 6]; MAX_DOF],
     geometry: Geometry,
-    viscous: [f64; DOF],
+    viscous: [f64; MAX_DOF],
 }
 
 impl Curvature {
@@ -116,14 +116,14 @@ impl Curvature {
     /// (`|q′_i(γ_a)| > sup|q″_i| · |γ_b − γ_a|`, mean value theorem). `q̇_i =
     /// q′_i γ̇` with `γ̇ > 0` inside a stop keeps its sign then; at the
     /// final standstill the point's own static band covers it.
-    pub fn switch(&self, path: &JointPath, gamma_a: f64, gamma_b: f64) -> [f64; DOF] {
-        let mut out = [0.0; DOF];
+    pub fn switch(&self, path: &JointPath, gamma_a: f64, gamma_b: f64) -> [f64; MAX_DOF] {
+        let mut out = [0.0; MAX_DOF];
         if self.coulomb_switch.iter().all(|c| *c == 0.0) {
             return out;
         }
         let dq = path.eval(gamma_a).dq;
         let span = (gamma_b - gamma_a).abs();
-        for i in 0..DOF {
+        for i in 0..MAX_DOF {
             let reach = self.path_sups[i][2] * span * (1.0 + 1e-9) + 1e-12;
             if self.coulomb_switch[i] > 0.0 && !(dq[i].abs() > reach) {
                 out[i] = self.coulomb_switch[i];
@@ -139,7 +139,7 @@ impl Curvature {
         let b = timing_box(plan, ta, tb);
         let g: [f64; 6] = core::array::from_fn(|n| b[n].mag());
         let (mut kin, mut tq) = sups(&self.path_sups, &self.geometry, &self.viscous, &g);
-        for i in 0..DOF {
+        for i in 0..MAX_DOF {
             for k in 0..4 {
                 kin[i][k] = kin[i][k].min(self.kinematic[i][k]);
             }
@@ -149,7 +149,7 @@ impl Curvature {
     }
 }
 
-fn margins_from(kin: &[[f64; 4]; DOF], tq: &[f64; DOF], h: f64) -> Margins {
+fn margins_from(kin: &[[f64; 4]; MAX_DOF], tq: &[f64; MAX_DOF], h: f64) -> Margins {
     let k = h * h / 8.0 * (1.0 + 1e-9);
     Margins {
         position: core::array::from_fn(|i| k * kin[i][0]),
@@ -163,16 +163,16 @@ fn margins_from(kin: &[[f64; 4]; DOF], tq: &[f64; DOF], h: f64) -> Margins {
 /// The kinematic and torque second-derivative bounds from the path's
 /// (`P_n`) and the stop law's (`Γ_n`) sups and the geometric bounds.
 fn sups(
-    pn: &[[f64; 6]; DOF],
+    pn: &[[f64; 6]; MAX_DOF],
     geo: &Geometry,
-    viscous: &[f64; DOF],
+    viscous: &[f64; MAX_DOF],
     g: &[f64; 6],
-) -> ([[f64; 4]; DOF], [f64; DOF]) {
+) -> ([[f64; 4]; MAX_DOF], [f64; MAX_DOF]) {
     let (g1, g2, g3, g4, g5) = (g[1], g[2], g[3], g[4], g[5]);
     let (s0, s1, s2) = (g1 * g1, 2.0 * g1 * g2, 2.0 * g2 * g2 + 2.0 * g1 * g3);
-    let mut kin = [[0.0; 4]; DOF];
-    let mut tq = [0.0; DOF];
-    for i in 0..DOF {
+    let mut kin = [[0.0; 4]; MAX_DOF];
+    let mut tq = [0.0; MAX_DOF];
+    for i in 0..MAX_DOF {
         let (p1, p2, p3, p4, p5) = (pn[i][1], pn[i][2], pn[i][3], pn[i][4], pn[i][5]);
         let q2 = p2 * g1 * g1 + p1 * g2;
         let q3 = p3 * g1.powi(3) + 3.0 * p2 * g1 * g2 + p1 * g3;
@@ -222,12 +222,12 @@ fn timing_sups(plan: &StopPlan) -> [f64; 6] {
 fn geometry(model: &RobotModel, ws: &mut BetweenWorkspace, lo: f64, hi: f64) -> Geometry {
     let p = path_box(&ws.path, lo, hi);
     let t = |a: usize, i: usize| Taylor2::new(p[a][i], p[a + 1][i], p[a + 2][i]);
-    let zero = [Taylor2::<MidRad>::from_f64(0.0); DOF];
-    let q: [Taylor2<MidRad>; DOF] = core::array::from_fn(|i| t(0, i));
-    let q1: [Taylor2<MidRad>; DOF] = core::array::from_fn(|i| t(1, i));
-    let q2: [Taylor2<MidRad>; DOF] = core::array::from_fn(|i| t(2, i));
+    let zero = [Taylor2::<MidRad>::from_f64(0.0); MAX_DOF];
+    let q: [Taylor2<MidRad>; MAX_DOF] = core::array::from_fn(|i| t(0, i));
+    let q1: [Taylor2<MidRad>; MAX_DOF] = core::array::from_fn(|i| t(1, i));
+    let q2: [Taylor2<MidRad>; MAX_DOF] = core::array::from_fn(|i| t(2, i));
     let bb = &model.bary;
-    let mut out = [[0.0; 8]; DOF];
+    let mut out = [[0.0; 8]; MAX_DOF];
     // A = Y₀(q, 0, q′), B = Y₀(q, q′, q″) (no gravity), G = Y(q, 0, 0).
     let cases: [(&Jets, &Jets, [f64; 3], usize); 3] = [
         (&zero, &q1, [0.0; 3], 0),
@@ -237,9 +237,9 @@ fn geometry(model: &RobotModel, ws: &mut BetweenWorkspace, lo: f64, hi: f64) -> 
     for (qd, qdd, g, slot) in cases {
         body_motion_with_gravity(model, g, &q, qd, qdd, &mut ws.motion);
         regressor(&ws.motion, &mut ws.regressor);
-        for i in 0..DOF {
+        for i in 0..model.dof {
             let mut s = [0.0; 3];
-            for j in i..NUM_BODIES {
+            for j in i..=model.dof {
                 for c in 0..NUM_BARY {
                     let y = &ws.regressor.y[i][j][c];
                     let m = bb.mag[j][c];
@@ -280,7 +280,7 @@ pub fn curvature(
     let (g_lo, g_hi) = (g_lo.min(g_hi), g_lo.max(g_hi));
     let pb = path_box(path, g_lo, g_hi);
     let mut out = Curvature::default();
-    for i in 0..DOF {
+    for i in 0..model.dof {
         out.path_sups[i] = core::array::from_fn(|n| pb[n][i].mag());
         let f = &model.uncertainty.friction[i];
         out.viscous[i] = f.viscous.mag();
@@ -302,7 +302,7 @@ pub fn curvature(
                 gc
             }
         };
-        for i in 0..DOF {
+        for i in 0..model.dof {
             for n in 0..8 {
                 out.geometry[i][n] = out.geometry[i][n].max(gc[i][n]);
             }
@@ -343,7 +343,7 @@ mod tests {
                 let mut m = curv.margins_over(&plan, ta, tb, h);
                 let (ga, gb) = (plan.eval(ta).gamma, plan.eval(tb).gamma);
                 let sw = curv.switch(&path, ga, gb);
-                for i in 0..DOF {
+                for i in 0..model.dof {
                     m.torque[i] += sw[i];
                 }
                 let ends = [ta, tb].map(|t| {
@@ -360,7 +360,7 @@ mod tests {
                         &model, &mut dws, &x.q, &x.qd, &x.qdd,
                     );
                     let e = &ends;
-                    for i in 0..DOF {
+                    for i in 0..model.dof {
                         let top = |f: &dyn Fn(usize) -> f64| f(0).max(f(1));
                         assert!(x.qd[i].abs() <= top(&|z| e[z].0.qd[i].abs()) + m.speed[i]);
                         assert!(
@@ -381,8 +381,8 @@ mod tests {
             let _ = &m;
             eprintln!(
                 "t_s {t_s}: torque margin / limit {:?}, jerk {:?}",
-                core::array::from_fn::<f64, DOF, _>(|i| m.torque[i] / model.limits.tau_max[i]),
-                core::array::from_fn::<f64, DOF, _>(|i| m.jerk[i] / model.limits.jerk_max[i])
+                core::array::from_fn::<f64, MAX_DOF, _>(|i| m.torque[i] / model.limits.tau_max[i]),
+                core::array::from_fn::<f64, MAX_DOF, _>(|i| m.jerk[i] / model.limits.jerk_max[i])
             );
         }
         assert!(ws.geometry_evaluations > 0 && ws.geometry_evaluations < 8);

@@ -19,7 +19,7 @@
 
 use super::joint_state::joint_state;
 use crate::model::RobotModel;
-use ssm_shm_types::{DOF, JointPath, StopPlan, TimingPoint};
+use ssm_shm_types::{JointPath, StopPlan, TimingPoint};
 
 /// Instants of the stop (`u = k / SAMPLES`) the sampled condition checks.
 const SAMPLES: usize = 8;
@@ -36,7 +36,7 @@ fn kinematics_hold_at_samples(
     let plan = StopPlan::new(0.0, start.gamma, start.gamma_dot, start.gamma_ddot, t);
     (0..=SAMPLES).all(|k| {
         let x = joint_state(path, &plan.eval(t * k as f64 / SAMPLES as f64));
-        (0..DOF).all(|i| {
+        (0..model.dof).all(|i| {
             x.q[i] >= l.q_min[i]
                 && x.q[i] <= l.q_max[i]
                 && x.qd[i].abs() <= l.qd_max[i]
@@ -120,7 +120,7 @@ pub fn jerk_lower_bound(model: &RobotModel, path: &JointPath, start: &TimingPoin
     }
     let p = path.eval(start.gamma);
     let mut t_lo: f64 = 0.0;
-    for i in 0..DOF {
+    for i in 0..model.dof {
         let c = p.dq[i];
         let a = p.dddq[i] * v0 * v0 * v0 + 3.0 * p.ddq[i] * v0 * a0;
         let j = model.limits.jerk_max[i];
@@ -161,7 +161,7 @@ mod tests {
             let jerk_ratio = |t: f64| {
                 let p = StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, t);
                 let x = joint_state(&path, &p.eval(t_star));
-                (0..DOF)
+                (0..model.dof)
                     .map(|i| x.qddd[i].abs() / model.limits.jerk_max[i])
                     .fold(0.0, f64::max)
             };

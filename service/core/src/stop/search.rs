@@ -20,7 +20,7 @@
 use super::bracket::{jerk_lower_bound, kinematic_lower_bound};
 use super::verify::{LimitSet, VerifyConfig, VerifyWorkspace, torque_utilization, verify_stop};
 use crate::model::RobotModel;
-use ssm_shm_types::{DOF, JointPath, StopPlan, TimingPoint};
+use ssm_shm_types::{MAX_DOF, JointPath, StopPlan, TimingPoint};
 
 /// Search settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -82,15 +82,15 @@ pub struct SearchOutcome {
 #[derive(Clone, Copy)]
 struct Obs {
     t: f64,
-    rho: [f64; DOF],
+    rho: [f64; MAX_DOF],
 }
 
-fn predict(obs: &[Option<Obs>; 2], a_static: &[f64; DOF], target: f64) -> f64 {
+fn predict(obs: &[Option<Obs>; 2], a_static: &[f64; MAX_DOF], target: f64) -> f64 {
     let mut t_hat: f64 = 0.0;
     let Some(a) = obs[0] else {
         return f64::NAN;
     };
-    for i in 0..DOF {
+    for i in 0..MAX_DOF {
         let (mut aa, mut bb) = (a_static[i], (a.rho[i] - a_static[i]).max(0.0) * a.t);
         if let Some(b) = obs[1] {
             let dx = 1.0 / a.t - 1.0 / b.t;

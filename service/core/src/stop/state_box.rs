@@ -12,23 +12,23 @@
 //! `q̇ = q′γ̇`, `q̈ = q″γ̇² + q′γ̈`, `q⃛ = q‴γ̇³ + 3q″γ̇γ̈ + q′γ⃛`.
 
 use crate::scalar::{MidRad, Scalar};
-use ssm_shm_types::{DOF, JointPath, MAX_PATH_SEGMENTS, POLY_COEFFS, StopPlan};
+use ssm_shm_types::{MAX_DOF, JointPath, MAX_PATH_SEGMENTS, POLY_COEFFS, StopPlan};
 
 /// Joint position and its first three time derivatives over an interval.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct StateBox {
     /// Position, rad.
-    pub q: [MidRad; DOF],
+    pub q: [MidRad; MAX_DOF],
     /// Velocity, rad/s.
-    pub qd: [MidRad; DOF],
+    pub qd: [MidRad; MAX_DOF],
     /// Acceleration, rad/s².
-    pub qdd: [MidRad; DOF],
+    pub qdd: [MidRad; MAX_DOF],
     /// Jerk, rad/s³.
-    pub qddd: [MidRad; DOF],
+    pub qddd: [MidRad; MAX_DOF],
     /// Snap (fourth derivative), rad/s⁴.
-    pub qdddd: [MidRad; DOF],
+    pub qdddd: [MidRad; MAX_DOF],
     /// Fifth derivative, rad/s⁵.
-    pub q5: [MidRad; DOF],
+    pub q5: [MidRad; MAX_DOF],
 }
 
 /// `f(x_m) + f′([x]) · [−r, r]`: the mean-value form of `f` over the ball
@@ -113,10 +113,10 @@ fn horner5(c: &[f64; POLY_COEFFS], s: MidRad) -> [MidRad; 7] {
 
 /// `q` and its first five derivatives in `γ` of `path` over
 /// `γ ∈ [lo, hi]` (clamped to `[0, 1]`).
-pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; DOF]; 6] {
+pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; MAX_DOF]; 6] {
     let n = (path.n_segments as usize).clamp(1, MAX_PATH_SEGMENTS);
     let (lo, hi) = (lo.clamp(0.0, 1.0), hi.clamp(0.0, 1.0));
-    let mut out: Option<[[MidRad; DOF]; 6]> = None;
+    let mut out: Option<[[MidRad; MAX_DOF]; 6]> = None;
     for k in 0..n {
         let (b0, b1) = (path.breaks[k], path.breaks[k + 1]);
         if hi < b0 || lo > b1 {
@@ -136,8 +136,8 @@ pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; DOF]; 6] {
             i1 * i1 * i1 * i1,
             i1 * i1 * i1 * i1 * i1,
         ];
-        let mut seg = [[MidRad::default(); DOF]; 6];
-        for j in 0..DOF {
+        let mut seg = [[MidRad::default(); MAX_DOF]; 6];
+        for j in 0..MAX_DOF {
             let c = &path.coeffs[k][j];
             let at = horner5(c, MidRad::from_f64(s.mid));
             let over = horner5(c, s);
@@ -156,7 +156,7 @@ pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; DOF]; 6] {
     }
     // Unreachable for a valid path (the segments cover [0, 1]); a NaN box
     // fails every check.
-    out.unwrap_or([[MidRad::new(f64::NAN, f64::NAN); DOF]; 6])
+    out.unwrap_or([[MidRad::new(f64::NAN, f64::NAN); MAX_DOF]; 6])
 }
 
 /// The joint state of `plan` on `path` over `t ∈ [ta, tb]`.
@@ -169,7 +169,7 @@ pub fn stop_state_box(path: &JointPath, plan: &StopPlan, ta: f64, tb: f64) -> St
         ..Default::default()
     };
     // Faà di Bruno up to the fifth derivative of q(γ(t)).
-    for i in 0..DOF {
+    for i in 0..MAX_DOF {
         out.qd[i] = p1[i] * g1;
         out.qdd[i] = p2[i] * g1_2 + p1[i] * g2;
         out.qddd[i] = p3[i] * g1_3 + p2[i] * g1 * g2 * 3.0 + p1[i] * g3;
@@ -221,15 +221,15 @@ mod tests {
             while ta < t_star + t_s {
                 let tb = (ta + dt).min(t_star + t_s);
                 let b = stop_state_box(&path, &plan, ta, tb);
-                let mut lo = [[f64::INFINITY; DOF]; 4];
-                let mut hi = [[f64::NEG_INFINITY; DOF]; 4];
+                let mut lo = [[f64::INFINITY; MAX_DOF]; 4];
+                let mut hi = [[f64::NEG_INFINITY; MAX_DOF]; 4];
                 for k in 0..=40 {
                     let t = ta + (tb - ta) * k as f64 / 40.0;
                     let x = joint_state(&path, &plan.eval(t));
                     let v = [x.q, x.qd, x.qdd, x.qddd];
                     let bx = [b.q, b.qd, b.qdd, b.qddd];
                     for o in 0..4 {
-                        for i in 0..DOF {
+                        for i in 0..MAX_DOF {
                             assert!(bx[o][i].contains(v[o][i]), "order {o} joint {i} at {t}");
                             lo[o][i] = lo[o][i].min(v[o][i]);
                             hi[o][i] = hi[o][i].max(v[o][i]);
@@ -242,7 +242,7 @@ mod tests {
                 let h = 1e-6 * t_s;
                 let j = |t: f64| joint_state(&path, &plan.eval(t)).qddd;
                 let (jm, j0, jp) = (j(tm - h), j(tm), j(tm + h));
-                for i in (0..DOF).filter(|_| tb - ta > 1e-6) {
+                for i in (0..MAX_DOF).filter(|_| tb - ta > 1e-6) {
                     let d4 = (jp[i] - jm[i]) / (2.0 * h);
                     let d5 = (jp[i] - 2.0 * j0[i] + jm[i]) / (h * h);
                     let tol4 = 1e-5 * (b.qdddd[i].mag() + 1.0);
@@ -257,7 +257,7 @@ mod tests {
                 // range (second order in the interval's length).
                 let bx = [b.q, b.qd, b.qdd, b.qddd];
                 for o in 0..4 {
-                    for i in 0..DOF {
+                    for i in 0..MAX_DOF {
                         let half = 0.5 * (hi[o][i] - lo[o][i]);
                         worst[o] = worst[o].max((bx[o][i].rad - half) / peak[o]);
                     }
@@ -276,12 +276,12 @@ mod tests {
 
     #[test]
     fn a_box_across_a_path_break_joins_both_segments() {
-        let w = [[0.0; DOF], [1.0; DOF], [0.0; DOF]];
+        let w = [[0.0; MAX_DOF], [1.0; MAX_DOF], [0.0; MAX_DOF]];
         let path = JointPath::rest_to_rest(&w).unwrap();
         let b = path_box(&path, 0.49, 0.51);
         for g in [0.49, 0.495, 0.5, 0.505, 0.51] {
             let p = path.eval(g);
-            for j in 0..DOF {
+            for j in 0..MAX_DOF {
                 assert!(b[0][j].contains(p.q[j]) && b[1][j].contains(p.dq[j]));
                 assert!(b[2][j].contains(p.ddq[j]) && b[3][j].contains(p.dddq[j]));
             }

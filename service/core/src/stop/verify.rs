@@ -36,8 +36,8 @@
 use super::between::{BetweenWorkspace, Margins, curvature};
 use super::joint_state::joint_state;
 use crate::dynamics::{DynamicsWorkspace, Regressor, body_motion, regressor, robust_torque_bounds};
-use crate::model::{NUM_BARY, NUM_BODIES, RobotModel};
-use ssm_shm_types::{DOF, JointPath, StopPlan, TimingPoint};
+use crate::model::{NUM_BARY, RobotModel};
+use ssm_shm_types::{MAX_DOF, JointPath, StopPlan, TimingPoint};
 
 /// How often the points are halved at most (`h = dt / 2^level`).
 pub const MAX_LEVEL: u32 = 3;
@@ -149,10 +149,10 @@ pub struct Verification {
     pub feasible: bool,
     /// Per joint: largest robust torque ÷ torque limit over the intervals
     /// checked (all of them unless the check stopped early).
-    pub torque_util: [f64; DOF],
+    pub torque_util: [f64; MAX_DOF],
     /// Per joint: the largest of the torque, acceleration and jerk
     /// utilisations (the ones a longer stop lowers), for the search.
-    pub joint_util: [f64; DOF],
+    pub joint_util: [f64; MAX_DOF],
     /// Largest ratio over all checked limits and joints.
     pub utilization: f64,
     /// Intervals of the stop (between setpoints, from `t*`, to the end).
@@ -176,7 +176,7 @@ pub struct VerifyWorkspace {
     /// Between-setpoint bounds (geometric bounds of the last path).
     pub between: BetweenWorkspace,
     prev_y: Regressor,
-    prev_qd: [f64; DOF],
+    prev_qd: [f64; MAX_DOF],
     /// Where in the stop (`u = (t − t*)/t_s`) the last verification found
     /// its largest torque utilisation: the next one looks there first.
     pub hot_u: f64,
@@ -200,17 +200,26 @@ pub fn torque_utilization(
     ws: &mut DynamicsWorkspace,
     path: &JointPath,
     tp: &TimingPoint,
-) -> [f64; DOF] {
+) -> [f64; MAX_DOF] {
     let s = joint_state(path, tp);
     let b = robust_torque_bounds(model, ws, &s.q, &s.qd, &s.qdd);
-    core::array::from_fn(|i| b[i].lo.abs().max(b[i].hi.abs()) / model.limits.tau_max[i])
+    core::array::from_fn(|i| {
+        if i < model.dof {
+            b[i].lo.abs().max(b[i].hi.abs()) / model.limits.tau_max[i]
+        } else {
+            0.0
+        }
+    })
 }
 
-fn rate_bound(model: &RobotModel, y: &Regressor, prev: &Regressor, dqd: &[f64; DOF]) -> [f64; DOF] {
+fn rate_bound(model: &RobotModel, y: &Regressor, prev: &Regressor, dqd: &[f64; MAX_DOF]) -> [f64; MAX_DOF] {
     let bb = &model.bary;
     core::array::from_fn(|i| {
+        if i >= model.dof {
+            return 0.0;
+        }
         let (mut c, mut r) = (0.0, 0.0);
-        for j in i..NUM_BODIES {
+        for j in i..=model.dof {
             for k in 0..NUM_BARY {
                 let d = y.y[i][j][k] - prev.y[i][j][k];
                 c += d * bb.mid[j][k];
@@ -316,16 +325,16 @@ fn note(out: &mut Verification, ratio: f64, joint: usize, limit: Limit, t: f64) 
 /// and jerk ratios (for the search).
 fn kinematic_ratio(
     model: &RobotModel,
-    q: &[f64; DOF],
-    qd: &[f64; DOF],
-    qdd: &[f64; DOF],
-    qddd: &[f64; DOF],
+    q: &[f64; MAX_DOF],
+    qd: &[f64; MAX_DOF],
+    qdd: &[f64; MAX_DOF],
+    qddd: &[f64; MAX_DOF],
     m: &Margins,
-) -> (f64, usize, Limit, [f64; DOF]) {
+) -> (f64, usize, Limit, [f64; MAX_DOF]) {
     let l = &model.limits;
     let mut worst = (f64::NEG_INFINITY, 0, Limit::Position);
-    let mut scaling = [0.0; DOF];
-    for i in 0..DOF {
+    let mut scaling = [0.0; MAX_DOF];
+    for i in 0..model.dof {
         let half = 0.5 * (l.q_max[i] - l.q_min[i]);
         let centre = 0.5 * (l.q_max[i] + l.q_min[i]);
         let ratios = [
@@ -353,13 +362,13 @@ fn kinematic_ratio(
 /// The largest torque margin as a share of its limit.
 fn torque_share(model: &RobotModel, m: &Margins) -> f64 {
     let l = &model.limits;
-    (0..DOF).fold(0.0_f64, |s, i| s.max(m.torque[i] / l.tau_max[i]))
+    (0..model.dof).fold(0.0_f64, |s, i| s.max(m.torque[i] / l.tau_max[i]))
 }
 
 /// The largest kinematic margin as a share of its limit.
 fn kinematic_share(model: &RobotModel, m: &Margins) -> f64 {
     let l = &model.limits;
-    (0..DOF).fold(0.0_f64, |s, i| {
+    (0..model.dof).fold(0.0_f64, |s, i| {
         let half = 0.5 * (l.q_max[i] - l.q_min[i]);
         s.max(m.position[i] / half)
             .max(m.speed[i] / l.qd_max[i])
@@ -398,8 +407,8 @@ pub fn verify_stop(
 ) -> Verification {
     let mut out = Verification {
         feasible: true,
-        torque_util: [0.0; DOF],
-        joint_util: [0.0; DOF],
+        torque_util: [0.0; MAX_DOF],
+        joint_util: [0.0; MAX_DOF],
         utilization: 0.0,
         intervals: 0,
         setpoints: 0,
@@ -452,7 +461,7 @@ pub fn verify_stop(
             let s = joint_state(path, &plan.eval(t));
             let (r, joint, lim, scaling) =
                 kinematic_ratio(model, &s.q, &s.qd, &s.qdd, &s.qddd, &k_margins);
-            for i in 0..DOF {
+            for i in 0..model.dof {
                 out.joint_util[i] = out.joint_util[i].max(scaling[i]);
             }
             if !note(&mut out, r, joint, lim, t) && early_exit {
@@ -468,14 +477,14 @@ pub fn verify_stop(
     //    visited from where the previous candidate peaked, so that an
     //    infeasible candidate fails fast.
     let tau_max = &model.limits.tau_max;
-    let mut eval = |k: usize, out: &mut Verification| -> [f64; DOF] {
+    let mut eval = |k: usize, out: &mut Verification| -> [f64; MAX_DOF] {
         let t = pts.time(k);
         let s = joint_state(path, &plan.eval(t));
         let b = robust_torque_bounds(model, &mut ws.dynamics, &s.q, &s.qd, &s.qdd);
         out.setpoints += 1;
         core::array::from_fn(|i| b[i].lo.abs().max(b[i].hi.abs()))
     };
-    let margin_for = |a: usize, b: usize| -> [f64; DOF] {
+    let margin_for = |a: usize, b: usize| -> [f64; MAX_DOF] {
         let (ta, tb) = (pts.time(a), pts.time(b));
         let mut m = if b - a <= 1 {
             margins.torque
@@ -483,7 +492,7 @@ pub fn verify_stop(
             curv.margins_over(plan, ta, tb, tb - ta).torque
         };
         let sw = curv.switch(path, plan.eval(ta).gamma, plan.eval(tb).gamma);
-        for i in 0..DOF {
+        for i in 0..model.dof {
             m[i] += sw[i];
         }
         m
@@ -497,7 +506,7 @@ pub fn verify_stop(
         0
     };
     let (mut best, mut best_u) = (f64::NEG_INFINITY, f64::NAN);
-    let mut stack = [(0usize, 0usize, [0.0f64; DOF], [0.0f64; DOF]); STACK];
+    let mut stack = [(0usize, 0usize, [0.0f64; MAX_DOF], [0.0f64; MAX_DOF]); STACK];
     'blocks: for m in 0..blocks {
         // Blocks in the order hot, hot + 1, …, then hot − 1, … down to 0.
         let bi = if m < blocks - hot {
@@ -514,8 +523,8 @@ pub fn verify_stop(
             let (a, b, va, vb) = stack[top];
             let m_t = margin_for(a, b);
             let mut worst = (f64::NEG_INFINITY, 0);
-            let mut u = [0.0; DOF];
-            for i in 0..DOF {
+            let mut u = [0.0; MAX_DOF];
+            for i in 0..model.dof {
                 u[i] = (va[i].max(vb[i]) + m_t[i]) / tau_max[i];
                 if u[i].is_nan() || u[i] > worst.0 {
                     worst = (u[i], i);
@@ -529,7 +538,7 @@ pub fn verify_stop(
                 top += 2;
                 continue;
             }
-            for i in 0..DOF {
+            for i in 0..model.dof {
                 out.torque_util[i] = out.torque_util[i].max(u[i]);
                 out.joint_util[i] = out.joint_util[i].max(u[i]);
             }
@@ -557,9 +566,9 @@ pub fn verify_stop(
             body_motion(model, &s.q, &s.qd, &s.qdd, &mut dws.motion);
             regressor(&dws.motion, &mut dws.regressor);
             if k > 0 {
-                let dqd: [f64; DOF] = core::array::from_fn(|i| s.qd[i] - ws.prev_qd[i]);
+                let dqd: [f64; MAX_DOF] = core::array::from_fn(|i| s.qd[i] - ws.prev_qd[i]);
                 let r = rate_bound(model, &dws.regressor, &ws.prev_y, &dqd);
-                for i in 0..DOF {
+                for i in 0..model.dof {
                     let ok = note(
                         &mut out,
                         r[i] / dt / model.limits.tau_rate_max[i],

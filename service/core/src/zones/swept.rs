@@ -10,7 +10,7 @@ use crate::kinematics::{
 use crate::model::RobotModel;
 use crate::scalar::V3;
 use crate::stop::joint_state;
-use ssm_shm_types::{JointPath, NUM_SSL, TimingPoint};
+use ssm_shm_types::{JointPath, MAX_SSL, TimingPoint};
 
 /// Kinematics buffers.
 #[derive(Debug, Clone, Default)]
@@ -20,7 +20,7 @@ pub struct KinematicsWorkspace {
     /// Frame velocities.
     pub twists: Twists,
     /// Capsule states.
-    pub ssl: [SslState; NUM_SSL],
+    pub ssl: [SslState; MAX_SSL],
 }
 
 fn speeds(
@@ -28,8 +28,8 @@ fn speeds(
     ws: &mut KinematicsWorkspace,
     path: &JointPath,
     tp: &TimingPoint,
-    delta: &[V3<f64>; NUM_SSL],
-) -> [f64; NUM_SSL] {
+    delta: &[V3<f64>; MAX_SSL],
+) -> [f64; MAX_SSL] {
     let s = joint_state(path, tp);
     forward_kinematics(model, &s.q, &mut ws.frames);
     frame_velocities(&ws.frames, &s.qd, &mut ws.twists);
@@ -55,8 +55,8 @@ pub fn swept_distance<F: Fn(f64) -> TimingPoint>(
     t_from: f64,
     t_to: f64,
     dt: f64,
-    delta: &[V3<f64>; NUM_SSL],
-    out: &mut [f64; NUM_SSL],
+    delta: &[V3<f64>; MAX_SSL],
+    out: &mut [f64; MAX_SSL],
 ) {
     if !(t_to > t_from) || !(dt > 0.0) {
         return;
@@ -66,7 +66,7 @@ pub fn swept_distance<F: Fn(f64) -> TimingPoint>(
     while t < t_to {
         let next = (t + dt).min(t_to);
         let v_next = speeds(model, ws, path, &law(next), delta);
-        for k in 0..NUM_SSL {
+        for k in 0..model.ssl.len() {
             out[k] += (next - t) * v[k].max(v_next[k]);
         }
         t = next;
@@ -88,14 +88,14 @@ mod tests {
         let (path, law) = crate::stop::test_leg();
         let s = law.eval(0.9);
         let plan = StopPlan::new(0.9, s.gamma, s.gamma_dot, s.gamma_ddot, 0.2);
-        let delta = [
+        let mut delta = [V3([0.6, 0.8, 0.0]); MAX_SSL];
+        delta[..3].copy_from_slice(&[
             V3([1.0, 0.0, 0.0]),
             V3([0.0, 1.0, 0.0]),
             V3([0.0, 0.0, 1.0]),
-            V3([0.6, 0.8, 0.0]),
-        ];
+        ]);
         let mut ws = KinematicsWorkspace::default();
-        let mut sut = [0.0; NUM_SSL];
+        let mut sut = [0.0; MAX_SSL];
         swept_distance(
             &model,
             &mut ws,
@@ -114,7 +114,7 @@ mod tests {
             crate::kinematics::ssl_extreme_points(&model, &ws.frames)
         };
         let (p0, p1) = (pos(0.9, &mut ws), pos(1.1, &mut ws));
-        for k in 0..NUM_SSL {
+        for k in 0..model.ssl.len() {
             let da = p1[k].0.sub(&p0[k].0).dot(&delta[k]).abs();
             let db = p1[k].1.sub(&p0[k].1).dot(&delta[k]).abs();
             assert!(

@@ -10,11 +10,16 @@ use ssm_client::ports::{ControllerPorts, RoundTrip};
 use ssm_core::stop::VerifyWorkspace;
 use ssm_daemon::{monotonic_ns, sleep_until};
 use ssm_lab::scenario::reference_task;
-use ssm_lab::sim::{PhaseTimes, restart_for};
+use ssm_lab::sim::{PhaseTimes, RESTART_LEAD, choose_restart};
 use ssm_shm_types::{
     CONTRACT_VERSION, JointPath, PathMessage, Reason, RobotState, SafetyCommand, TimingLaw,
 };
 use std::path::PathBuf;
+
+/// The longest a restart law's ramp starts after the law is published,
+/// s: a round trip slower than this (a stalled service) waits for the
+/// service to recover rather than for the round trip.
+const MAX_RESTART_LEAD: f64 = 0.25;
 
 /// Arguments.
 #[derive(clap::Args)]
@@ -215,21 +220,39 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             // of the old one.
             tk = ctl.tick(t);
         }
-        // At rest the published law must hold at every state's stamp: the
-        // restart law (its ramp half a reaction time ahead) is re-timed at
-        // every check period, and at once should a late tick find its ramp
-        // started (the state would say at rest on a law that moves). On
-        // coming to rest it replaces the hold law the controller published
-        // in the same tick: a hold sent and replaced within one check
-        // period may never be read by the service, yet name the states
-        // it reads (an unknown path).
-        let ramp_started = ctl.published().0.eval(t).gamma_dot > 0.0;
+        // At rest the published law must hold at every state's stamp, and
+        // a continue must answer it before its ramp begins (the controller
+        // commits to no law whose ramp has started). So the restart law's
+        // ramp starts a round trip ahead (twice the p99 measured so far, at
+        // least half a reaction time), and the law keeps its id until its
+        // ramp is one check period away; then it is re-timed, as at once
+        // should a late tick find the ramp started. On coming to rest it
+        // replaces the hold law the controller published in the same tick:
+        // a hold sent and replaced within one check period may never be
+        // read by the service, yet name the states it reads (an unknown
+        // path). While no feasible ramp was found, it is tried again every
+        // check period.
         let came_to_rest = tk.phase == Phase::Stopping;
-        if ctl.phase() == Phase::Stopped
-            && (tick % per_check == 0 || ramp_started || came_to_rest)
-            && let Some(l) = restart_for(&model, &mut vws, &task, &ctl, t, &cfg)
-        {
-            ctl.publish(l);
+        let due = came_to_rest
+            || (ctl.holding() && tick % per_check == 0)
+            || (!ctl.holding() && ctl.published().0.eval(t + cfg.period).gamma_dot > 0.0);
+        if ctl.phase() == Phase::Stopped && due {
+            let ([_, rtt_p99_us, _, _], answered) = rtt.summary_us();
+            let round_trip = if answered > 0 { 2e-6 * rtt_p99_us } else { 0.0 };
+            let lead = (RESTART_LEAD * cfg.reaction_time)
+                .max(round_trip + cfg.period)
+                .min(MAX_RESTART_LEAD);
+            if let Some(l) = choose_restart(
+                &model,
+                &mut vws,
+                &task,
+                t + lead,
+                ctl.rest_gamma(),
+                task.rate(),
+                cfg.controller_dt,
+            ) {
+                ctl.publish(l);
+            }
         }
         let (law, id) = ctl.published();
         if (id != published_id || tick % 100 == 0)
