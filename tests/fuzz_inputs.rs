@@ -61,11 +61,14 @@ use ssm_core::config::ServiceConfig;
 use ssm_lab::scenario::{HumanModel, Task};
 use ssm_lab::scenario::{ScenarioInputs, reference_task, scenario_inputs};
 use ssm_shm_types::{
-    Action, CONTRACT_VERSION, Capsule, DOF, GAMMA_ROUNDING, HumanState, JointPath,
+    Action, CONTRACT_VERSION, Capsule, GAMMA_ROUNDING, HumanState, JointPath, MAX_DOF,
     MAX_HUMAN_CAPSULES, MAX_PATH_SEGMENTS, MAX_TIMING_SEGMENTS, POLY_COEFFS, PathMessage, Reason,
     RobotMode, RobotState, SafetyCommand, StopPlan, TimingLaw, TimingPoint,
 };
 use std::sync::LazyLock;
+
+/// Joints of the fixture's arm (the Panda): entries beyond are padding.
+const DOF: usize = 7;
 
 // ---------------------------------------------------------------------------
 // Configuration
@@ -216,6 +219,7 @@ static FIXTURE: LazyLock<Fixture> = LazyLock::new(|| {
     let linear = reference_task(&model, 7, 100.0).unwrap();
     // Task 1: the same path on a three-segment law over the same 10 s.
     let smooth = Task {
+        dof: linear.dof,
         waypoints: linear.waypoints.clone(),
         path: linear.path,
         timing: three_segment_law(100.0, 0.4, 9.2),
@@ -328,6 +332,12 @@ fn acceptable(fx: &Fixture, inp: &CheckInputs<'_>, before: &CheckWorkspace) -> R
         .any(|x| !x.is_finite())
     {
         return Err("robot state not finite".into());
+    }
+    if r.dof as usize != fx.model.dof || p.path.dof as usize != fx.model.dof {
+        return Err(format!("dof {} / path dof {}", r.dof, p.path.dof));
+    }
+    if r.q[DOF..].iter().chain(&r.qd[DOF..]).any(|x| *x != 0.0) {
+        return Err("robot joints beyond its dof not zero".into());
     }
     for i in 0..DOF {
         let tol = cfg.limit_tolerance;
@@ -591,6 +601,8 @@ fn robot_from_bytes(b: &[u8]) -> RobotState {
     let sut = RobotState {
         version: r.u32(),
         mode: r.u32(),
+        dof: r.u32(),
+        reserved: r.u32(),
         seq: r.u64(),
         stamp_ns: r.u64(),
         path_id: r.u64(),
@@ -608,6 +620,8 @@ fn robot_to_bytes(m: &RobotState) -> Vec<u8> {
     let mut w = Writer::default();
     w.u32(m.version);
     w.u32(m.mode);
+    w.u32(m.dof);
+    w.u32(m.reserved);
     w.u64(m.seq);
     w.u64(m.stamp_ns);
     w.u64(m.path_id);
@@ -626,7 +640,7 @@ fn path_from_bytes(b: &[u8]) -> PathMessage {
         stamp_ns: r.u64(),
         path: JointPath {
             n_segments: r.u32(),
-            reserved: r.u32(),
+            dof: r.u32(),
             breaks: r.f64s(),
             coeffs: core::array::from_fn(|_| core::array::from_fn(|_| r.f64s())),
         },
@@ -648,7 +662,7 @@ fn path_to_bytes(m: &PathMessage) -> Vec<u8> {
     w.u64(m.id);
     w.u64(m.stamp_ns);
     w.u32(m.path.n_segments);
-    w.u32(m.path.reserved);
+    w.u32(m.path.dof);
     w.f64s(&m.path.breaks);
     for seg in &m.path.coeffs {
         for joint in seg {
@@ -853,12 +867,13 @@ enum Field {
     RobotGamma,
     RobotGammaDot,
     RobotGammaDdot,
+    RobotDof,
     PathVersion,
     PathReserved,
     PathId,
     PathStamp,
     PathSegments,
-    PathPadding,
+    PathDof,
     PathBreak(usize),
     PathCoeff(usize, usize, usize),
     LawSegments,
@@ -886,12 +901,13 @@ fn field() -> impl Strategy<Value = Field> {
         RobotGamma,
         RobotGammaDot,
         RobotGammaDdot,
+        RobotDof,
         PathVersion,
         PathReserved,
         PathId,
         PathStamp,
         PathSegments,
-        PathPadding,
+        PathDof,
         LawSegments,
         LawPadding,
         HumanVersion,
@@ -901,11 +917,11 @@ fn field() -> impl Strategy<Value = Field> {
     ]);
     prop_oneof![
         6 => scalar.boxed(),
-        2 => (0..DOF).prop_map(RobotQ).boxed(),
-        1 => (0..DOF).prop_map(RobotQd).boxed(),
+        2 => prop_oneof![6 => 0..DOF, 1 => 0..MAX_DOF].prop_map(RobotQ).boxed(),
+        1 => prop_oneof![6 => 0..DOF, 1 => 0..MAX_DOF].prop_map(RobotQd).boxed(),
         1 => (0..=MAX_PATH_SEGMENTS).prop_map(PathBreak).boxed(),
         // Bias towards the segments in use (5 of 16).
-        2 => (prop_oneof![3 => 0..6usize, 1 => 0..MAX_PATH_SEGMENTS], 0..DOF, 0..POLY_COEFFS)
+        2 => (prop_oneof![3 => 0..6usize, 1 => 0..MAX_PATH_SEGMENTS], prop_oneof![6 => 0..DOF, 1 => 0..MAX_DOF], 0..POLY_COEFFS)
             .prop_map(|(k, j, c)| PathCoeff(k, j, c))
             .boxed(),
         1 => (0..=MAX_TIMING_SEGMENTS).prop_map(LawBreak).boxed(),
@@ -1081,12 +1097,13 @@ fn apply(m: &Mutation, s: &mut ScenarioInputs, now_ns: &mut u64) {
         RobotGamma => f(&mut r.gamma),
         RobotGammaDot => f(&mut r.gamma_dot),
         RobotGammaDdot => f(&mut r.gamma_ddot),
+        RobotDof => w(&mut r.dof),
         PathVersion => w(&mut p.version),
         PathReserved => w(&mut p.reserved),
         PathId => u(&mut p.id),
         PathStamp => u(&mut p.stamp_ns),
         PathSegments => w(&mut p.path.n_segments),
-        PathPadding => w(&mut p.path.reserved),
+        PathDof => w(&mut p.path.dof),
         PathBreak(k) => f(&mut p.path.breaks[k]),
         PathCoeff(k, j, c) => f(&mut p.path.coeffs[k][j][c]),
         LawSegments => w(&mut p.timing.n_segments),
@@ -1328,7 +1345,7 @@ fn speed_on_path(cfg: &ServiceConfig, r: &RobotState, path: &JointPath) -> Tri {
 /// No joint moved farther than `q̇_max Δt + jump_tolerance` since the last
 /// accepted state `(stamp, q)` (a stamp not older: ordering is checked
 /// first).
-fn continuous(fx: &Fixture, r: &RobotState, last: Option<(u64, [f64; DOF])>) -> Tri {
+fn continuous(fx: &Fixture, r: &RobotState, last: Option<(u64, [f64; MAX_DOF])>) -> Tri {
     let Some((stamp, q)) = last else {
         return Tri::Yes;
     };
@@ -1343,7 +1360,7 @@ fn continuous(fx: &Fixture, r: &RobotState, last: Option<(u64, [f64; DOF])>) -> 
 
 /// What the workspace remembers of the last accepted robot state:
 /// `(seq, stamp, q)`.
-fn last_robot(ws: &CheckWorkspace) -> Option<(u64, u64, [f64; DOF])> {
+fn last_robot(ws: &CheckWorkspace) -> Option<(u64, u64, [f64; MAX_DOF])> {
     ws.last_robot_seq
         .map(|s| (s, ws.last_robot_stamp, ws.last_robot_q))
 }
@@ -1356,7 +1373,7 @@ fn robot_rules(
     r: &RobotState,
     p: &PathMessage,
     now_ns: u64,
-    last: Option<(u64, u64, [f64; DOF])>,
+    last: Option<(u64, u64, [f64; MAX_DOF])>,
     stops: &CommandedStops,
 ) -> Expect {
     let (cfg, lim) = (&fx.cfg, &fx.model.limits);
@@ -1372,6 +1389,10 @@ fn robot_rules(
             .chain(&rates)
             .any(|x| !x.is_finite())
     {
+        return invalid;
+    }
+    // The arm's joint count, zero beyond it.
+    if r.dof as usize != DOF || r.q[DOF..].iter().chain(&r.qd[DOF..]).any(|x| *x != 0.0) {
         return invalid;
     }
     if r.seq == 0 {
@@ -1465,10 +1486,30 @@ fn expect(
                 Reject(Reason::UnknownPath)
             }
         }
+        // A joint beyond the arm's: zero is the padding, anything else is
+        // not this arm's state.
+        RobotQ(i) if i >= DOF => {
+            if r.q[i] == 0.0 {
+                Same
+            } else {
+                invalid
+            }
+        }
+        RobotQd(i) if i >= DOF => {
+            if r.qd[i] == 0.0 {
+                Same
+            } else {
+                invalid
+            }
+        }
+        RobotDof if r.dof == b.robot.dof => Same,
+        RobotDof => invalid,
+        PathDof if p.path.dof == b.path.path.dof => Same,
+        PathDof => invalid,
         RobotMode | RobotSeq | RobotStamp | RobotQ(_) | RobotQd(_) | RobotGamma | RobotGammaDot
         | RobotGammaDdot => robot(),
         PathVersion => version(p.version),
-        PathReserved | PathPadding | LawPadding => Same,
+        PathReserved | LawPadding => Same,
         PathId => {
             if p.id == r.path_id {
                 Same
@@ -1505,8 +1546,10 @@ fn expect(
         }
         PathCoeff(k, j, c) => {
             let v = p.path.coeffs[k][j][c];
-            if k >= path_n {
+            if k >= path_n || (j >= DOF && v == 0.0) {
                 Same
+            } else if j >= DOF {
+                invalid
             } else if !v.is_finite() {
                 invalid
             } else {
@@ -1955,7 +1998,7 @@ fn step() -> impl Strategy<Value = Step> {
 type Accepted = Option<(u64, u64)>;
 
 /// The last accepted robot state: sequence number, stamp and `q`.
-type RobotAccepted = Option<(u64, u64, [f64; DOF])>;
+type RobotAccepted = Option<(u64, u64, [f64; MAX_DOF])>;
 
 /// The ordering rule: a stamp older than the last accepted one is a
 /// reordering; a sequence number below the last accepted one is a

@@ -16,7 +16,7 @@ use ssm_core::dynamics::{DynamicsWorkspace, robust_torque_bounds};
 use ssm_core::stop::{LimitSet, VerifyWorkspace, joint_state, torque_utilization};
 use ssm_lab::scenario::{HumanModel, Task};
 use ssm_lab::scenario::{reference_task, scenario_inputs};
-use ssm_shm_types::{DOF, JointPath, StopPlan, TimingLaw};
+use ssm_shm_types::{JointPath, StopPlan, TimingLaw};
 
 /// Dense samples per millisecond.
 const DENSE: usize = 20;
@@ -36,7 +36,7 @@ fn dense_worst(
         let t = plan.t_star + plan.t_s * k as f64 / n as f64;
         let x = joint_state(path, &plan.eval(t));
         let tau = robust_torque_bounds(model, ws, &x.q, &x.qd, &x.qdd);
-        for i in 0..DOF {
+        for i in 0..model.dof {
             let half = 0.5 * (l.q_max[i] - l.q_min[i]);
             let centre = 0.5 * (l.q_max[i] + l.q_min[i]);
             let r = [
@@ -76,7 +76,7 @@ fn setpoint_differences(
     let mut w = [0.0f64; 2];
     for k in (k0 + 1)..=k1 {
         let (a, b) = (at(k - 1), at(k));
-        for i in 0..DOF {
+        for i in 0..model.dof {
             w[0] = w[0].max(((b.qd[i] - a.qd[i]) / dt).abs() / l.qdd_max[i]);
             w[1] = w[1].max(((b.qdd[i] - a.qdd[i]) / dt).abs() / l.jerk_max[i]);
         }

@@ -18,4 +18,4 @@ pub mod ports;
 mod restart;
 
 pub use restart::restart_law;
-pub use ssm_shm_types::{DOF, NUM_SSL};
+pub use ssm_shm_types::{MAX_DOF, MAX_SSL, pad};

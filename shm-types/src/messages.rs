@@ -244,10 +244,11 @@ pub struct SafetyCommand {
     pub stamp_ns: u64,
     /// Sequence number of the robot state it answers (0 if none).
     pub state_seq: u64,
-    /// Id of the path message it answers, the one the plan refers to (0
-    /// if none).
+    /// Id of the path the plan refers to: the path message of the accepted
+    /// inputs (0 when they were rejected).
     pub path_id: u64,
-    /// Sequence number of the human sample it answers (0 if none).
+    /// Sequence number of the human sample it read (0 if none), as
+    /// `state_seq` is the robot state's.
     pub human_seq: u64,
     /// The stop plan verified at this check, engaged or not (`t*` in
     /// seconds of `CLOCK_MONOTONIC`, `t_s` in seconds).

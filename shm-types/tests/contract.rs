@@ -8,7 +8,7 @@ use core::mem::{align_of, offset_of, size_of, size_of_val};
 use iceoryx2::prelude::ZeroCopySend;
 use ssm_shm_types::services;
 use ssm_shm_types::{
-    Capsule, DOF, HumanState, JointPath, PathMessage, RobotState, SafetyCommand, StopPlan,
+    Capsule, HumanState, JointPath, PathMessage, RobotState, SafetyCommand, StopPlan,
     TimingLaw,
 };
 
@@ -95,7 +95,8 @@ fn the_documented_layouts_are_the_structs() {
         services::ROBOT_STATE_TYPE,
         size_of::<RobotState>(),
         align_of::<RobotState>(),
-        layout!(RobotState; version, mode, seq, stamp_ns, path_id, q, qd, gamma, gamma_dot, gamma_ddot),
+        layout!(RobotState; version, mode, dof, reserved, seq, stamp_ns, path_id, q, qd, gamma,
+            gamma_dot, gamma_ddot),
     );
     check(
         "PathMessage",
@@ -109,7 +110,7 @@ fn the_documented_layouts_are_the_structs() {
         type_name::<JointPath>(),
         size_of::<JointPath>(),
         align_of::<JointPath>(),
-        layout!(JointPath; n_segments, reserved, breaks, coeffs),
+        layout!(JointPath; n_segments, dof, breaks, coeffs),
     );
     check(
         "TimingLaw",
@@ -138,7 +139,7 @@ fn the_documented_layouts_are_the_structs() {
         size_of::<SafetyCommand>(),
         align_of::<SafetyCommand>(),
         layout!(SafetyCommand; version, action, reason, plan_valid, seq, stamp_ns, state_seq,
-            path_id, plan, t_wc, radii, min_clearance, flags, reserved),
+            path_id, human_seq, plan, t_wc, radii, min_clearance, flags, num_radii),
     );
     check(
         "StopPlan",
@@ -250,6 +251,7 @@ fn near(a: f64, b: f64) {
 /// §7 of the document, number by number.
 #[test]
 fn the_worked_example_holds() {
+    const DOF: usize = 7;
     let w = [[0.0; DOF], [0.4; DOF], [0.1; DOF]];
     let path = JointPath::rest_to_rest_with_hold(&w, 0.9).unwrap();
     assert_eq!(path.n_segments, 3);

@@ -13,9 +13,10 @@ use ssm_core::dynamics::{
     robust_torque_bounds,
 };
 use ssm_lab::random_state;
+use ssm_shm_types::MAX_DOF;
 use std::hint::black_box;
 
-type State = ([f64; 7], [f64; 7], [f64; 7]);
+type State = ([f64; MAX_DOF], [f64; MAX_DOF], [f64; MAX_DOF]);
 
 fn states(model: &RobotModel) -> Vec<State> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);

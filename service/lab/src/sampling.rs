@@ -2,9 +2,9 @@
 //! tightness reports and the robustness experiment).
 
 use rand::{Rng, RngExt};
-use ssm_core::model::{Friction, LinkInertia, NUM_BODIES, ParamSample, RobotModel};
+use ssm_core::model::{Friction, LinkInertia, MAX_BODIES, ParamSample, RobotModel};
 use ssm_core::scalar::{Interval, V3};
-use ssm_shm_types::DOF;
+
 
 fn pick<R: Rng + ?Sized>(rng: &mut R, x: &Interval, vertex_prob: f64) -> f64 {
     if rng.random_bool(vertex_prob) {
@@ -25,7 +25,7 @@ pub fn sample_params<R: Rng + ?Sized>(
     vertex_prob: f64,
     payload_max: f64,
 ) -> ParamSample {
-    let mut bodies = [LinkInertia::<f64>::zero(); NUM_BODIES];
+    let mut bodies = [LinkInertia::<f64>::zero(); MAX_BODIES];
     for (j, b) in model.uncertainty.links.iter().enumerate() {
         bodies[j] = LinkInertia {
             mass: pick(rng, &b.mass, vertex_prob),
@@ -37,7 +37,7 @@ pub fn sample_params<R: Rng + ?Sized>(
     }
     let mut pb = model.payload.body_box();
     pb.mass.hi = payload_max.max(pb.mass.lo);
-    bodies[DOF] = LinkInertia {
+    bodies[model.dof] = LinkInertia {
         mass: pick(rng, &pb.mass, vertex_prob),
         com: V3(core::array::from_fn(|k| {
             pick(rng, &pb.com.0[k], vertex_prob)

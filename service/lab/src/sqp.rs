@@ -83,7 +83,7 @@ use clarabel::solver::{
 use ssm_core::dynamics::DynamicsWorkspace;
 use ssm_core::model::RobotModel;
 use ssm_core::stop::torque_utilization;
-use ssm_shm_types::{DOF, JointPath, StopPlan};
+use ssm_shm_types::{JointPath, StopPlan};
 
 /// Settings of the SQP stop-time search.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -192,7 +192,7 @@ fn constraints(
     out: &mut [f64],
 ) {
     let plan = StopPlan::new(s.t_star, s.gamma, s.gamma_dot, s.gamma_ddot, big_t);
-    for (m, g) in out.chunks_exact_mut(DOF).enumerate() {
+    for (m, g) in out.chunks_exact_mut(model.dof).enumerate() {
         let u = if points == 0 {
             0.0
         } else {
@@ -206,7 +206,7 @@ fn constraints(
             s.t_star + u * big_t
         };
         let util = torque_utilization(model, ws, path, &plan.eval(t));
-        for i in 0..DOF {
+        for i in 0..model.dof {
             g[i] = util[i] - 1.0;
         }
     }
@@ -369,7 +369,7 @@ pub fn sqp_stop_time_with(
         return out;
     }
     let points = cfg.constraint_points;
-    let c = DOF * (points + 1);
+    let c = model.dof * (points + 1);
     let (mut g, mut g_plus, mut g_minus, mut dg) =
         (vec![0.0; c], vec![0.0; c], vec![0.0; c], vec![0.0; c]);
     let mut big_t = t_prev.max(lo).min(hi);
@@ -443,7 +443,7 @@ mod tests {
 
     /// Two waypoints: joint 1 sweeps 2.2 rad in 2 s, so at t = 0.9 s the
     /// arm moves fast and the stop is torque limited (joint 2, ≈ 0.15 s).
-    const W: [[f64; DOF]; 2] = [
+    const W: [[f64; 7]; 2] = [
         [-1.1, -0.2, 0.0, -1.0, 0.0, 1.2, 0.0],
         [1.1, 0.6, 0.5, -1.6, 0.5, 2.0, 0.8],
     ];

@@ -18,9 +18,9 @@ use rand::{Rng, RngExt};
 use ssm_core::dynamics::{
     DynamicsWorkspace, bary_box_bounds, g_range, interval_rnea, regressor, robust_torque_bounds,
 };
-use ssm_core::model::{Friction, LinkInertia, NUM_BODIES, ParamSample, RobotModel};
+use ssm_core::model::{Friction, LinkInertia, MAX_BODIES, ParamSample, RobotModel};
 use ssm_core::scalar::{Interval, V3};
-use ssm_shm_types::DOF;
+use ssm_shm_types::MAX_DOF;
 
 /// A random state within the joint limits: positions, speeds (zero with
 /// probability 1/10 per joint, to exercise the Coulomb band) and
@@ -28,7 +28,7 @@ use ssm_shm_types::DOF;
 pub fn random_state<R: Rng + ?Sized>(
     model: &RobotModel,
     rng: &mut R,
-) -> ([f64; DOF], [f64; DOF], [f64; DOF]) {
+) -> ([f64; MAX_DOF], [f64; MAX_DOF], [f64; MAX_DOF]) {
     let l = &model.limits;
     let q = core::array::from_fn(|i| rng.random_range(l.q_min[i]..l.q_max[i]));
     let qd = core::array::from_fn(|i| {
@@ -52,14 +52,14 @@ fn end(iv: &Interval, up: bool) -> f64 {
 pub fn extremal_params(
     model: &RobotModel,
     ws: &DynamicsWorkspace,
-    qd: &[f64; DOF],
+    qd: &[f64; MAX_DOF],
     joint: usize,
     s: f64,
 ) -> ParamSample {
     let t = &model.tables();
     let boxes = model.box_bodies();
-    let mut bodies = [LinkInertia::<f64>::zero(); NUM_BODIES];
-    for j in 0..NUM_BODIES {
+    let mut bodies = [LinkInertia::<f64>::zero(); MAX_BODIES];
+    for j in 0..=model.dof {
         let b = &boxes[j];
         if j < joint {
             bodies[j] = LinkInertia {
@@ -106,7 +106,7 @@ pub fn extremal_params(
     ParamSample {
         bodies,
         friction,
-        stiction: [s; DOF],
+        stiction: [s; MAX_DOF],
     }
 }
 
@@ -131,14 +131,14 @@ pub struct TightnessReport {
     /// Random parameter sets per state (plus 2 extremal ones per joint).
     pub samples: usize,
     /// Per joint, the published interval RNEA.
-    pub interval_rnea: [RatioStats; DOF],
+    pub interval_rnea: [RatioStats; MAX_DOF],
     /// Per joint, the regressor over the barycentric box.
-    pub bary_box: [RatioStats; DOF],
+    pub bary_box: [RatioStats; MAX_DOF],
     /// Per joint, the enclosure the service uses.
-    pub robust: [RatioStats; DOF],
+    pub robust: [RatioStats; MAX_DOF],
     /// Per joint, the random-sample hull alone ÷ the full inner estimate
     /// (how much random sampling underestimates the range).
-    pub random_hull: [RatioStats; DOF],
+    pub random_hull: [RatioStats; MAX_DOF],
     /// Inner-estimate torques that fell outside an enclosure (must be 0).
     pub misses: usize,
 }
@@ -163,7 +163,7 @@ pub fn tightness_report<R: Rng + ?Sized>(
     samples: usize,
 ) -> TightnessReport {
     let mut ws = DynamicsWorkspace::new();
-    let mut ratios: [[Vec<f64>; DOF]; 4] =
+    let mut ratios: [[Vec<f64>; MAX_DOF]; 4] =
         core::array::from_fn(|_| core::array::from_fn(|_| Vec::with_capacity(states)));
     let mut misses = 0;
     for _ in 0..states {
@@ -173,9 +173,9 @@ pub fn tightness_report<R: Rng + ?Sized>(
             bary_box_bounds(model, &mut ws, &q, &qd, &qdd),
             robust_torque_bounds(model, &mut ws, &q, &qd, &qdd),
         ];
-        let mut random: [Option<Interval>; DOF] = [None; DOF];
-        let add = |hull: &mut [Option<Interval>; DOF], tau: &[f64; DOF], misses: &mut usize| {
-            for i in 0..DOF {
+        let mut random: [Option<Interval>; MAX_DOF] = [None; MAX_DOF];
+        let add = |hull: &mut [Option<Interval>; MAX_DOF], tau: &[f64; MAX_DOF], misses: &mut usize| {
+            for i in 0..model.dof {
                 if encl.iter().any(|e| !e[i].contains(tau[i])) {
                     *misses += 1;
                 }
@@ -189,7 +189,7 @@ pub fn tightness_report<R: Rng + ?Sized>(
             add(&mut random, &tau, &mut misses);
         }
         let mut inner = random;
-        for joint in 0..DOF {
+        for joint in 0..model.dof {
             for s in [1.0, -1.0] {
                 ssm_core::dynamics::body_motion(model, &q, &qd, &qdd, &mut ws.motion);
                 regressor(&ws.motion, &mut ws.regressor);
@@ -198,7 +198,7 @@ pub fn tightness_report<R: Rng + ?Sized>(
                 add(&mut inner, &tau, &mut misses);
             }
         }
-        for i in 0..DOF {
+        for i in 0..model.dof {
             let w = inner[i].map_or(0.0, |h| h.hi - h.lo);
             if w > 1e-9 {
                 for (m, e) in encl.iter().enumerate() {

@@ -112,7 +112,8 @@ fn a_robot_at_rest_is_compliant_even_with_a_human_close() {
     let path = ssm_shm_types::JointPath::rest_to_rest(&w).unwrap();
     let timing = ssm_shm_types::TimingLaw::to_rest(0.0, 1.95, 2.05).unwrap();
     let task = ssm_lab::scenario::Task {
-        waypoints: w.to_vec(),
+        dof: 7,
+        waypoints: w.iter().map(|x| ssm_shm_types::pad(x)).collect(),
         path,
         timing,
         leg_duration: 2.0,
@@ -312,6 +313,8 @@ fn state_at(
     ssm_shm_types::RobotState {
         version: CONTRACT_VERSION,
         mode: mode as u32,
+        dof: path.dof,
+        reserved: 0,
         seq,
         stamp_ns: (t * 1e9).round() as u64,
         path_id,
@@ -399,7 +402,7 @@ fn at_rest_with_joint_speeds_and_a_human_inside_the_zones_is_invalid_input() {
             "the human is 7 cm inside the zones: {}",
             honest.min_clearance
         );
-        s.robot.qd = [2.0; 7];
+        s.robot.qd = ssm_shm_types::pad(&[2.0; 7]);
         let mut ws = CheckWorkspace::new(&cfg);
         let cmd = run(&model, &cfg, &mut ws, &s, t0);
         let check = match mode {
@@ -626,13 +629,17 @@ fn the_swept_distance_starts_at_the_robot_state_s_stamp() {
     ssm_core::kinematics::forward_kinematics(&model, &s.robot.q, &mut kin.frames);
     let ends = ssm_core::kinematics::ssl_end_points(&model, &kin.frames);
     let humans = &s.human.capsules[..s.human.count as usize];
-    let delta: [ssm_core::scalar::V3<f64>; 4] = core::array::from_fn(|k| {
-        ssm_core::zones::closest_human(&ends[k].0, &ends[k].1, humans)
-            .unwrap()
-            .delta
+    let delta: [ssm_core::scalar::V3<f64>; ssm_shm_types::MAX_SSL] = core::array::from_fn(|k| {
+        if k < model.ssl.len() {
+            ssm_core::zones::closest_human(&ends[k].0, &ends[k].1, humans)
+                .unwrap()
+                .delta
+        } else {
+            ssm_core::scalar::V3::zero()
+        }
     });
     let mut sweep = |from: f64| {
-        let mut out = [0.0; 4];
+        let mut out = [0.0; ssm_shm_types::MAX_SSL];
         let plan = cmd.plan;
         let t_star = plan.t_star;
         let (law, dt) = (&task.timing, cfg.controller_dt);

@@ -7,14 +7,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use ssm_core::dynamics::*;
 use ssm_core::model::barycentric::to_barycentric;
-use ssm_core::model::{LinkInertia, NUM_BODIES, RobotModel};
+use ssm_core::model::{LinkInertia, MAX_BODIES, RobotModel};
 use ssm_core::scalar::{Interval, V3};
 use ssm_lab::{extremal_params, sample_params, sample_torque, tightness};
-use ssm_shm_types::DOF;
+use ssm_shm_types::{MAX_DOF, pad};
 
-fn rel_err(a: &[f64; DOF], b: &[f64; DOF]) -> f64 {
+fn rel_err(a: &[f64; MAX_DOF], b: &[f64; MAX_DOF]) -> f64 {
     let scale = b.iter().map(|x| x.abs()).fold(1.0, f64::max);
-    (0..DOF).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max) / scale
+    (0..MAX_DOF).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max) / scale
 }
 
 #[test]
@@ -41,15 +41,15 @@ fn mass_matrix_by_unit_accelerations_matches_the_jacobian_form() {
     let mut ws = DynamicsWorkspace::new();
     let bodies = model.nominal_bodies();
     let fr = model.friction;
-    let q = [0.3, -0.4, 0.5, -1.9, 0.2, 1.7, -0.6];
-    let zero = [0.0; DOF];
+    let q = pad(&[0.3, -0.4, 0.5, -1.9, 0.2, 1.7, -0.6]);
+    let zero = [0.0; MAX_DOF];
     let base = inverse_dynamics_with(&model, &mut ws, &q, &zero, &zero, &bodies, &fr);
     let m = mass_matrix(&model, &bodies, &q);
-    for k in 0..DOF {
-        let mut e = [0.0; DOF];
+    for k in 0..model.dof {
+        let mut e = [0.0; MAX_DOF];
         e[k] = 1.0;
         let col = inverse_dynamics_with(&model, &mut ws, &q, &zero, &e, &bodies, &fr);
-        for i in 0..DOF {
+        for i in 0..model.dof {
             assert!((col[i] - base[i] - m[i][k]).abs() < 1e-12, "M[{i}][{k}]");
             assert!((m[i][k] - m[k][i]).abs() < 1e-12, "symmetry");
         }
@@ -69,13 +69,13 @@ fn mass_matrix_by_unit_accelerations_matches_the_jacobian_form() {
 fn gravity_torques_at_zero_pose_match_a_hand_calculation() {
     let model = RobotModel::panda().unwrap();
     let mut ws = DynamicsWorkspace::new();
-    let zero = [0.0; DOF];
+    let zero = [0.0; MAX_DOF];
     let mut bodies = model.nominal_bodies();
     let fr = [ssm_core::model::Friction {
         viscous: 0.0,
         coulomb: 0.0,
-    }; DOF];
-    bodies[DOF] = LinkInertia::zero();
+    }; MAX_DOF];
+    bodies[model.dof] = LinkInertia::zero();
     let sut = inverse_dynamics_with(&model, &mut ws, &zero, &zero, &zero, &bodies, &fr);
     let g = 9.81;
     let m = |j: usize| model.links[j - 1].mass;
@@ -107,16 +107,16 @@ fn regressor_times_parameters_equals_newton_euler() {
     let no_friction = [ssm_core::model::Friction {
         viscous: 0.0,
         coulomb: 0.0,
-    }; DOF];
+    }; MAX_DOF];
     for _ in 0..200 {
         let (q, qd, qdd) = tightness::random_state(&model, &mut rng);
         let p = sample_params(&model, &mut rng, 0.3, 1.0);
         let reference =
             inverse_dynamics_with(&model, &mut ws, &q, &qd, &qdd, &p.bodies, &no_friction);
         regressor(&ws.motion, &mut ws.regressor);
-        let pis: [[f64; 10]; NUM_BODIES] = core::array::from_fn(|j| to_barycentric(&p.bodies[j]));
-        let sut: [f64; DOF] = core::array::from_fn(|i| {
-            (0..NUM_BODIES)
+        let pis: [[f64; 10]; MAX_BODIES] = core::array::from_fn(|j| to_barycentric(&p.bodies[j]));
+        let sut: [f64; MAX_DOF] = core::array::from_fn(|i| {
+            (0..=model.dof)
                 .map(|j| {
                     (0..10)
                         .map(|k| ws.regressor.y[i][j][k] * pis[j][k])
@@ -140,14 +140,14 @@ fn interval_rnea_with_degenerate_box_equals_nominal() {
         .replace("mass_max = 1.0", "mass_max = 0.0");
     let model = RobotModel::from_toml_str(&text).unwrap();
     let mut ws = DynamicsWorkspace::new();
-    let q = [0.2, 0.3, -0.4, -1.5, 0.6, 1.2, 0.1];
-    let qd = [0.5, -0.5, 0.4, 0.3, -1.0, 0.2, 0.9];
-    let qdd = [1.0, 2.0, -3.0, 1.5, 0.5, -2.0, 4.0];
+    let q = pad(&[0.2, 0.3, -0.4, -1.5, 0.6, 1.2, 0.1]);
+    let qd = pad(&[0.5, -0.5, 0.4, 0.3, -1.0, 0.2, 0.9]);
+    let qdd = pad(&[1.0, 2.0, -3.0, 1.5, 0.5, -2.0, 4.0]);
     let tau = inverse_dynamics(&model, &mut ws, &q, &qd, &qdd);
     let naive = interval_rnea(&model, &mut ws, &q, &qd, &qdd);
     let tight = robust_torque_bounds(&model, &mut ws, &q, &qd, &qdd);
     let bary = bary_box_bounds(&model, &mut ws, &q, &qd, &qdd);
-    for i in 0..DOF {
+    for i in 0..model.dof {
         assert!(naive[i].contains(tau[i]) && tight[i].contains(tau[i]) && bary[i].contains(tau[i]));
         assert!(
             bary[i].width() < 1e-9 * (1.0 + tau[i].abs()),
@@ -201,7 +201,7 @@ fn every_sampled_torque_lies_inside_every_enclosure() {
                 robust_torque_bounds(&model, &mut ws, &q, &qd, &qdd),
             ),
         ];
-        let joint = n % DOF;
+        let joint = n % model.dof;
         let mut params = vec![
             extremal_params(&model, &ws, &qd, joint, 1.0),
             extremal_params(&model, &ws, &qd, joint, -1.0),
@@ -211,7 +211,7 @@ fn every_sampled_torque_lies_inside_every_enclosure() {
         for p in &params {
             let tau = sample_torque(&model, &mut ws, p, &q, &qd, &qdd);
             for (name, e) in &encl {
-                for i in 0..DOF {
+                for i in 0..model.dof {
                     assert!(
                         e[i].contains(tau[i]),
                         "{name} misses joint {i} at state {n}: {} not in {:?}",
@@ -232,7 +232,7 @@ fn service_enclosure_is_the_tightest() {
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let sut = tightness::tightness_report(&model, &mut rng, 200, 32);
     assert_eq!(sut.misses, 0);
-    for i in 0..DOF {
+    for i in 0..model.dof {
         let (a, b, c) = (&sut.interval_rnea[i], &sut.bary_box[i], &sut.robust[i]);
         assert!(
             c.min >= 1.0 && b.min >= 1.0 && a.min >= 1.0,

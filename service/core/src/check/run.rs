@@ -114,6 +114,7 @@ pub fn check(
         seq: ws.command_seq,
         stamp_ns: inp.now_ns,
         state_seq: inp.robot.map_or(0, |r| r.seq),
+        human_seq: inp.human.map_or(0, |h| h.seq),
         t_wc: cfg.search.t_wc,
         // Nothing computed (yet): no clearance claimed.
         min_clearance: f64::NAN,

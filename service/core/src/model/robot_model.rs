@@ -197,6 +197,8 @@ pub struct RobotModel {
     pub payload: PayloadBound,
     /// Robot capsules (at most `MAX_SSL`).
     pub ssl: Vec<SslSpec>,
+    /// Home pose, rad (zero beyond `dof`): where demos and scenarios start.
+    pub home: [f64; MAX_DOF],
     /// The uncertainty box (links and payload) mapped onto barycentric
     /// parameters; derived from `uncertainty` and `payload` by
     /// [`Self::rebuild`] only ([`Self::bary`] outside the crate).

@@ -420,6 +420,46 @@ impl RobotModel {
             });
         }
 
+        let mut home = [0.0; MAX_DOF];
+        match &raw.home {
+            Some(h) if h.len() != n => {
+                return Err(ModelError::invalid(
+                    "home",
+                    Problem::WrongCount {
+                        found: h.len(),
+                        expected: n,
+                    },
+                ));
+            }
+            Some(h) => {
+                for (i, v) in h.iter().enumerate() {
+                    let f = format!("home[{i}]");
+                    let v = finite(&f, *v)?;
+                    if v < limits.q_min[i] || v > limits.q_max[i] {
+                        return Err(ModelError::invalid(
+                            f,
+                            Problem::Other(format!(
+                                "is {v}, outside the joint's position limits \
+                                 joints[{i}].limits.q_min = {} and joints[{i}].limits.q_max = {}",
+                                limits.q_min[i], limits.q_max[i]
+                            )),
+                        ));
+                    }
+                    home[i] = v;
+                }
+            }
+            None => {
+                for i in 0..n {
+                    let (lo, hi) = (limits.q_min[i], limits.q_max[i]);
+                    home[i] = if lo <= 0.0 && 0.0 <= hi {
+                        0.0
+                    } else {
+                        0.5 * (lo + hi)
+                    };
+                }
+            }
+        }
+
         let mut model = RobotModel {
             name: raw.name.clone(),
             dof: n,
@@ -440,6 +480,7 @@ impl RobotModel {
                 com_max: p.com_max,
             },
             ssl,
+            home,
             bary: BaryBox::new(&[LinkInertia::zero(); crate::model::MAX_BODIES]),
             tables: BoxTables::new(&[LinkInertia::zero(); crate::model::MAX_BODIES]),
         };
@@ -539,10 +580,14 @@ mod tests {
 
     #[test]
     fn a_joint_count_outside_one_to_max_dof_is_rejected() {
-        let start = PANDA.find("[[joints]]\nname = \"panda_joint7\"").unwrap();
-        let end = PANDA.find("[flange]").unwrap();
-        let seventh = &PANDA[start..end];
-        let nine = format!("{}{seventh}{seventh}{}", &PANDA[..end], &PANDA[end..]);
+        // (The home pose has one value per joint: dropped here.)
+        let home = PANDA.lines().find(|l| l.starts_with("home = ")).unwrap();
+        let no_home = PANDA.replacen(home, "", 1);
+        let text = no_home.as_str();
+        let start = text.find("[[joints]]\nname = \"panda_joint7\"").unwrap();
+        let end = text.find("[flange]").unwrap();
+        let seventh = &text[start..end];
+        let nine = format!("{}{seventh}{seventh}{}", &text[..end], &text[end..]);
         let e = RobotModel::from_toml_str(&nine).unwrap_err();
         assert_eq!(field_of(&e), "joints");
         assert!(
@@ -551,11 +596,11 @@ mod tests {
             "{e}"
         );
         // Eight is the capacity: the same file with one joint more loads.
-        let eight = format!("{}{seventh}{}", &PANDA[..end], &PANDA[end..]);
+        let eight = format!("{}{seventh}{}", &text[..end], &text[end..]);
         assert_eq!(RobotModel::from_toml_str(&eight).unwrap().dof, 8);
         // Six joints: the capsules that named the flange (frame 8) now
         // name a frame the arm does not have.
-        let six = format!("{}{}", &PANDA[..start], &PANDA[end..]);
+        let six = format!("{}{}", &text[..start], &text[end..]);
         let e = RobotModel::from_toml_str(&six).unwrap_err();
         assert!(field_of(&e).ends_with(".frame"), "{e}");
     }

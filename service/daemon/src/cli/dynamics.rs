@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 use ssm_core::dynamics::{
     DynamicsWorkspace, interval_rnea, inverse_dynamics, robust_torque_bounds,
 };
-use ssm_shm_types::DOF;
+use ssm_shm_types::pad;
 use std::io::{BufRead, BufWriter, Write};
 use std::path::PathBuf;
 
@@ -18,7 +18,8 @@ pub struct Args {
     /// Payload mass bound in kg (default: the model file's).
     #[arg(long)]
     payload_max: Option<f64>,
-    /// Input file of JSON lines `{"q":[..7],"qd":[..7],"qdd":[..7]}`, or `-` for stdin.
+    /// Input file of JSON lines `{"q":[..],"qd":[..],"qdd":[..]}` (arrays of
+    /// the model's DOF), or `-` for stdin.
     #[arg(long)]
     input: PathBuf,
 }
@@ -26,18 +27,18 @@ pub struct Args {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct State {
-    q: [f64; DOF],
-    qd: [f64; DOF],
-    qdd: [f64; DOF],
+    q: Vec<f64>,
+    qd: Vec<f64>,
+    qdd: Vec<f64>,
 }
 
 #[derive(Serialize)]
 struct Record {
-    tau: [f64; DOF],
-    tau_lo: [f64; DOF],
-    tau_hi: [f64; DOF],
-    naive_lo: [f64; DOF],
-    naive_hi: [f64; DOF],
+    tau: Vec<f64>,
+    tau_lo: Vec<f64>,
+    tau_hi: Vec<f64>,
+    naive_lo: Vec<f64>,
+    naive_hi: Vec<f64>,
 }
 
 /// Run the subcommand.
@@ -52,17 +53,25 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     let mut out = BufWriter::new(std::io::stdout().lock());
     let mut ws = DynamicsWorkspace::new();
+    let dof = model.dof;
+    let shape = format!("{{\"q\":[{dof} numbers],\"qd\":[{dof}],\"qdd\":[{dof}]}}");
     for (n, line) in reader.lines().enumerate() {
         let lineno = n + 1;
         let line = line.with_context(|| format!("input line {lineno}: cannot read"))?;
         if line.trim().is_empty() {
-            bail!(
-                "input line {lineno}: empty line; expected {{\"q\":[7 numbers],\"qd\":[7],\"qdd\":[7]}}"
-            );
+            bail!("input line {lineno}: empty line; expected {shape}");
         }
-        let s: State = serde_json::from_str(&line).with_context(|| {
-            format!("input line {lineno}: expected {{\"q\":[7 numbers],\"qd\":[7],\"qdd\":[7]}}")
-        })?;
+        let s: State = serde_json::from_str(&line)
+            .with_context(|| format!("input line {lineno}: expected {shape}"))?;
+        for (name, v) in [("q", &s.q), ("qd", &s.qd), ("qdd", &s.qdd)] {
+            if v.len() != dof {
+                bail!(
+                    "input line {lineno}: `{name}` has {} numbers; the model ({}) has {dof} joints: expected {shape}",
+                    v.len(),
+                    model.name
+                );
+            }
+        }
         // Beyond the joint ranges or speed limits the torques are still
         // defined, but no robot state of the model is: say so.
         let l = &model.limits;
@@ -84,15 +93,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 );
             }
         }
-        let tau = inverse_dynamics(&model, &mut ws, &s.q, &s.qd, &s.qdd);
-        let tight = robust_torque_bounds(&model, &mut ws, &s.q, &s.qd, &s.qdd);
-        let naive = interval_rnea(&model, &mut ws, &s.q, &s.qd, &s.qdd);
+        let (q, qd, qdd) = (pad(&s.q), pad(&s.qd), pad(&s.qdd));
+        let tau = inverse_dynamics(&model, &mut ws, &q, &qd, &qdd);
+        let tight = robust_torque_bounds(&model, &mut ws, &q, &qd, &qdd);
+        let naive = interval_rnea(&model, &mut ws, &q, &qd, &qdd);
         let rec = Record {
-            tau,
-            tau_lo: tight.map(|x| x.lo),
-            tau_hi: tight.map(|x| x.hi),
-            naive_lo: naive.map(|x| x.lo),
-            naive_hi: naive.map(|x| x.hi),
+            tau: tau[..dof].to_vec(),
+            tau_lo: tight[..dof].iter().map(|x| x.lo).collect(),
+            tau_hi: tight[..dof].iter().map(|x| x.hi).collect(),
+            naive_lo: naive[..dof].iter().map(|x| x.lo).collect(),
+            naive_hi: naive[..dof].iter().map(|x| x.hi).collect(),
         };
         // A non-finite input or result (an overflow, e.g. 1e300 rad/s) is
         // an error, not a `null` in the output.

@@ -29,10 +29,10 @@ use ssm_core::scalar::V3;
 use ssm_core::zones::segment_distance;
 
 use crate::scenario::{
-    HumanModel, KinematicLimits, READY_POSE, Spread, Task, TaskError, random_task, walking_human,
+    HumanModel, KinematicLimits, Spread, Task, TaskError, random_task, walking_human,
 };
 use ssm_shm_types::{
-    CONTRACT_VERSION, DOF, HumanState, PathMessage, RobotMode, RobotState, TimingPoint,
+    CONTRACT_VERSION, MAX_DOF, HumanState, PathMessage, RobotMode, RobotState, TimingPoint,
 };
 
 /// Where the reference task's waypoints are drawn: over the joint range.
@@ -49,7 +49,7 @@ pub const CLEARANCE_POINTS: usize = 21;
 /// Whether the capsules at `q` are above the floor (`z ≥ 0` everywhere)
 /// and, but for the first one (attached at the shoulder), out of the base
 /// column. `frames` is a buffer.
-pub fn pose_clear(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; DOF]) -> bool {
+pub fn pose_clear(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; MAX_DOF]) -> bool {
     forward_kinematics(model, q, frames);
     let ends = ssl_end_points(model, frames);
     let (foot, shoulder) = (V3::zero(), frames.pos[2]);
@@ -66,7 +66,7 @@ pub fn pose_clear(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; DOF]) 
 
 /// Whether the straight joint-space leg `from → to` passes
 /// [`pose_clear`] at [`CLEARANCE_POINTS`] evenly spaced points.
-pub fn leg_clear(model: &RobotModel, from: &[f64; DOF], to: &[f64; DOF]) -> bool {
+pub fn leg_clear(model: &RobotModel, from: &[f64; MAX_DOF], to: &[f64; MAX_DOF]) -> bool {
     let mut frames = Frames::new();
     let n = CLEARANCE_POINTS.max(2) - 1;
     (0..=n).all(|k| {
@@ -80,6 +80,7 @@ pub fn leg_clear(model: &RobotModel, from: &[f64; DOF], to: &[f64; DOF]) -> bool
 pub fn kinematic_limits(model: &RobotModel) -> KinematicLimits {
     let l = &model.limits;
     KinematicLimits {
+        dof: model.dof,
         q_min: l.q_min,
         q_max: l.q_max,
         qd_max: l.qd_max,
@@ -94,8 +95,8 @@ pub fn kinematic_limits(model: &RobotModel) -> KinematicLimits {
 pub fn leg_torque_feasible(
     model: &RobotModel,
     ws: &mut DynamicsWorkspace,
-    from: &[f64; DOF],
-    to: &[f64; DOF],
+    from: &[f64; MAX_DOF],
+    to: &[f64; MAX_DOF],
     t: f64,
 ) -> bool {
     (0..=40).all(|n| {
@@ -109,12 +110,12 @@ pub fn leg_torque_feasible(
         let qd = core::array::from_fn(|i| (to[i] - from[i]) * v);
         let qdd = core::array::from_fn(|i| (to[i] - from[i]) * a);
         let b = robust_torque_bounds(model, ws, &q, &qd, &qdd);
-        (0..DOF).all(|i| b[i].lo.abs().max(b[i].hi.abs()) <= model.limits.tau_max[i])
+        (0..model.dof).all(|i| b[i].lo.abs().max(b[i].hi.abs()) <= model.limits.tau_max[i])
     })
 }
 
-/// The reference task for `seed`, starting at `t0` s: from the ready
-/// pose through five waypoints drawn as [`REFERENCE_SPREAD`] says.
+/// The reference task for `seed`, starting at `t0` s: from the model's
+/// home pose (the Panda's ready pose) through five waypoints drawn as [`REFERENCE_SPREAD`] says.
 pub fn reference_task(model: &RobotModel, seed: u64, t0: f64) -> Result<Task, TaskError> {
     reference_task_with(model, seed, t0, REFERENCE_SPREAD)
 }
@@ -132,7 +133,7 @@ pub fn reference_task_with(
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut ws = DynamicsWorkspace::new();
     let lim = kinematic_limits(model);
-    random_task(&mut rng, &lim, &READY_POSE, 5, 2.0, spread, t0, |a, b| {
+    random_task(&mut rng, &lim, &model.home, 5, 2.0, spread, t0, |a, b| {
         leg_clear(model, a, b) && leg_torque_feasible(model, &mut ws, a, b, 2.0)
     })
 }
@@ -194,8 +195,9 @@ pub fn scenario_inputs(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::scenario::READY_POSE;
 
-    fn lowest_point(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; DOF]) -> f64 {
+    fn lowest_point(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; MAX_DOF]) -> f64 {
         forward_kinematics(model, q, frames);
         ssl_end_points(model, frames)
             .iter()
@@ -211,11 +213,11 @@ mod tests {
         assert!(pose_clear(&model, &mut frames, &READY_POSE));
         // Shoulder tilted far forward, elbow bent: the hand goes under
         // the floor.
-        let down = [0.0, 1.7, 0.0, -1.6, 0.0, 1.6, 0.0];
+        let down = ssm_shm_types::pad(&[0.0, 1.7, 0.0, -1.6, 0.0, 1.6, 0.0]);
         assert!(lowest_point(&model, &mut frames, &down) < 0.0);
         assert!(!pose_clear(&model, &mut frames, &down));
         // Elbow folded back and down along the column.
-        let folded = [0.0, -0.2, 0.0, -3.0, 0.0, 0.5, 0.0];
+        let folded = ssm_shm_types::pad(&[0.0, -0.2, 0.0, -3.0, 0.0, 0.5, 0.0]);
         forward_kinematics(&model, &folded, &mut frames);
         let ends = ssl_end_points(&model, &frames);
         let column = segment_distance(&ends[3].0, &ends[3].1, &V3::zero(), &frames.pos[2]).0;
@@ -268,7 +270,7 @@ mod tests {
         let model = RobotModel::panda().unwrap();
         let task = reference_task_with(&model, 3, 0.0, Spread::around_ready(1.0)).unwrap();
         for w in &task.waypoints {
-            assert!((0..DOF).all(|i| (w[i] - READY_POSE[i]).abs() <= 1.0));
+            assert!((0..model.dof).all(|i| (w[i] - READY_POSE[i]).abs() <= 1.0));
         }
         assert_ne!(task, reference_task(&model, 3, 0.0).unwrap());
     }

@@ -15,10 +15,11 @@
 //! pose.
 
 use rand::{Rng, RngExt};
-use ssm_shm_types::{DOF, JointPath, PathError, TimingLaw};
+use ssm_shm_types::{MAX_DOF, JointPath, PathError, TimingLaw};
 
-/// The Panda's "ready" pose, the default start.
-pub const READY_POSE: [f64; DOF] = [
+/// The Panda's "ready" pose (its seven joints, zero beyond), the home
+/// pose of `config/panda.toml`.
+pub const READY_POSE: [f64; MAX_DOF] = [
     0.0,
     -core::f64::consts::FRAC_PI_4,
     0.0,
@@ -26,21 +27,24 @@ pub const READY_POSE: [f64; DOF] = [
     0.0,
     core::f64::consts::FRAC_PI_2,
     core::f64::consts::FRAC_PI_4,
+    0.0,
 ];
 
 /// The kinematic limits a task must respect.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct KinematicLimits {
+    /// Joints in use.
+    pub dof: usize,
     /// Lower position limits.
-    pub q_min: [f64; DOF],
+    pub q_min: [f64; MAX_DOF],
     /// Upper position limits.
-    pub q_max: [f64; DOF],
+    pub q_max: [f64; MAX_DOF],
     /// Speed limits.
-    pub qd_max: [f64; DOF],
+    pub qd_max: [f64; MAX_DOF],
     /// Acceleration limits.
-    pub qdd_max: [f64; DOF],
+    pub qdd_max: [f64; MAX_DOF],
     /// Jerk limits.
-    pub jerk_max: [f64; DOF],
+    pub jerk_max: [f64; MAX_DOF],
 }
 
 /// How long the nominal law takes to brake `γ` to rest over the hold at
@@ -50,8 +54,10 @@ pub const BRAKE_TIME: f64 = 0.1;
 /// A task: waypoints, path and nominal timing law.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Task {
+    /// Joints in use (of the waypoints' entries).
+    pub dof: usize,
     /// Start pose, then the waypoints.
-    pub waypoints: Vec<[f64; DOF]>,
+    pub waypoints: Vec<[f64; MAX_DOF]>,
     /// `q(γ)`.
     pub path: JointPath,
     /// Nominal `γ(t)`.
@@ -63,16 +69,24 @@ pub struct Task {
 }
 
 impl Task {
-    /// The task through `waypoints` (start pose first), legs of
-    /// `leg_duration` s from `t0`, then [`BRAKE_TIME`] to rest.
-    pub fn new(waypoints: Vec<[f64; DOF]>, leg_duration: f64, t0: f64) -> Result<Self, PathError> {
+    /// The task through `waypoints` (start pose first; their first `dof`
+    /// entries), legs of `leg_duration` s from `t0`, then [`BRAKE_TIME`]
+    /// to rest.
+    pub fn new(
+        waypoints: Vec<[f64; MAX_DOF]>,
+        dof: usize,
+        leg_duration: f64,
+        t0: f64,
+    ) -> Result<Self, PathError> {
         let legs = waypoints.len().saturating_sub(1) as f64;
         let t_brake = t0 + legs * leg_duration;
         let t_end = t_brake + BRAKE_TIME;
         let timing = TimingLaw::to_rest(t0, t_brake, t_end)?;
         let hold = TimingLaw::brake_start(t0, t_brake, t_end);
-        let path = JointPath::rest_to_rest_with_hold(&waypoints, hold)?;
+        let joints: Vec<&[f64]> = waypoints.iter().map(|w| &w[..dof.min(MAX_DOF)]).collect();
+        let path = JointPath::rest_to_rest_with_hold(&joints, hold)?;
         Ok(Self {
+            dof,
             waypoints,
             path,
             timing,
@@ -83,14 +97,14 @@ impl Task {
 
     /// The same task started at `t0` instead.
     pub fn retimed(&self, t0: f64) -> Result<Self, PathError> {
-        Self::new(self.waypoints.clone(), self.leg_duration, t0)
+        Self::new(self.waypoints.clone(), self.dof, self.leg_duration, t0)
     }
 
     /// The same waypoints backwards (from the last to the start), from `t0`.
     pub fn reversed(&self, t0: f64) -> Result<Self, PathError> {
         let mut back = self.waypoints.clone();
         back.reverse();
-        Self::new(back, self.leg_duration, t0)
+        Self::new(back, self.dof, self.leg_duration, t0)
     }
 
     /// Where the hold at the last waypoint starts (`γ`): the arm has
@@ -120,8 +134,8 @@ pub enum TaskError {
     Path(PathError),
 }
 
-fn leg_ok(a: &[f64; DOF], b: &[f64; DOF], t: f64, lim: &KinematicLimits) -> bool {
-    (0..DOF).all(|i| {
+fn leg_ok(a: &[f64; MAX_DOF], b: &[f64; MAX_DOF], t: f64, lim: &KinematicLimits) -> bool {
+    (0..lim.dof).all(|i| {
         let d = (b[i] - a[i]).abs();
         1.875 * d / t <= lim.qd_max[i]
             && 5.773_502_7 * d / (t * t) <= lim.qdd_max[i]
@@ -167,7 +181,7 @@ impl Spread {
     }
 
     /// The interval joint `i` is drawn in, given the start pose.
-    fn interval(&self, lim: &KinematicLimits, start: &[f64; DOF], i: usize) -> (f64, f64) {
+    fn interval(&self, lim: &KinematicLimits, start: &[f64; MAX_DOF], i: usize) -> (f64, f64) {
         let range = lim.q_max[i] - lim.q_min[i];
         match *self {
             Spread::AroundStart { radius, margin } => (
@@ -203,12 +217,12 @@ pub const MAX_BACKTRACKS: usize = 50;
 pub fn random_task<R: Rng + ?Sized>(
     rng: &mut R,
     lim: &KinematicLimits,
-    start: &[f64; DOF],
+    start: &[f64; MAX_DOF],
     legs: usize,
     leg_duration: f64,
     spread: Spread,
     t0: f64,
-    mut accept: impl FnMut(&[f64; DOF], &[f64; DOF]) -> bool,
+    mut accept: impl FnMut(&[f64; MAX_DOF], &[f64; MAX_DOF]) -> bool,
 ) -> Result<Task, TaskError> {
     let mut waypoints = Vec::with_capacity(legs + 1);
     waypoints.push(*start);
@@ -218,7 +232,7 @@ pub fn random_task<R: Rng + ?Sized>(
         let from = waypoints[leg];
         let mut found = None;
         for _ in 0..MAX_LEG_DRAWS {
-            let to: [f64; DOF] = core::array::from_fn(|i| {
+            let to: [f64; MAX_DOF] = core::array::from_fn(|i| {
                 let (lo, hi) = spread.interval(lim, start, i);
                 if lo < hi {
                     rng.random_range(lo..hi)
@@ -240,7 +254,7 @@ pub fn random_task<R: Rng + ?Sized>(
             None => return Err(TaskError::NoFeasibleLeg { leg }),
         }
     }
-    Task::new(waypoints, leg_duration, t0).map_err(TaskError::Path)
+    Task::new(waypoints, lim.dof, leg_duration, t0).map_err(TaskError::Path)
 }
 
 #[cfg(test)]
@@ -249,14 +263,16 @@ mod tests {
     use rand::SeedableRng;
 
     fn panda() -> KinematicLimits {
+        use ssm_shm_types::pad;
         KinematicLimits {
-            q_min: [
+            dof: 7,
+            q_min: pad(&[
                 -2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973,
-            ],
-            q_max: [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973],
-            qd_max: [2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61],
-            qdd_max: [15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0],
-            jerk_max: [7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0],
+            ]),
+            q_max: pad(&[2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973]),
+            qd_max: pad(&[2.175, 2.175, 2.175, 2.175, 2.61, 2.61, 2.61]),
+            qdd_max: pad(&[15.0, 7.5, 10.0, 12.5, 15.0, 20.0, 20.0]),
+            jerk_max: pad(&[7500.0, 3750.0, 5000.0, 6250.0, 7500.0, 10000.0, 10000.0]),
         }
     }
 
@@ -281,7 +297,7 @@ mod tests {
         for k in 0..=5 {
             let g = task.timing.eval(2.0 * k as f64).gamma;
             let p = task.path.eval(g);
-            for i in 0..DOF {
+            for i in 0..7 {
                 assert!((p.q[i] - task.waypoints[k][i]).abs() < 1e-9);
                 assert!(p.dq[i].abs() < 1e-9);
                 assert!(
@@ -293,7 +309,7 @@ mod tests {
         for n in 0..1000 {
             let s = task.timing.eval(n as f64 * 0.01);
             let p = task.path.eval(s.gamma);
-            for i in 0..DOF {
+            for i in 0..7 {
                 assert!((p.dq[i] * s.gamma_dot).abs() <= lim.qd_max[i] * (1.0 + 1e-9));
             }
         }
@@ -303,7 +319,7 @@ mod tests {
     fn the_joint_range_draw_covers_the_range_within_the_margin() {
         let lim = panda();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
-        let (mut lo, mut hi) = ([f64::INFINITY; DOF], [f64::NEG_INFINITY; DOF]);
+        let (mut lo, mut hi) = ([f64::INFINITY; MAX_DOF], [f64::NEG_INFINITY; MAX_DOF]);
         for _ in 0..40 {
             let task = random_task(
                 &mut rng,
@@ -318,7 +334,7 @@ mod tests {
             .unwrap();
             assert!(task.timing.validate().is_ok() && task.path.validate().is_ok());
             for w in &task.waypoints[1..] {
-                for i in 0..DOF {
+                for i in 0..7 {
                     let m = 0.05 * (lim.q_max[i] - lim.q_min[i]);
                     assert!(w[i] >= lim.q_min[i] + m && w[i] <= lim.q_max[i] - m);
                     lo[i] = lo[i].min(w[i]);
@@ -331,7 +347,7 @@ mod tests {
         }
         // 200 waypoints reach far beyond ±1 rad of the ready pose, to
         // within 15 % of the range of both ends, in every joint.
-        for i in 0..DOF {
+        for i in 0..7 {
             let r = lim.q_max[i] - lim.q_min[i];
             assert!(lo[i] < lim.q_min[i] + 0.2 * r, "joint {i}: {}", lo[i]);
             assert!(hi[i] > lim.q_max[i] - 0.2 * r, "joint {i}: {}", hi[i]);
@@ -349,7 +365,7 @@ mod tests {
         )
         .unwrap();
         for w in &near.waypoints {
-            assert!((0..DOF).all(|i| (w[i] - READY_POSE[i]).abs() <= 1.0));
+            assert!((0..7).all(|i| (w[i] - READY_POSE[i]).abs() <= 1.0));
         }
     }
 

@@ -19,7 +19,7 @@ use ssm_core::config::{CheckSettings, ServiceConfig};
 use ssm_core::model::RobotModel;
 use ssm_core::stop::{VerifyWorkspace, joint_state, min_stop_time, torque_utilization};
 use ssm_shm_types::{
-    CONTRACT_VERSION, DOF, HumanState, NUM_SSL, PathMessage, RobotState, TimingLaw,
+    CONTRACT_VERSION, HumanState, MAX_DOF, MAX_SSL, PathMessage, RobotState, TimingLaw,
 };
 
 /// Share of the kinematic limits a restart ramp may use at its setpoints.
@@ -52,11 +52,11 @@ pub struct Sample {
     /// Time since the start of the task, s.
     pub t: f64,
     /// Joint positions.
-    pub q: [f64; DOF],
+    pub q: [f64; MAX_DOF],
     /// Joint velocities.
-    pub qd: [f64; DOF],
+    pub qd: [f64; MAX_DOF],
     /// Joint accelerations.
-    pub qdd: [f64; DOF],
+    pub qdd: [f64; MAX_DOF],
     /// Path coordinate γ.
     pub gamma: f64,
     /// Phase.
@@ -134,7 +134,7 @@ pub struct SimResult {
     /// `t_s` at each check while the robot followed its law and moved.
     pub stop_times: Vec<f64>,
     /// Zone radii at those checks.
-    pub radii: Vec<[f64; NUM_SSL]>,
+    pub radii: Vec<[f64; MAX_SSL]>,
     /// `t_s` the oracle (true parameters known) would choose at those checks.
     pub oracle_stop_times: Vec<f64>,
     /// Checks whose stop time was the unverified fallback.
@@ -172,7 +172,7 @@ fn ramp_feasible(
     (0..=n).all(|m| {
         let tp = law.eval((t0 + m as f64 * dt).min(t1));
         let x = joint_state(&task.path, &tp);
-        (0..DOF).all(|i| {
+        (0..model.dof).all(|i| {
             x.qd[i].abs() <= k * l.qd_max[i]
                 && x.qdd[i].abs() <= k * l.qdd_max[i]
                 && x.qddd[i].abs() <= k * l.jerk_max[i]

@@ -8,7 +8,7 @@ use crate::sampling::sample_params;
 use rand::Rng;
 use ssm_core::dynamics::DynamicsWorkspace;
 use ssm_core::model::RobotModel;
-use ssm_shm_types::DOF;
+
 
 /// Result of the re-evaluation of one run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -34,7 +34,7 @@ pub fn evaluate_torques<R: Rng + ?Sized>(
         let p = sample_params(model, rng, 0.0, payload_max);
         for s in samples {
             let tau = sample_torque(model, &mut ws, &p, &s.q, &s.qd, &s.qdd);
-            for i in 0..DOF {
+            for i in 0..model.dof {
                 worst = worst.max(tau[i].abs() / model.limits.tau_max[i]);
             }
         }

@@ -12,7 +12,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use ssm_core::config::ServiceConfig;
 use ssm_core::model::RobotModel;
-use ssm_shm_types::NUM_SSL;
+use ssm_shm_types::MAX_SSL;
 
 /// Seed of run `i` of an experiment seeded `seed`.
 pub fn run_seed(seed: u64, i: usize) -> u64 {
@@ -177,7 +177,7 @@ pub struct SweepRun {
     /// Mean `t_s` over the checks while moving, s.
     pub mean_stop_time_s: f64,
     /// Mean radius of each zone over those checks, m.
-    pub mean_radius_m: [f64; NUM_SSL],
+    pub mean_radius_m: [f64; MAX_SSL],
     /// Time to reach the last waypoint, s (NaN if unfinished).
     pub task_time_s: f64,
     /// Stops engaged.
@@ -207,9 +207,9 @@ pub fn run_metrics(bound: f64, sim: usize, r: &SimResult) -> SweepRun {
     let t = RunTimes::of(r);
     let n = r.stop_times.len().max(1) as f64;
     let mean_stop = r.stop_times.iter().sum::<f64>() / n;
-    let mut radii = [0.0; NUM_SSL];
+    let mut radii = [0.0; MAX_SSL];
     for x in &r.radii {
-        for k in 0..NUM_SSL {
+        for k in 0..MAX_SSL {
             radii[k] += x[k] / n;
         }
     }

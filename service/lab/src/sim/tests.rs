@@ -174,11 +174,14 @@ fn metric_definitions_on_a_hand_made_run() {
         stops: 2,
         checks: 10,
         stop_times: vec![0.02, 0.04, 0.06],
-        radii: vec![
+        radii: [
             [0.3, 0.4, 0.5, 0.6],
             [0.5, 0.4, 0.3, 0.2],
             [0.4, 0.4, 0.4, 0.4],
-        ],
+        ]
+        .iter()
+        .map(|r| core::array::from_fn(|k| r.get(k).copied().unwrap_or(0.0)))
+        .collect(),
         oracle_stop_times: vec![0.01, 0.04, 0.03],
         fallbacks: 1,
         phase_times: PhaseTimes {

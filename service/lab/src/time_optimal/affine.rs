@@ -144,10 +144,10 @@ impl FricBound {
 /// The torque bounds at one grid point as functions of `(a, b)`.
 pub(super) struct PointModel {
     /// `rows[i][j][k] = (Y0, Y_a, Y_b)`: `Y_ijk = Y0 + a Y_a + b Y_b`.
-    pub(super) rows: [[[[f64; 3]; NUM_BARY]; NUM_BODIES]; DOF],
+    pub(super) rows: [[[[f64; 3]; NUM_BARY]; MAX_BODIES]; MAX_DOF],
     /// Per joint: friction bound of the upper side and of the negated
     /// lower side.
-    pub(super) fric: [[FricBound; 2]; DOF],
+    pub(super) fric: [[FricBound; 2]; MAX_DOF],
 }
 
 impl PointModel {
@@ -164,7 +164,7 @@ impl PointModel {
         at_rest: bool,
     ) -> Self {
         let p = path.eval(gamma);
-        let zero = [0.0; DOF];
+        let zero = [0.0; MAX_DOF];
         body_motion(model, &p.q, &zero, &zero, &mut ws.motion);
         regressor(&ws.motion, &mut ws.regressor);
         let y0 = ws.regressor.y;
@@ -174,9 +174,9 @@ impl PointModel {
         body_motion(model, &p.q, &p.dq, &p.ddq, &mut ws.motion);
         regressor(&ws.motion, &mut ws.regressor);
         let yb = ws.regressor.y;
-        let mut rows = [[[[0.0; 3]; NUM_BARY]; NUM_BODIES]; DOF];
-        for i in 0..DOF {
-            for j in i..NUM_BODIES {
+        let mut rows = [[[[0.0; 3]; NUM_BARY]; MAX_BODIES]; MAX_DOF];
+        for i in 0..model.dof {
+            for j in i..=model.dof {
                 for k in 0..NUM_BARY {
                     let c = y0[i][j][k];
                     rows[i][j][k] = [c, ya[i][j][k] - c, yb[i][j][k] - c];
@@ -185,8 +185,8 @@ impl PointModel {
         }
         let beta = b_ref.max(0.0).sqrt().max(TANGENT_FLOOR * v0);
         let step = v0 / CHORD_DIV;
-        let mut fric = [[FricBound::default(); 2]; DOF];
-        for i in 0..DOF {
+        let mut fric = [[FricBound::default(); 2]; MAX_DOF];
+        for i in 0..model.dof {
             let f = &model.uncertainty.friction[i];
             let d = p.dq[i];
             let bound = |kappa: f64, c: f64| FricBound {
@@ -233,12 +233,12 @@ impl PointModel {
         enc: Enclosure,
         a: f64,
         b: f64,
-    ) -> [[Aff; 2]; DOF] {
+    ) -> [[Aff; 2]; MAX_DOF] {
         let bb = &model.bary();
         let t = &model.tables();
         core::array::from_fn(|i| {
             let (mut hp, mut hn, mut mag) = (Aff::ZERO, Aff::ZERO, Aff::ZERO);
-            for j in i..NUM_BODIES {
+            for j in i..=model.dof {
                 let row = self.row(i, j, a, b);
                 for k in 0..NUM_BARY {
                     mag = mag + row[k].abs() * bb.mag[j][k];

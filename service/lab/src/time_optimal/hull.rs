@@ -23,7 +23,7 @@ pub(super) fn violation(
 ) -> (f64, f64) {
     let h = pm.eval(model, enc, a, b);
     let mut worst = (f64::NEG_INFINITY, 0.0);
-    for i in 0..DOF {
+    for i in 0..model.dof {
         let tau = model.limits.tau_max[i];
         let lim = tau * (1.0 - LIMIT_MARGIN);
         for s in &h[i] {

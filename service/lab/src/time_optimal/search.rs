@@ -31,7 +31,7 @@ pub(super) struct Problem<'a> {
     pub(super) enc: Enclosure,
     pub(super) b_top: f64,
     pub(super) start: PointSet,
-    pub(super) start_fric: [[FricBound; 2]; DOF],
+    pub(super) start_fric: [[FricBound; 2]; MAX_DOF],
 }
 
 #[derive(Debug, Default)]
@@ -50,15 +50,15 @@ pub(super) fn utilization(
 ) -> f64 {
     let pp = p.path.eval(gamma);
     let sb = b.max(0.0).sqrt();
-    let qd: [f64; DOF] = core::array::from_fn(|i| pp.dq[i] * sb);
+    let qd: [f64; MAX_DOF] = core::array::from_fn(|i| pp.dq[i] * sb);
     let mut u: f64 = 0.0;
     for &a in acc {
-        let qdd: [f64; DOF] = core::array::from_fn(|i| pp.ddq[i] * b + pp.dq[i] * a);
+        let qdd: [f64; MAX_DOF] = core::array::from_fn(|i| pp.ddq[i] * b + pp.dq[i] * a);
         let band = match p.enc {
             Enclosure::Service => robust_torque_bounds(p.model, ws, &pp.q, &qd, &qdd),
             Enclosure::BaryBox => bary_box_bounds(p.model, ws, &pp.q, &qd, &qdd),
         };
-        for i in 0..DOF {
+        for i in 0..p.model.dof {
             let m = band[i].lo.abs().max(band[i].hi.abs()) / p.model.limits.tau_max[i];
             u = if m.is_nan() { f64::INFINITY } else { u.max(m) };
         }
@@ -80,7 +80,7 @@ pub(super) struct Grid {
     /// Reference profile of the viscous tangent and of the polygon levels.
     pub(super) refs: Vec<f64>,
     pub(super) planes: Vec<Vec<HalfPlane>>,
-    pub(super) frics: Vec<[[FricBound; 2]; DOF]>,
+    pub(super) frics: Vec<[[FricBound; 2]; MAX_DOF]>,
 }
 
 /// Grid and polygons at distance `d`; `b_ref` is the reference profile

@@ -63,13 +63,13 @@ fn between_grid_utilization(
             let g = r.gamma[k] + f * (r.gamma[k + 1] - r.gamma[k]);
             let b = r.rate_sq[k] + f * (r.rate_sq[k + 1] - r.rate_sq[k]);
             let pp = path.eval(g);
-            let qd: [f64; DOF] = core::array::from_fn(|i| pp.dq[i] * b.sqrt());
-            let qdd: [f64; DOF] = core::array::from_fn(|i| pp.ddq[i] * b + pp.dq[i] * r.accel[k]);
+            let qd: [f64; MAX_DOF] = core::array::from_fn(|i| pp.dq[i] * b.sqrt());
+            let qdd: [f64; MAX_DOF] = core::array::from_fn(|i| pp.ddq[i] * b + pp.dq[i] * r.accel[k]);
             let band = match enc {
                 Enclosure::BaryBox => bary_box_bounds(model, ws, &pp.q, &qd, &qdd),
                 Enclosure::Service => robust_torque_bounds(model, ws, &pp.q, &qd, &qdd),
             };
-            for i in 0..DOF {
+            for i in 0..model.dof {
                 u = u.max(band[i].lo.abs().max(band[i].hi.abs()) / model.limits.tau_max[i]);
             }
         }
@@ -157,18 +157,18 @@ fn optimal_profile_is_feasible_at_the_grid_points() {
             assert!((t - r.time[k]).abs() < 1e-9, "t at {k}");
             let pp = path.eval(r.gamma[k]);
             let v = b.max(0.0).sqrt();
-            let qd: [f64; DOF] = core::array::from_fn(|i| pp.dq[i] * v);
+            let qd: [f64; MAX_DOF] = core::array::from_fn(|i| pp.dq[i] * v);
             for acc in [k.checked_sub(1), (k < n).then_some(k)]
                 .into_iter()
                 .flatten()
             {
                 let a = r.accel[acc];
-                let qdd: [f64; DOF] = core::array::from_fn(|i| pp.ddq[i] * b + pp.dq[i] * a);
+                let qdd: [f64; MAX_DOF] = core::array::from_fn(|i| pp.ddq[i] * b + pp.dq[i] * a);
                 let band = match enc {
                     Enclosure::BaryBox => bary_box_bounds(&model, &mut ws, &pp.q, &qd, &qdd),
                     Enclosure::Service => robust_torque_bounds(&model, &mut ws, &pp.q, &qd, &qdd),
                 };
-                for i in 0..DOF {
+                for i in 0..model.dof {
                     let u = band[i].lo.abs().max(band[i].hi.abs()) / model.limits.tau_max[i];
                     worst = worst.max(u);
                     assert!(u <= 1.0 + 1e-6, "{enc:?}: joint {i} at grid point {k}: {u}");
@@ -376,7 +376,7 @@ fn polygon_is_inside_the_feasible_set_and_touches_its_boundary() {
     let b_top = 4.0 * v2;
     let worst = |pm: &PointModel, enc: Enclosure, a: f64, b: f64| {
         let h = pm.eval(&model, enc, a, b);
-        (0..DOF)
+        (0..model.dof)
             .map(|i| h[i][0].v.max(h[i][1].v) / model.limits.tau_max[i])
             .fold(f64::NEG_INFINITY, f64::max)
     };
