@@ -26,7 +26,7 @@ pub fn sample_params<R: Rng + ?Sized>(
     payload_max: f64,
 ) -> ParamSample {
     let mut bodies = [LinkInertia::<f64>::zero(); MAX_BODIES];
-    for (j, b) in model.uncertainty.links.iter().enumerate() {
+    for (j, b) in model.uncertainty.links.iter().enumerate().take(model.dof) {
         bodies[j] = LinkInertia {
             mass: pick(rng, &b.mass, vertex_prob),
             com: V3(core::array::from_fn(|k| {

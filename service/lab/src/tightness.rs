@@ -30,15 +30,19 @@ pub fn random_state<R: Rng + ?Sized>(
     rng: &mut R,
 ) -> ([f64; MAX_DOF], [f64; MAX_DOF], [f64; MAX_DOF]) {
     let l = &model.limits;
-    let q = core::array::from_fn(|i| rng.random_range(l.q_min[i]..l.q_max[i]));
-    let qd = core::array::from_fn(|i| {
-        if rng.random_bool(0.1) {
+    let n = model.dof;
+    let mut q = [0.0; MAX_DOF];
+    let mut qd = [0.0; MAX_DOF];
+    let mut qdd = [0.0; MAX_DOF];
+    for i in 0..n {
+        q[i] = rng.random_range(l.q_min[i]..l.q_max[i]);
+        qd[i] = if rng.random_bool(0.1) {
             0.0
         } else {
             rng.random_range(-l.qd_max[i]..l.qd_max[i])
-        }
-    });
-    let qdd = core::array::from_fn(|i| rng.random_range(-l.qdd_max[i]..l.qdd_max[i]));
+        };
+        qdd[i] = rng.random_range(-l.qdd_max[i]..l.qdd_max[i]);
+    }
     (q, qd, qdd)
 }
 
