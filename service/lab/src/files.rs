@@ -2,23 +2,30 @@
 //! thin file layer the CLI, the simulator and the tools use. Errors name
 //! the path ([`ModelError::Io`], [`ConfigError::Io`]).
 
+use crate::robot_file::{RobotFileError, is_robot_file, load_robot_file};
 use ssm_core::config::{ConfigError, ServiceConfig};
 use ssm_core::model::{ModelError, RobotModel};
 use std::path::Path;
 
-/// Read, parse and validate a model file.
+/// Read, parse and validate a model file: a robot file that names a URDF
+/// ([`crate::robot_file`]) or a DH model file (`config/panda.toml`).
 ///
 /// # Errors
 ///
-/// [`ModelError::Io`] (naming the path) if it cannot be read, else the
-/// errors of [`RobotModel::from_toml_str`].
-pub fn load_model(path: impl AsRef<Path>) -> Result<RobotModel, ModelError> {
+/// [`ModelError::Io`] (naming the path) if it cannot be read, the errors
+/// of [`RobotModel::from_toml_str`], or those of a robot file
+/// ([`RobotFileError`]).
+pub fn load_model(path: impl AsRef<Path>) -> Result<RobotModel, RobotFileError> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
         path: path.display().to_string(),
         source,
     })?;
-    RobotModel::from_toml_str(&text)
+    if is_robot_file(&text) {
+        load_robot_file(path)
+    } else {
+        Ok(RobotModel::from_toml_str(&text)?)
+    }
 }
 
 /// Read, parse and validate a settings file.

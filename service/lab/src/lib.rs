@@ -12,7 +12,8 @@
 //! * [`sim`]: the closed-loop simulator around the very same
 //!   `ssm_core::check::check` the daemon runs;
 //! * [`report`]: the figures (PNG);
-//! * [`files`]: reading model and settings files (the core parses text).
+//! * [`files`]: reading model and settings files (the core parses text);
+//! * [`robot_file`]: any serial arm from its URDF and a robot file.
 //!
 //! ```
 //! use ssm_core::RobotModel;
@@ -27,6 +28,7 @@
 
 pub mod files;
 pub mod report;
+pub mod robot_file;
 mod sample_torque;
 pub mod sampling;
 pub mod scenario;

@@ -18,4 +18,4 @@ pub use robot_model::{
     FramePoint, Friction, JointLimits, JointPlacement, LinkInertia, MAX_BODIES, MAX_FRAMES,
     ParamBox, PayloadBound, RobotModel, SslSpec,
 };
-pub use validate::MAX_MAGNITUDE;
+pub use validate::{MAX_MAGNITUDE, rpy_matrix};

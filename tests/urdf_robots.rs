@@ -1,0 +1,289 @@
+//! Any serial arm from its URDF (`config/robots/*.toml`): the kinematics,
+//! the mass matrix and the torques of every shipped robot against
+//! Pinocchio, an independent implementation (`tests/vectors/*.json`, made
+//! by `tests/vectors/gen_pinocchio.py` from the same vendored URDFs), the
+//! robust enclosure sound on sampled and extremal parameter sets, the
+//! Panda from its URDF against the Panda from its DH table, and the errors
+//! of bad robot files (field, or URDF element and line).
+#![allow(clippy::unwrap_used, clippy::panic)] // test code
+
+use rand::SeedableRng;
+use serde::Deserialize;
+use ssm_core::dynamics::{
+    DynamicsWorkspace, inverse_dynamics_with, mass_matrix, robust_torque_bounds,
+};
+use ssm_core::kinematics::{Frames, forward_kinematics};
+use ssm_core::model::{Friction, RobotModel};
+use ssm_lab::files::load_model;
+use ssm_lab::robot_file::{RobotFile, RobotFileError, build};
+use ssm_lab::{extremal_params, random_state, sample_params, sample_torque};
+use ssm_shm_types::{MAX_DOF, pad};
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+
+/// The shipped robots (file stem of `config/robots/*.toml` and of
+/// `tests/vectors/*_pinocchio.json`) and their joint counts.
+const ROBOTS: [(&str, usize); 6] = [
+    ("ur5", 6),
+    ("ur10", 6),
+    ("panda", 7),
+    ("kinova", 6),
+    ("xarm7", 7),
+    ("z1", 6),
+];
+
+#[derive(Deserialize)]
+struct Sample {
+    q: Vec<f64>,
+    v: Vec<f64>,
+    a: Vec<f64>,
+    tau: Vec<f64>,
+    tip_translation: [f64; 3],
+    tip_rotation: [[f64; 3]; 3],
+    mass_matrix: Vec<Vec<f64>>,
+}
+
+#[derive(Deserialize)]
+struct Vectors {
+    joint_names: Vec<String>,
+    samples: Vec<Sample>,
+}
+
+fn robot(name: &str) -> RobotModel {
+    load_model(format!("{ROOT}/config/robots/{name}.toml"))
+        .unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn vectors(name: &str) -> Vectors {
+    let text = std::fs::read_to_string(format!("{ROOT}/tests/vectors/{name}_pinocchio.json"))
+        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    serde_json::from_str(&text).unwrap()
+}
+
+fn no_friction() -> [Friction<f64>; MAX_DOF] {
+    [Friction {
+        viscous: 0.0,
+        coulomb: 0.0,
+    }; MAX_DOF]
+}
+
+fn rel(a: f64, b: f64, scale: f64) -> f64 {
+    (a - b).abs() / scale.max(1.0)
+}
+
+#[test]
+fn every_shipped_robot_matches_pinocchio_in_kinematics_mass_matrix_and_torques() {
+    for (name, dof) in ROBOTS {
+        let model = robot(name);
+        let v = vectors(name);
+        assert_eq!(model.dof, dof, "{name}");
+        assert_eq!(model.joint_names, v.joint_names, "{name}");
+        let mut ws = DynamicsWorkspace::new();
+        let mut frames = Frames::new();
+        let (mut worst_tau, mut worst_m, mut worst_x) = (0.0f64, 0.0f64, 0.0f64);
+        for s in &v.samples {
+            let (q, qd, qdd) = (pad(&s.q), pad(&s.v), pad(&s.a));
+            // Pinocchio's RNEA has no friction: the nominal bodies alone.
+            let tau = inverse_dynamics_with(
+                &model,
+                &mut ws,
+                &q,
+                &qd,
+                &qdd,
+                &model.nominal_bodies(),
+                &no_friction(),
+            );
+            let scale = s.tau.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+            for i in 0..dof {
+                worst_tau = worst_tau.max(rel(tau[i], s.tau[i], scale));
+            }
+            assert!(tau[dof..].iter().all(|t| *t == 0.0), "{name}: padding");
+            let m = mass_matrix(&model, &model.nominal_bodies(), &q);
+            let mscale = s.mass_matrix.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+            for i in 0..dof {
+                for k in 0..dof {
+                    worst_m = worst_m.max(rel(m[i][k], s.mass_matrix[i][k], mscale));
+                }
+            }
+            forward_kinematics(&model, &q, &mut frames);
+            let tip = dof + 1;
+            for r in 0..3 {
+                worst_x = worst_x.max((frames.pos[tip].0[r] - s.tip_translation[r]).abs());
+                for c in 0..3 {
+                    worst_x = worst_x.max((frames.rot[tip].0[r][c] - s.tip_rotation[r][c]).abs());
+                }
+            }
+        }
+        eprintln!("{name}: worst torque {worst_tau:.1e}, mass matrix {worst_m:.1e}, tip {worst_x:.1e}");
+        assert!(worst_tau <= 1e-9, "{name}: torques off by {worst_tau:e} (relative)");
+        assert!(worst_m <= 1e-9, "{name}: mass matrix off by {worst_m:e}");
+        assert!(worst_x <= 1e-9, "{name}: tip pose off by {worst_x:e}");
+    }
+}
+
+/// The robust enclosure of every shipped robot holds every torque of
+/// parameter sets sampled in its box (vertices with high probability) and
+/// of the extremal sets of each joint, at random states.
+#[test]
+fn the_robust_enclosure_is_sound_for_every_shipped_robot() {
+    for (name, _) in ROBOTS {
+        let model = robot(name);
+        let mut ws = DynamicsWorkspace::new();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
+        for n in 0..600 {
+            let (q, qd, qdd) = random_state(&model, &mut rng);
+            let band = robust_torque_bounds(&model, &mut ws, &q, &qd, &qdd);
+            let joint = n % model.dof;
+            let mut sets = vec![
+                extremal_params(&model, &ws, &qd, joint, 1.0),
+                extremal_params(&model, &ws, &qd, joint, -1.0),
+            ];
+            sets.push(sample_params(&model, &mut rng, 0.8, model.payload.mass_max));
+            for p in &sets {
+                let tau = sample_torque(&model, &mut ws, p, &q, &qd, &qdd);
+                for i in 0..model.dof {
+                    assert!(
+                        band[i].contains(tau[i]),
+                        "{name}: joint {i} at state {n}: {} not in {:?}",
+                        tau[i],
+                        band[i]
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The Panda from its URDF and the Panda from its DH table with the same
+/// inertials (`config/panda-gaz2019.toml`, Gaz et al.'s identified
+/// parameters, which the URDF carries): the same flange positions and the
+/// same torques.
+#[test]
+fn the_panda_from_its_urdf_is_the_panda_from_its_dh_table() {
+    let urdf = robot("panda");
+    let dh = load_model(format!("{ROOT}/config/panda-gaz2019.toml")).unwrap();
+    assert_eq!((urdf.dof, dh.dof), (7, 7));
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    let mut ws = DynamicsWorkspace::new();
+    let (mut fu, mut fd) = (Frames::new(), Frames::new());
+    let mut worst = (0.0f64, 0.0f64);
+    for _ in 0..200 {
+        let (q, qd, qdd) = random_state(&dh, &mut rng);
+        forward_kinematics(&urdf, &q, &mut fu);
+        forward_kinematics(&dh, &q, &mut fd);
+        for k in 1..=8 {
+            for r in 0..3 {
+                worst.0 = worst.0.max((fu.pos[k].0[r] - fd.pos[k].0[r]).abs());
+            }
+        }
+        let a = inverse_dynamics_with(&urdf, &mut ws, &q, &qd, &qdd, &urdf.nominal_bodies(), &no_friction());
+        let b = inverse_dynamics_with(&dh, &mut ws, &q, &qd, &qdd, &dh.nominal_bodies(), &no_friction());
+        let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for i in 0..7 {
+            worst.1 = worst.1.max(rel(a[i], b[i], scale));
+        }
+    }
+    assert!(worst.0 < 1e-9, "frame origins differ by {} m", worst.0);
+    assert!(worst.1 < 1e-6, "torques differ by {:e} (relative)", worst.1);
+}
+
+fn ur5_file() -> (RobotFile, String) {
+    let text = std::fs::read_to_string(format!("{ROOT}/config/robots/ur5.toml")).unwrap();
+    let urdf = std::fs::read_to_string(format!("{ROOT}/config/robots/ur5/ur5_robot.urdf")).unwrap();
+    (toml::from_str(&text).unwrap(), urdf)
+}
+
+fn element_error(e: RobotFileError) -> (String, usize, String) {
+    match e {
+        RobotFileError::Element {
+            element,
+            line,
+            message,
+            ..
+        } => (element, line, message),
+        other => panic!("expected an error naming a URDF element, got: {other}"),
+    }
+}
+
+#[test]
+fn bad_robot_files_name_the_field_or_the_urdf_element_and_its_line() {
+    let (file, urdf) = ur5_file();
+    let line_of = |pat: &str| urdf.lines().position(|l| l.contains(pat)).unwrap() + 1;
+    // A missing link.
+    let mut f = file.clone();
+    f.tip_link = "no_such_link".into();
+    let e = build(&f, &urdf, "ur5.urdf").unwrap_err();
+    assert!(
+        e.to_string().contains("tip_link") && e.to_string().contains("no_such_link"),
+        "{e}"
+    );
+    // A non-positive mass.
+    let bad = urdf.replacen("<mass value=\"8.393\"/>", "<mass value=\"-1.0\"/>", 1);
+    assert_ne!(bad, urdf, "test edit not found");
+    let (element, line, message) = element_error(build(&file, &bad, "ur5.urdf").unwrap_err());
+    assert_eq!(element, "link \"upper_arm_link\"");
+    assert_eq!(line, line_of("<link name=\"upper_arm_link\">"));
+    assert!(message.contains("mass"), "{message}");
+    // A non-physical inertia (triangle inequality).
+    let bad = urdf.replacen(
+        "<inertia ixx=\"0.22689067591\"",
+        "<inertia ixx=\"5.0\"",
+        1,
+    );
+    assert_ne!(bad, urdf, "test edit not found");
+    let (element, _, message) = element_error(build(&file, &bad, "ur5.urdf").unwrap_err());
+    assert_eq!(element, "link \"upper_arm_link\"");
+    assert!(message.contains("triangle"), "{message}");
+    // A joint without limits.
+    let bad = urdf.replacen(
+        "<limit effort=\"150.0\" lower=\"-3.14159265359\" upper=\"3.14159265359\" velocity=\"3.15\"/>",
+        "<limit effort=\"150.0\" lower=\"0\" upper=\"0\" velocity=\"3.15\"/>",
+        1,
+    );
+    assert_ne!(bad, urdf, "test edit not found");
+    let (element, line, message) = element_error(build(&file, &bad, "ur5.urdf").unwrap_err());
+    assert_eq!(element, "joint \"elbow_joint\"");
+    assert_eq!(line, line_of("<joint name=\"elbow_joint\""));
+    assert!(message.contains("position limits"), "{message}");
+    // A chain that branches: a moving joint off a link of the chain.
+    let bad = urdf.replacen(
+        "</robot>",
+        "<link name=\"extra\"><inertial><mass value=\"1\"/><origin xyz=\"0 0 0\"/>\
+         <inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/></inertial></link>\
+         <joint name=\"extra_joint\" type=\"revolute\"><parent link=\"forearm_link\"/>\
+         <child link=\"extra\"/><axis xyz=\"0 0 1\"/>\
+         <limit effort=\"1\" lower=\"-1\" upper=\"1\" velocity=\"1\"/></joint></robot>",
+        1,
+    );
+    let (element, _, message) = element_error(build(&file, &bad, "ur5.urdf").unwrap_err());
+    assert_eq!(element, "joint \"extra_joint\"");
+    assert!(message.contains("branches"), "{message}");
+    // A DOF above the maximum: nine joints in a row.
+    let mut long = String::from("<robot name=\"long\"><link name=\"l0\"/>");
+    for k in 1..=9 {
+        long += &format!(
+            "<link name=\"l{k}\"><inertial><mass value=\"1\"/><origin xyz=\"0 0 0.1\"/>\
+             <inertia ixx=\"0.01\" ixy=\"0\" ixz=\"0\" iyy=\"0.01\" iyz=\"0\" izz=\"0.01\"/></inertial></link>\
+             <joint name=\"j{k}\" type=\"revolute\"><parent link=\"l{}\"/><child link=\"l{k}\"/>\
+             <origin xyz=\"0 0 0.2\"/><axis xyz=\"0 1 0\"/>\
+             <limit effort=\"10\" lower=\"-1\" upper=\"1\" velocity=\"1\"/></joint>",
+            k - 1
+        );
+    }
+    long += "</robot>";
+    let mut f = file.clone();
+    f.base_link = "l0".into();
+    f.tip_link = "l9".into();
+    f.home = None;
+    let e = build(&f, &long, "long.urdf").unwrap_err();
+    assert!(e.to_string().contains("between 1 and 8"), "{e}");
+    // The same arm cut at eight joints loads (the limit is 8, not less).
+    f.tip_link = "l8".into();
+    let eight = build(&f, &long, "long.urdf").unwrap();
+    assert_eq!(eight.dof, 8);
+    // A per-joint list of the wrong length names its field.
+    let mut f = file.clone();
+    f.limits.jerk_max = ssm_lab::robot_file::PerJoint::Each(vec![1000.0; 5]);
+    let e = build(&f, &urdf, "ur5.urdf").unwrap_err();
+    assert!(e.to_string().contains("limits.jerk_max"), "{e}");
+}
