@@ -274,11 +274,12 @@ fn bad_robot_files_name_the_field_or_the_urdf_element_and_its_line() {
     let mut f = file.clone();
     f.base_link = "l0".into();
     f.tip_link = "l9".into();
-    f.home = None;
+    f.home = vec![0.0; 9];
     let e = build(&f, &long, "long.urdf").unwrap_err();
     assert!(e.to_string().contains("between 1 and 8"), "{e}");
     // The same arm cut at eight joints loads (the limit is 8, not less).
     f.tip_link = "l8".into();
+    f.home = vec![0.0; 8];
     let eight = build(&f, &long, "long.urdf").unwrap();
     assert_eq!(eight.dof, 8);
     // A per-joint list of the wrong length names its field.

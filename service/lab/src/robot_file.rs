@@ -151,8 +151,8 @@ pub struct RobotFile {
     pub tip_link: String,
     /// Gravity in the base frame (default `[0, 0, −9.81]`).
     pub gravity: Option<[f64; 3]>,
-    /// Home pose, one value per joint, rad.
-    pub home: Option<Vec<f64>>,
+    /// Home pose, one value per joint, rad (within the limits).
+    pub home: Vec<f64>,
     /// Limits the URDF lacks.
     pub limits: FileLimits,
     /// Friction, instead of the URDF's.

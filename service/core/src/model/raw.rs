@@ -33,11 +33,9 @@ pub struct RawModel {
     pub payload: RawPayload,
     /// Robot capsules (sphere-swept lines).
     pub ssl: Vec<RawSsl>,
-    /// Home pose (one value per joint, rad), where demos and scenarios
-    /// start; default: 0 for each joint whose range holds it, else the
-    /// middle of its range.
-    #[serde(default)]
-    pub home: Option<Vec<f64>>,
+    /// Home pose (one value per joint, rad, within the position limits),
+    /// where demos and scenarios start.
+    pub home: Vec<f64>,
 }
 
 /// The point an inertia tensor is taken about (axes: the link frame's).

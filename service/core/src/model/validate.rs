@@ -421,43 +421,29 @@ impl RobotModel {
         }
 
         let mut home = [0.0; MAX_DOF];
-        match &raw.home {
-            Some(h) if h.len() != n => {
+        if raw.home.len() != n {
+            return Err(ModelError::invalid(
+                "home",
+                Problem::WrongCount {
+                    found: raw.home.len(),
+                    expected: n,
+                },
+            ));
+        }
+        for (i, v) in raw.home.iter().enumerate() {
+            let f = format!("home[{i}]");
+            let v = finite(&f, *v)?;
+            if v < limits.q_min[i] || v > limits.q_max[i] {
                 return Err(ModelError::invalid(
-                    "home",
-                    Problem::WrongCount {
-                        found: h.len(),
-                        expected: n,
-                    },
+                    f,
+                    Problem::Other(format!(
+                        "is {v}, outside the joint's position limits \
+                         joints[{i}].limits.q_min = {} and joints[{i}].limits.q_max = {}",
+                        limits.q_min[i], limits.q_max[i]
+                    )),
                 ));
             }
-            Some(h) => {
-                for (i, v) in h.iter().enumerate() {
-                    let f = format!("home[{i}]");
-                    let v = finite(&f, *v)?;
-                    if v < limits.q_min[i] || v > limits.q_max[i] {
-                        return Err(ModelError::invalid(
-                            f,
-                            Problem::Other(format!(
-                                "is {v}, outside the joint's position limits \
-                                 joints[{i}].limits.q_min = {} and joints[{i}].limits.q_max = {}",
-                                limits.q_min[i], limits.q_max[i]
-                            )),
-                        ));
-                    }
-                    home[i] = v;
-                }
-            }
-            None => {
-                for i in 0..n {
-                    let (lo, hi) = (limits.q_min[i], limits.q_max[i]);
-                    home[i] = if lo <= 0.0 && 0.0 <= hi {
-                        0.0
-                    } else {
-                        0.5 * (lo + hi)
-                    };
-                }
-            }
+            home[i] = v;
         }
 
         let mut model = RobotModel {
@@ -580,10 +566,11 @@ mod tests {
 
     #[test]
     fn a_joint_count_outside_one_to_max_dof_is_rejected() {
-        // (The home pose has one value per joint: dropped here.)
+        // (The home pose has one value per joint: one more for eight.)
         let home = PANDA.lines().find(|l| l.starts_with("home = ")).unwrap();
-        let no_home = PANDA.replacen(home, "", 1);
-        let text = no_home.as_str();
+        let home8 = format!("{}, 0.0]", home.trim_end_matches(']'));
+        let with8 = PANDA.replacen(home, &home8, 1);
+        let text = with8.as_str();
         let start = text.find("[[joints]]\nname = \"panda_joint7\"").unwrap();
         let end = text.find("[flange]").unwrap();
         let seventh = &text[start..end];
