@@ -455,6 +455,7 @@ fn run_checked(
     prop_assert_eq!(cmd.seq, before.command_seq + 1);
     prop_assert_eq!(cmd.stamp_ns, inp.now_ns);
     prop_assert_eq!(cmd.state_seq, inp.robot.map_or(0, |r| r.seq));
+    prop_assert_eq!(cmd.human_seq, inp.human.map_or(0, |h| h.seq));
     prop_assert!(cmd.action == Action::Continue as u32 || cmd.action == Action::Stop as u32);
     match validated {
         Err(e) => {
@@ -531,7 +532,9 @@ fn check_accepted_numbers(fx: &Fixture, cmd: &SafetyCommand) -> Result<(), TestC
         "stop time {} outside (0, t_wc]",
         p.t_s
     );
-    for (k, r) in cmd.radii.iter().enumerate() {
+    prop_assert_eq!(cmd.num_radii as usize, fx.model.ssl.len());
+    prop_assert!(cmd.radii[fx.model.ssl.len()..].iter().all(|r| *r == 0.0));
+    for (k, r) in cmd.radii.iter().enumerate().take(fx.model.ssl.len()) {
         prop_assert!(
             r.is_finite() && *r >= fx.model.ssl[k].radius,
             "radius {} = {} not finite or below the capsule radius: {:?}",
@@ -1548,9 +1551,8 @@ fn expect(
             let v = p.path.coeffs[k][j][c];
             if k >= path_n || (j >= DOF && v == 0.0) {
                 Same
-            } else if j >= DOF {
-                invalid
-            } else if !v.is_finite() {
+            } else if j >= DOF || !v.is_finite() {
+                // A coefficient of a joint the arm does not have, or NaN.
                 invalid
             } else {
                 RejectOrPass(Reason::InvalidInput)

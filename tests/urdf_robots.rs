@@ -99,7 +99,11 @@ fn every_shipped_robot_matches_pinocchio_in_kinematics_mass_matrix_and_torques()
             }
             assert!(tau[dof..].iter().all(|t| *t == 0.0), "{name}: padding");
             let m = mass_matrix(&model, &model.nominal_bodies(), &q);
-            let mscale = s.mass_matrix.iter().flatten().fold(0.0f64, |a, x| a.max(x.abs()));
+            let mscale = s
+                .mass_matrix
+                .iter()
+                .flatten()
+                .fold(0.0f64, |a, x| a.max(x.abs()));
             for i in 0..dof {
                 for k in 0..dof {
                     worst_m = worst_m.max(rel(m[i][k], s.mass_matrix[i][k], mscale));
@@ -114,8 +118,13 @@ fn every_shipped_robot_matches_pinocchio_in_kinematics_mass_matrix_and_torques()
                 }
             }
         }
-        eprintln!("{name}: worst torque {worst_tau:.1e}, mass matrix {worst_m:.1e}, tip {worst_x:.1e}");
-        assert!(worst_tau <= 1e-9, "{name}: torques off by {worst_tau:e} (relative)");
+        eprintln!(
+            "{name}: worst torque {worst_tau:.1e}, mass matrix {worst_m:.1e}, tip {worst_x:.1e}"
+        );
+        assert!(
+            worst_tau <= 1e-9,
+            "{name}: torques off by {worst_tau:e} (relative)"
+        );
         assert!(worst_m <= 1e-9, "{name}: mass matrix off by {worst_m:e}");
         assert!(worst_x <= 1e-9, "{name}: tip pose off by {worst_x:e}");
     }
@@ -176,8 +185,24 @@ fn the_panda_from_its_urdf_is_the_panda_from_its_dh_table() {
                 worst.0 = worst.0.max((fu.pos[k].0[r] - fd.pos[k].0[r]).abs());
             }
         }
-        let a = inverse_dynamics_with(&urdf, &mut ws, &q, &qd, &qdd, &urdf.nominal_bodies(), &no_friction());
-        let b = inverse_dynamics_with(&dh, &mut ws, &q, &qd, &qdd, &dh.nominal_bodies(), &no_friction());
+        let a = inverse_dynamics_with(
+            &urdf,
+            &mut ws,
+            &q,
+            &qd,
+            &qdd,
+            &urdf.nominal_bodies(),
+            &no_friction(),
+        );
+        let b = inverse_dynamics_with(
+            &dh,
+            &mut ws,
+            &q,
+            &qd,
+            &qdd,
+            &dh.nominal_bodies(),
+            &no_friction(),
+        );
         let scale = b.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         for i in 0..7 {
             worst.1 = worst.1.max(rel(a[i], b[i], scale));
@@ -225,11 +250,7 @@ fn bad_robot_files_name_the_field_or_the_urdf_element_and_its_line() {
     assert_eq!(line, line_of("<link name=\"upper_arm_link\">"));
     assert!(message.contains("mass"), "{message}");
     // A non-physical inertia (triangle inequality).
-    let bad = urdf.replacen(
-        "<inertia ixx=\"0.22689067591\"",
-        "<inertia ixx=\"5.0\"",
-        1,
-    );
+    let bad = urdf.replacen("<inertia ixx=\"0.22689067591\"", "<inertia ixx=\"5.0\"", 1);
     assert_ne!(bad, urdf, "test edit not found");
     let (element, _, message) = element_error(build(&file, &bad, "ur5.urdf").unwrap_err());
     assert_eq!(element, "link \"upper_arm_link\"");

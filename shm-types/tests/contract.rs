@@ -8,8 +8,7 @@ use core::mem::{align_of, offset_of, size_of, size_of_val};
 use iceoryx2::prelude::ZeroCopySend;
 use ssm_shm_types::services;
 use ssm_shm_types::{
-    Capsule, HumanState, JointPath, PathMessage, RobotState, SafetyCommand, StopPlan,
-    TimingLaw,
+    Capsule, HumanState, JointPath, PathMessage, RobotState, SafetyCommand, StopPlan, TimingLaw,
 };
 
 const DOC: &str = include_str!("../../docs/contract.md");

@@ -474,13 +474,15 @@ fn chain<'a>(
         match j.joint_type {
             T::Fixed => {
                 acc = acc.then(&Tf::of(&j.origin));
-                out.links.push((j.child.link.clone(), out.joints.len(), acc));
+                out.links
+                    .push((j.child.link.clone(), out.joints.len(), acc));
             }
             T::Revolute | T::Continuous => {
                 out.before.push(acc.then(&Tf::of(&j.origin)));
                 out.joints.push(j);
                 acc = Tf::ID;
-                out.links.push((j.child.link.clone(), out.joints.len(), Tf::ID));
+                out.links
+                    .push((j.child.link.clone(), out.joints.len(), Tf::ID));
             }
             _ => {
                 return Err(elem(
@@ -562,7 +564,11 @@ pub fn build(file: &RobotFile, text: &str, path: &str) -> Result<RobotModel, Rob
         let a = j.axis.xyz.0;
         let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
         if !(norm > 1e-9) || !norm.is_finite() {
-            return Err(elem("joint", &j.name, "has no axis (zero or not finite)".into()));
+            return Err(elem(
+                "joint",
+                &j.name,
+                "has no axis (zero or not finite)".into(),
+            ));
         }
         turn.push(z_to(&a.map(|x| x / norm)));
     }
@@ -662,7 +668,9 @@ pub fn build(file: &RobotFile, text: &str, path: &str) -> Result<RobotModel, Rob
             link: RawLink {
                 mass: b.m,
                 com: b.c,
-                inertia: [b.i[0][0], b.i[0][1], b.i[0][2], b.i[1][1], b.i[1][2], b.i[2][2]],
+                inertia: [
+                    b.i[0][0], b.i[0][1], b.i[0][2], b.i[1][1], b.i[1][2], b.i[2][2],
+                ],
             },
         });
     }

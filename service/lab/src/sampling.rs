@@ -5,7 +5,6 @@ use rand::{Rng, RngExt};
 use ssm_core::model::{Friction, LinkInertia, MAX_BODIES, ParamSample, RobotModel};
 use ssm_core::scalar::{Interval, V3};
 
-
 fn pick<R: Rng + ?Sized>(rng: &mut R, x: &Interval, vertex_prob: f64) -> f64 {
     if rng.random_bool(vertex_prob) {
         if rng.random_bool(0.5) { x.lo } else { x.hi }

@@ -178,7 +178,9 @@ pub fn tightness_report<R: Rng + ?Sized>(
             robust_torque_bounds(model, &mut ws, &q, &qd, &qdd),
         ];
         let mut random: [Option<Interval>; MAX_DOF] = [None; MAX_DOF];
-        let add = |hull: &mut [Option<Interval>; MAX_DOF], tau: &[f64; MAX_DOF], misses: &mut usize| {
+        let add = |hull: &mut [Option<Interval>; MAX_DOF],
+                   tau: &[f64; MAX_DOF],
+                   misses: &mut usize| {
             for i in 0..model.dof {
                 if encl.iter().any(|e| !e[i].contains(tau[i])) {
                     *misses += 1;

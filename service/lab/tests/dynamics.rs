@@ -14,7 +14,10 @@ use ssm_shm_types::{MAX_DOF, pad};
 
 fn rel_err(a: &[f64; MAX_DOF], b: &[f64; MAX_DOF]) -> f64 {
     let scale = b.iter().map(|x| x.abs()).fold(1.0, f64::max);
-    (0..MAX_DOF).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max) / scale
+    (0..MAX_DOF)
+        .map(|i| (a[i] - b[i]).abs())
+        .fold(0.0, f64::max)
+        / scale
 }
 
 #[test]

@@ -33,8 +33,8 @@ use super::ns_to_s;
 use crate::config::CheckSettings;
 use crate::model::RobotModel;
 use ssm_shm_types::{
-    CONTRACT_VERSION, MAX_DOF, GAMMA_ROUNDING, HumanState, MAX_HUMAN_CAPSULES, PathError, PathMessage,
-    Reason, RobotMode, RobotState, StopPlan, TimingLaw, TimingPoint,
+    CONTRACT_VERSION, GAMMA_ROUNDING, HumanState, MAX_DOF, MAX_HUMAN_CAPSULES, PathError,
+    PathMessage, Reason, RobotMode, RobotState, StopPlan, TimingLaw, TimingPoint,
 };
 use ssm_shm_types::{own_stop_plan, stop_point};
 

@@ -11,7 +11,7 @@ use crate::scalar::V3;
 use crate::stop::{SearchOutcome, VerifyWorkspace, min_stop_time};
 use crate::zones::{KinematicsWorkspace, closest_human, swept_distance};
 use ssm_shm_types::{
-    Action, CONTRACT_VERSION, MAX_DOF, FLAG_FALLBACK, GAMMA_ROUNDING, MAX_SSL, Reason, RobotMode,
+    Action, CONTRACT_VERSION, FLAG_FALLBACK, GAMMA_ROUNDING, MAX_DOF, MAX_SSL, Reason, RobotMode,
     SafetyCommand, StopPlan,
 };
 

@@ -90,8 +90,9 @@ pub fn lagrange_terms(
     q: &[f64; MAX_DOF],
     qd: &[f64; MAX_DOF],
 ) -> LagrangeTerms {
-    let seeded =
-        |dir: &[f64; MAX_DOF]| -> [Dual; MAX_DOF] { core::array::from_fn(|i| Dual::new(q[i], dir[i])) };
+    let seeded = |dir: &[f64; MAX_DOF]| -> [Dual; MAX_DOF] {
+        core::array::from_fn(|i| Dual::new(q[i], dir[i]))
+    };
     // Ṁ along q̇.
     let (m_dot, _) = mass_and_potential(model, bodies, &seeded(qd));
     let mass: [[f64; MAX_DOF]; MAX_DOF] =

@@ -85,7 +85,10 @@ impl fmt::Display for Problem {
                 write!(f, "has {found} entries, expected {expected}")
             }
             Problem::CountOutOfRange { found, min, max } => {
-                write!(f, "has {found} entries; between {min} and {max} are supported")
+                write!(
+                    f,
+                    "has {found} entries; between {min} and {max} are supported"
+                )
             }
             Problem::OutOfRange { found, min, max } => {
                 write!(f, "is {found}, must be in {min}..={max}")

@@ -33,7 +33,7 @@ use super::state_box::{path_box, timing_box};
 use crate::dynamics::{Motion, Regressor, body_motion_with_gravity, regressor};
 use crate::model::{NUM_BARY, RobotModel};
 use crate::scalar::{MidRad, Scalar, Taylor2};
-use ssm_shm_types::{MAX_DOF, JointPath, StopPlan};
+use ssm_shm_types::{JointPath, MAX_DOF, StopPlan};
 
 /// Stretches of `γ` whose geometric bounds are kept per path.
 pub const GEOMETRY_CHUNKS: usize = 64;

@@ -1,7 +1,7 @@
 //! Joint state from a path point and a timing point (chain rule):
 //! `q̇ = q′ γ̇`, `q̈ = q″ γ̇² + q′ γ̈`, `q⃛ = q‴ γ̇³ + 3 q″ γ̇ γ̈ + q′ γ⃛`.
 
-use ssm_shm_types::{MAX_DOF, JointPath, TimingPoint};
+use ssm_shm_types::{JointPath, MAX_DOF, TimingPoint};
 
 /// Joint position and its first three time derivatives.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

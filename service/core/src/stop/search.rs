@@ -20,7 +20,7 @@
 use super::bracket::{jerk_lower_bound, kinematic_lower_bound};
 use super::verify::{LimitSet, VerifyConfig, VerifyWorkspace, torque_utilization, verify_stop};
 use crate::model::RobotModel;
-use ssm_shm_types::{MAX_DOF, JointPath, StopPlan, TimingPoint};
+use ssm_shm_types::{JointPath, MAX_DOF, StopPlan, TimingPoint};
 
 /// Search settings.
 #[derive(Debug, Clone, Copy, PartialEq)]

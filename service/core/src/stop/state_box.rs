@@ -12,7 +12,7 @@
 //! `q̇ = q′γ̇`, `q̈ = q″γ̇² + q′γ̈`, `q⃛ = q‴γ̇³ + 3q″γ̇γ̈ + q′γ⃛`.
 
 use crate::scalar::{MidRad, Scalar};
-use ssm_shm_types::{MAX_DOF, JointPath, MAX_PATH_SEGMENTS, POLY_COEFFS, StopPlan};
+use ssm_shm_types::{JointPath, MAX_DOF, MAX_PATH_SEGMENTS, POLY_COEFFS, StopPlan};
 
 /// Joint position and its first three time derivatives over an interval.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

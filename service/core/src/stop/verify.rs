@@ -37,7 +37,7 @@ use super::between::{BetweenWorkspace, Margins, curvature};
 use super::joint_state::joint_state;
 use crate::dynamics::{DynamicsWorkspace, Regressor, body_motion, regressor, robust_torque_bounds};
 use crate::model::{NUM_BARY, RobotModel};
-use ssm_shm_types::{MAX_DOF, JointPath, StopPlan, TimingPoint};
+use ssm_shm_types::{JointPath, MAX_DOF, StopPlan, TimingPoint};
 
 /// How often the points are halved at most (`h = dt / 2^level`).
 pub const MAX_LEVEL: u32 = 3;
@@ -212,7 +212,12 @@ pub fn torque_utilization(
     })
 }
 
-fn rate_bound(model: &RobotModel, y: &Regressor, prev: &Regressor, dqd: &[f64; MAX_DOF]) -> [f64; MAX_DOF] {
+fn rate_bound(
+    model: &RobotModel,
+    y: &Regressor,
+    prev: &Regressor,
+    dqd: &[f64; MAX_DOF],
+) -> [f64; MAX_DOF] {
     let bb = &model.bary;
     core::array::from_fn(|i| {
         if i >= model.dof {

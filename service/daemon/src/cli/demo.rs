@@ -11,6 +11,10 @@ use std::time::{Duration, Instant};
 /// Arguments.
 #[derive(clap::Args)]
 pub struct Args {
+    /// Robot model or robot file (a URDF arm, e.g.
+    /// `config/robots/ur5.toml`), instead of the settings' `model`.
+    #[arg(long)]
+    model: Option<PathBuf>,
     /// Run this long, repeating the task forwards and backwards; without
     /// it, the demo ends when the reference task ends (10 s without
     /// stops, more with them).
@@ -85,7 +89,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .map(|r| vec!["--rate-hz".into(), r.to_string()])
         .unwrap_or_default();
     // Fail here, with the field named, rather than in a child.
-    super::load_config_rate(&args.config, args.rate_hz)?;
+    let cfg = super::load_config_rate(&args.config, args.rate_hz)?;
+    let model = super::model_for(&args.config, &cfg, args.model.as_deref(), args.payload_max)?;
+    println!("ssm demo: robot {} ({} joints)", model.name, model.dof);
+    let model_arg: Vec<String> = args
+        .model
+        .as_ref()
+        .map(|m| vec!["--model".into(), m.to_string_lossy().into_owned()])
+        .unwrap_or_default();
     let spawn = |name: &str, extra: &[String]| -> anyhow::Result<Child> {
         Command::new(&exe)
             .arg(name)
@@ -108,6 +119,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             ]
             .into_iter()
             .chain(rate.iter().cloned())
+            .chain(model_arg.iter().cloned())
             .collect::<Vec<_>>(),
         )?,
     ));
@@ -131,6 +143,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     ];
     ctl_args.extend(payload);
     ctl_args.extend(rate);
+    ctl_args.extend(model_arg);
     if args.seconds.is_some() {
         ctl_args.push("--repeat".into());
     }

@@ -24,6 +24,10 @@ const MAX_RESTART_LEAD: f64 = 0.25;
 /// Arguments.
 #[derive(clap::Args)]
 pub struct Args {
+    /// Robot model or robot file (a URDF arm), instead of the settings'
+    /// `model`.
+    #[arg(long)]
+    model: Option<PathBuf>,
     /// Service-name prefix (must match `ssm serve --prefix`).
     #[arg(long, default_value = "")]
     prefix: String,
@@ -70,12 +74,7 @@ fn path_message(id: u64, stamp_ns: u64, path: &JointPath, law: &TimingLaw) -> Pa
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let cfg = super::load_config_rate(&args.config, args.rate_hz)?;
-    let model_path = super::model_path(&args.config, &cfg);
-    let model = super::load_model(
-        &model_path,
-        &super::model_named_by(&args.config, false),
-        args.payload_max,
-    )?;
+    let model = super::model_for(&args.config, &cfg, args.model.as_deref(), args.payload_max)?;
     let node = NodeBuilder::new()
         .name(&NodeName::new("ssm_mock_controller")?)
         .signal_handling_mode(SignalHandlingMode::HandleTerminationRequests)

@@ -73,6 +73,18 @@ pub fn model_path(config: &Path, cfg: &ssm_core::config::ServiceConfig) -> std::
         .join(&cfg.model)
 }
 
+/// The robot model: `--model` if given, else the settings' `model` key
+/// (relative to the settings file); with a payload override.
+pub fn model_for(
+    config: &Path,
+    cfg: &ssm_core::config::ServiceConfig,
+    flag: Option<&Path>,
+    payload_max: Option<f64>,
+) -> anyhow::Result<RobotModel> {
+    let path = flag.map_or_else(|| model_path(config, cfg), Path::to_path_buf);
+    load_model(&path, &model_named_by(config, flag.is_some()), payload_max)
+}
+
 /// A limit set named on the command line (`all` or `torque`).
 pub fn parse_limits(name: &str) -> anyhow::Result<ssm_core::stop::LimitSet> {
     ssm_core::stop::LimitSet::parse(name)

@@ -1,6 +1,5 @@
 //! `ssm serve`: the safety service daemon (see `ssm_daemon`).
 
-use super::load_model;
 use anyhow::Context;
 use ssm_daemon::{ServeOptions, serve};
 use std::path::PathBuf;
@@ -9,6 +8,10 @@ use std::time::Duration;
 /// Arguments.
 #[derive(clap::Args)]
 pub struct Args {
+    /// Robot model or robot file (a URDF arm), instead of the settings'
+    /// `model`.
+    #[arg(long)]
+    model: Option<PathBuf>,
     /// Service settings; the model file is the settings' `model`, relative
     /// to this file's folder.
     #[arg(long, default_value = "config/service.toml")]
@@ -33,12 +36,7 @@ pub struct Args {
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let cfg = super::load_config_rate(&args.config, args.rate_hz)?;
-    let model_path = super::model_path(&args.config, &cfg);
-    let model = load_model(
-        &model_path,
-        &super::model_named_by(&args.config, false),
-        None,
-    )?;
+    let model = super::model_for(&args.config, &cfg, args.model.as_deref(), None)?;
     let log_every = Duration::try_from_secs_f64(args.log_every)
         .ok()
         .filter(|d| !d.is_zero())

@@ -49,6 +49,10 @@ impl Waypoints {
 /// Arguments.
 #[derive(clap::Args)]
 pub struct Args {
+    /// Robot model or robot file (a URDF arm), instead of the settings'
+    /// `model`.
+    #[arg(long)]
+    model: Option<PathBuf>,
     /// The experiment.
     #[arg(long, value_enum)]
     experiment: Experiment,
@@ -118,12 +122,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     if let Some(l) = &args.limits {
         cfg.verify.limits = super::parse_limits(l)?;
     }
-    let model_path = super::model_path(&args.config, &cfg);
-    let model = super::load_model(
-        &model_path,
-        &super::model_named_by(&args.config, false),
-        None,
-    )?;
+    let model = super::model_for(&args.config, &cfg, args.model.as_deref(), None)?;
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
     let started = std::time::Instant::now();

@@ -32,7 +32,7 @@ use crate::scenario::{
     HumanModel, KinematicLimits, Spread, Task, TaskError, random_task, walking_human,
 };
 use ssm_shm_types::{
-    CONTRACT_VERSION, MAX_DOF, HumanState, PathMessage, RobotMode, RobotState, TimingPoint,
+    CONTRACT_VERSION, HumanState, MAX_DOF, PathMessage, RobotMode, RobotState, TimingPoint,
 };
 
 /// Where the reference task's waypoints are drawn: over the joint range.
@@ -47,21 +47,22 @@ pub const BASE_COLUMN_RADIUS: f64 = 0.10;
 pub const CLEARANCE_POINTS: usize = 21;
 
 /// Whether the capsules at `q` are above the floor (`z ≥ 0` everywhere)
-/// and, but for the first one (attached at the shoulder), out of the base
-/// column. `frames` is a buffer.
+/// and, but for those attached at or below the shoulder (an end on frame
+/// 0, 1 or 2), out of the base column (from the base up to frame 1's
+/// origin: the Panda's shoulder). `frames` is a buffer.
 pub fn pose_clear(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; MAX_DOF]) -> bool {
     forward_kinematics(model, q, frames);
     let ends = ssl_end_points(model, frames);
-    let (foot, shoulder) = (V3::zero(), frames.pos[2]);
-    ends.iter()
-        .zip(&model.ssl)
-        .enumerate()
-        .all(|(k, ((a, b), s))| {
-            let above = a.0[2].min(b.0[2]) - s.radius >= 0.0;
-            above
-                && (k == 0
-                    || segment_distance(a, b, &foot, &shoulder).0 >= s.radius + BASE_COLUMN_RADIUS)
-        })
+    let (foot, shoulder) = (V3::zero(), frames.pos[1]);
+    ends.iter().zip(&model.ssl).all(|((a, b), s)| {
+        let above = a.0[2].min(b.0[2]) - s.radius >= 0.0;
+        // A capsule attached at or below the shoulder (frames 0 to 2) is
+        // part of the column itself.
+        let at_shoulder = s.a.frame.min(s.b.frame) <= 2;
+        above
+            && (at_shoulder
+                || segment_distance(a, b, &foot, &shoulder).0 >= s.radius + BASE_COLUMN_RADIUS)
+    })
 }
 
 /// Whether the straight joint-space leg `from → to` passes

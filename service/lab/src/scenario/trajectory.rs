@@ -15,7 +15,7 @@
 //! pose.
 
 use rand::{Rng, RngExt};
-use ssm_shm_types::{MAX_DOF, JointPath, PathError, TimingLaw};
+use ssm_shm_types::{JointPath, MAX_DOF, PathError, TimingLaw};
 
 /// The Panda's "ready" pose (its seven joints, zero beyond), the home
 /// pose of `config/panda.toml`.

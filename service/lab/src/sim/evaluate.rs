@@ -9,7 +9,6 @@ use rand::Rng;
 use ssm_core::dynamics::DynamicsWorkspace;
 use ssm_core::model::RobotModel;
 
-
 /// Result of the re-evaluation of one run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct TorqueEvaluation {

@@ -154,8 +154,8 @@ use clarabel::solver::{
 use ssm_core::dynamics::{
     DynamicsWorkspace, ROUNDING_PAD, bary_box_bounds, body_motion, regressor, robust_torque_bounds,
 };
-use ssm_core::model::{NUM_BARY, MAX_BODIES, RobotModel};
-use ssm_shm_types::{MAX_DOF, JointPath};
+use ssm_core::model::{MAX_BODIES, NUM_BARY, RobotModel};
+use ssm_shm_types::{JointPath, MAX_DOF};
 
 /// Which torque enclosure the reference keeps within the limits.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -64,7 +64,8 @@ fn between_grid_utilization(
             let b = r.rate_sq[k] + f * (r.rate_sq[k + 1] - r.rate_sq[k]);
             let pp = path.eval(g);
             let qd: [f64; MAX_DOF] = core::array::from_fn(|i| pp.dq[i] * b.sqrt());
-            let qdd: [f64; MAX_DOF] = core::array::from_fn(|i| pp.ddq[i] * b + pp.dq[i] * r.accel[k]);
+            let qdd: [f64; MAX_DOF] =
+                core::array::from_fn(|i| pp.ddq[i] * b + pp.dq[i] * r.accel[k]);
             let band = match enc {
                 Enclosure::BaryBox => bary_box_bounds(model, ws, &pp.q, &qd, &qdd),
                 Enclosure::Service => robust_torque_bounds(model, ws, &pp.q, &qd, &qdd),
