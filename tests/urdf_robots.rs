@@ -296,6 +296,7 @@ fn bad_robot_files_name_the_field_or_the_urdf_element_and_its_line() {
     f.base_link = "l0".into();
     f.tip_link = "l9".into();
     f.home = vec![0.0; 9];
+    f.ssl.clear();
     let e = build(&f, &long, "long.urdf").unwrap_err();
     assert!(e.to_string().contains("between 1 and 8"), "{e}");
     // The same arm cut at eight joints loads (the limit is 8, not less).
@@ -308,4 +309,98 @@ fn bad_robot_files_name_the_field_or_the_urdf_element_and_its_line() {
     f.limits.jerk_max = ssm_lab::robot_file::PerJoint::Each(vec![1000.0; 5]);
     let e = build(&f, &urdf, "ur5.urdf").unwrap_err();
     assert!(e.to_string().contains("limits.jerk_max"), "{e}");
+}
+
+/// The fitted capsules of the UR5 hold every vertex of its collision
+/// meshes (checked with parry's capsule, an independent point query), the
+/// section they print loads, and a mesh the fitter cannot read (COLLADA,
+/// the Kinova's) is named with its link.
+#[test]
+fn fitted_capsules_cover_the_collision_meshes() {
+    use parry3d_f64::math::Vector;
+    use parry3d_f64::query::PointQuery;
+    use ssm_lab::fit_capsules::{fit_capsule, fit_robot_file, stl_vertices, to_toml};
+    let caps = fit_robot_file(format!("{ROOT}/config/robots/ur5.toml")).unwrap();
+    assert_eq!(caps.len(), 6);
+    // Each body's link carries one mesh, in its own frame (no collision
+    // origin in this URDF).
+    let meshes = [
+        ("shoulder_link", "shoulder"),
+        ("upper_arm_link", "upperarm"),
+        ("forearm_link", "forearm"),
+        ("wrist_1_link", "wrist1"),
+        ("wrist_2_link", "wrist2"),
+        ("wrist_3_link", "wrist3"),
+    ];
+    for (c, (link, mesh)) in caps.iter().zip(meshes) {
+        assert_eq!(c.link, link);
+        let v = stl_vertices(std::path::Path::new(&format!(
+            "{ROOT}/config/robots/ur5/meshes/collision/{mesh}.stl"
+        )))
+        .unwrap();
+        let shape = parry3d_f64::shape::Capsule::new(
+            Vector::new(c.a[0], c.a[1], c.a[2]),
+            Vector::new(c.b[0], c.b[1], c.b[2]),
+            c.radius,
+        );
+        let worst = v
+            .iter()
+            .map(|p| shape.distance_to_local_point(Vector::new(p[0], p[1], p[2]), true))
+            .fold(0.0f64, f64::max);
+        assert!(worst == 0.0, "{link}: a vertex {worst} m outside");
+        // Not a gross over-fit: the radius is within 2 cm of the largest
+        // distance of a vertex from the capsule's axis segment.
+        let seg = parry3d_f64::shape::Segment::new(shape.segment.a, shape.segment.b);
+        let reach = v
+            .iter()
+            .map(|p| seg.distance_to_local_point(Vector::new(p[0], p[1], p[2]), true))
+            .fold(0.0f64, f64::max);
+        assert!(
+            c.radius - reach < 0.02,
+            "{link}: radius {} for reach {reach}",
+            c.radius
+        );
+    }
+    // The printed section is a robot file's: it loads, with six capsules.
+    let (mut file, urdf) = ur5_file();
+    let section: toml::Table = toml::from_str(&to_toml(&caps)).unwrap();
+    file.ssl = section["ssl"].clone().try_into().unwrap();
+    let model = build(&file, &urdf, "ur5.urdf").unwrap();
+    assert_eq!(model.ssl.len(), 6);
+    // Random balls: always covered.
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    use rand::RngExt;
+    for _ in 0..200 {
+        let n = rng.random_range(1..40);
+        let balls: Vec<([f64; 3], f64)> = (0..n)
+            .map(|_| {
+                (
+                    [
+                        rng.random_range(-1.0..1.0),
+                        rng.random_range(-0.2..0.2),
+                        rng.random_range(-0.1..0.1),
+                    ],
+                    rng.random_range(0.0..0.05),
+                )
+            })
+            .collect();
+        let (a, b, r) = fit_capsule(&balls).unwrap();
+        let seg = parry3d_f64::shape::Segment::new(
+            Vector::new(a[0], a[1], a[2]),
+            Vector::new(b[0], b[1], b[2]),
+        );
+        for (p, rp) in &balls {
+            let d = seg.distance_to_local_point(Vector::new(p[0], p[1], p[2]), true);
+            assert!(
+                d + rp <= r + 1e-12,
+                "ball {p:?} {rp} outside ({d} + {rp} > {r})"
+            );
+        }
+    }
+    // The Kinova's meshes are COLLADA: the error names the link.
+    let e = fit_robot_file(format!("{ROOT}/config/robots/kinova.toml")).unwrap_err();
+    assert!(
+        e.to_string().contains("link \"") && e.to_string().contains("only STL"),
+        "{e}"
+    );
 }

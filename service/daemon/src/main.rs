@@ -30,6 +30,8 @@ enum Command {
     Dynamics(cli::dynamics::Args),
     /// How much wider than a sampled inner estimate each enclosure is.
     Tightness(cli::tightness::Args),
+    /// Capsules fitted to a robot file's URDF collision geometry (its `[[ssl]]` section).
+    FitCapsules(cli::fit_capsules::Args),
     /// The safety check on the reference scenario: latency, stop times, the SQP baseline.
     Bench(cli::bench::Args),
     /// The method's reference experiments in closed loop (robustness, payload sweep).
@@ -61,6 +63,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Dynamics(a) => cli::dynamics::run(&a),
         Command::Tightness(a) => cli::tightness::run(&a),
+        Command::FitCapsules(a) => cli::fit_capsules::run(&a),
         Command::Bench(a) => cli::bench::run(&a),
         Command::Simulate(a) => cli::simulate::run(&a),
         Command::MockController(a) => cli::mock_controller::run(&a),

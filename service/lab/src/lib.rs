@@ -13,7 +13,8 @@
 //!   `ssm_core::check::check` the daemon runs;
 //! * [`report`]: the figures (PNG);
 //! * [`files`]: reading model and settings files (the core parses text);
-//! * [`robot_file`]: any serial arm from its URDF and a robot file.
+//! * [`robot_file`]: any serial arm from its URDF and a robot file;
+//!   [`fit_capsules`]: capsules fitted to its collision geometry.
 //!
 //! ```
 //! use ssm_core::RobotModel;
@@ -27,6 +28,7 @@
 #![deny(missing_docs)]
 
 pub mod files;
+pub mod fit_capsules;
 pub mod report;
 pub mod robot_file;
 mod sample_torque;

@@ -163,9 +163,69 @@ pub struct RobotFile {
     pub payload: RawPayload,
     /// Radius of the capsules made when `ssl` is empty, m.
     pub capsule_radius: Option<f64>,
+    /// Where `package://` mesh references are: URI prefix → directory
+    /// (relative to the robot file), for `ssm fit-capsules`.
+    #[serde(default)]
+    pub mesh_dirs: std::collections::BTreeMap<String, String>,
     /// Capsules.
     #[serde(default)]
     pub ssl: Vec<FileSsl>,
+}
+
+/// A link of the chain (or fixed to it) and where it sits: in the frame of
+/// the URDF child link of its body's moving joint (`body` `k ≥ 1`), or of
+/// the base (`body` 0).
+#[derive(Debug, Clone)]
+pub struct ChainLink {
+    /// The link's name.
+    pub link: String,
+    /// Body index: 0 the base, `k` the `k`-th moving joint's link.
+    pub body: usize,
+    /// Name of the link whose frame `rot`/`pos` are in (the body's URDF
+    /// child link, or the base link).
+    pub body_link: String,
+    /// Rotation of the link frame in the body link's frame.
+    pub rot: [[f64; 3]; 3],
+    /// Origin of the link frame in the body link's frame, m.
+    pub pos: [f64; 3],
+}
+
+/// The links of the chain `base_link → tip_link` of `file` in the URDF
+/// `text`, with their fixed side branches (the loader's rule).
+///
+/// # Errors
+///
+/// As [`build`] for the chain.
+pub fn chain_links(
+    file: &RobotFile,
+    text: &str,
+    path: &str,
+) -> Result<(urdf_rs::Robot, Vec<ChainLink>), RobotFileError> {
+    let robot = urdf_rs::read_from_string(text).map_err(|e| RobotFileError::Urdf {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })?;
+    let links = {
+        let ch = chain(&robot, file, text, path)?;
+        let body_link = |b: usize| {
+            if b == 0 {
+                file.base_link.clone()
+            } else {
+                ch.joints[b - 1].child.link.clone()
+            }
+        };
+        ch.links
+            .iter()
+            .map(|(l, b, tf)| ChainLink {
+                link: l.clone(),
+                body: *b,
+                body_link: body_link(*b),
+                rot: tf.rot,
+                pos: tf.pos,
+            })
+            .collect()
+    };
+    Ok((robot, links))
 }
 
 /// Why a robot file was not loaded.

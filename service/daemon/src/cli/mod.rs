@@ -3,6 +3,7 @@
 pub mod bench;
 pub mod demo;
 pub mod dynamics;
+pub mod fit_capsules;
 pub mod mock_controller;
 pub mod mock_tracker;
 pub mod serve;
