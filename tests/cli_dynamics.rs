@@ -164,3 +164,61 @@ fn a_bad_model_file_is_reported_with_its_field() {
     assert_ne!(out.status.code(), Some(0));
     assert!(err.contains("joints[1].link.mass"), "{err}");
 }
+
+/// `ssm dynamics` on a robot file of 6 joints (the UR5 from its URDF):
+/// arrays of 6, the torques Pinocchio computes (its URDF has no friction),
+/// and a line of 7 numbers is refused with the model's joint count.
+#[test]
+fn a_urdf_arm_reads_and_writes_arrays_of_its_dof() {
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let vectors: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(format!("{root}/tests/vectors/ur5_pinocchio.json")).unwrap(),
+    )
+    .unwrap();
+    let s = &vectors["samples"][0];
+    let line = serde_json::json!({"q": s["q"], "qd": s["v"], "qdd": s["a"]}).to_string();
+    let run_ur5 = |stdin: &str| {
+        let mut child = Command::new(env!("CARGO_BIN_EXE_ssm"))
+            .args(["dynamics", "--input", "-", "--model"])
+            .arg(format!("{root}/config/robots/ur5.toml"))
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("ssm starts");
+        child
+            .stdin
+            .take()
+            .expect("stdin")
+            .write_all(stdin.as_bytes())
+            .expect("write");
+        let out = child.wait_with_output().expect("ssm ends");
+        (
+            out.status.code().unwrap_or(-1),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (code, out, err) = run_ur5(&format!("{line}\n"));
+    assert_eq!(code, 0, "{err}");
+    let rec: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
+    let tau = field(&rec, "tau");
+    let want: Vec<f64> = s["tau"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(tau.len(), 6);
+    for (a, b) in tau.iter().zip(&want) {
+        assert!(
+            (a - b).abs() <= 1e-9 * (1.0 + b.abs()),
+            "{tau:?} vs {want:?}"
+        );
+    }
+    let (lo, hi) = (field(&rec, "tau_lo"), field(&rec, "tau_hi"));
+    assert!((0..6).all(|i| lo[i] <= tau[i] && tau[i] <= hi[i]));
+    let (code, _, err) = run_ur5(&format!("{MOVING}\n"));
+    assert_ne!(code, 0);
+    assert!(err.contains("line 1") && err.contains("6 joints"), "{err}");
+}

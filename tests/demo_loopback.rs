@@ -51,6 +51,42 @@ fn the_demo_stops_for_the_human_resumes_and_finishes_the_task() {
     assert!(dir.join("service_latency.png").exists());
 }
 
+/// The same demo on an arm of another joint count, from its URDF (the
+/// UR5 robot file): three processes over shared memory with 6-joint
+/// messages; the human makes it stop and every state is accepted.
+#[test]
+fn the_demo_runs_on_a_urdf_arm_of_six_joints() {
+    let _one = serial();
+    let (_, dir) = unique("demo-ur5");
+    let d = dir.to_str().unwrap();
+    let ur5 = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/robots/ur5.toml");
+    let mut demo = Proc::start(
+        &dir,
+        "demo",
+        &[
+            "demo",
+            "--report",
+            d,
+            "--config",
+            shipped_config(),
+            "--model",
+            ur5,
+            "--seconds",
+            "8",
+        ],
+        &[],
+    );
+    let status = demo.wait_exit(Duration::from_secs(150)).expect("demo ends");
+    assert!(status.success());
+    let ctl = read_json(&dir.join("controller.json"));
+    let svc = read_json(&dir.join("service.json"));
+    assert!(svc["checks"].as_u64().unwrap() > 800, "{svc}");
+    assert!(svc["reasons"]["danger"].as_u64().unwrap() > 0, "{svc}");
+    assert!(ctl["stops"].as_u64().unwrap() > 0, "{ctl}");
+    assert_eq!(svc["reasons"]["invalid_input"], 0, "{svc}");
+    assert_eq!(svc["reasons"]["unknown_path"], 0, "{svc}");
+}
+
 #[test]
 fn a_killed_service_makes_the_controller_stop_on_its_own() {
     let _one = serial();

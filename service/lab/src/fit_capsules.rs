@@ -122,10 +122,7 @@ fn compose(
 }
 
 /// The balls covering one collision element, in its own frame.
-fn element_balls(
-    g: &urdf_rs::Geometry,
-    mesh: MeshReader<'_>,
-) -> Result<Vec<Ball>, String> {
+fn element_balls(g: &urdf_rs::Geometry, mesh: MeshReader<'_>) -> Result<Vec<Ball>, String> {
     use urdf_rs::Geometry as G;
     Ok(match g {
         G::Box { size } => {

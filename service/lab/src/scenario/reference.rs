@@ -46,8 +46,9 @@ pub const BASE_COLUMN_RADIUS: f64 = 0.10;
 /// Points of a leg (both ends included) at which [`leg_clear`] checks.
 pub const CLEARANCE_POINTS: usize = 21;
 
-/// Whether the capsules at `q` are above the floor (`z ≥ 0` everywhere)
-/// and, but for those attached at or below the shoulder (an end on frame
+/// Whether the capsules at `q` are above the floor (`z ≥ 0` everywhere;
+/// for those attached at the shoulder their axis, and none for those on
+/// the base and the first link) and, but for those attached at or below the shoulder (an end on frame
 /// 0, 1 or 2), out of the base column (from the base up to frame 1's
 /// origin: the Panda's shoulder). `frames` is a buffer.
 pub fn pose_clear(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; MAX_DOF]) -> bool {
@@ -55,10 +56,15 @@ pub fn pose_clear(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; MAX_DO
     let ends = ssl_end_points(model, frames);
     let (foot, shoulder) = (V3::zero(), frames.pos[1]);
     ends.iter().zip(&model.ssl).all(|((a, b), s)| {
-        let above = a.0[2].min(b.0[2]) - s.radius >= 0.0;
         // A capsule attached at or below the shoulder (frames 0 to 2) is
-        // part of the column itself.
+        // part of the column itself: its axis stays above the floor (its
+        // housing may reach down to the mounting plane); a capsule on the
+        // base or the first link (frames 0 and 1) only turns about the
+        // base.
         let at_shoulder = s.a.frame.min(s.b.frame) <= 2;
+        let on_base = s.a.frame.max(s.b.frame) <= 1;
+        let floor_margin = if at_shoulder { 0.0 } else { s.radius };
+        let above = on_base || a.0[2].min(b.0[2]) - floor_margin >= 0.0;
         above
             && (at_shoulder
                 || segment_distance(a, b, &foot, &shoulder).0 >= s.radius + BASE_COLUMN_RADIUS)
