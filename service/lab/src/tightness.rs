@@ -134,15 +134,15 @@ pub struct TightnessReport {
     pub states: usize,
     /// Random parameter sets per state (plus 2 extremal ones per joint).
     pub samples: usize,
-    /// Per joint, the published interval RNEA.
-    pub interval_rnea: [RatioStats; MAX_DOF],
+    /// Per joint (the model's), the published interval RNEA.
+    pub interval_rnea: Vec<RatioStats>,
     /// Per joint, the regressor over the barycentric box.
-    pub bary_box: [RatioStats; MAX_DOF],
+    pub bary_box: Vec<RatioStats>,
     /// Per joint, the enclosure the service uses.
-    pub robust: [RatioStats; MAX_DOF],
+    pub robust: Vec<RatioStats>,
     /// Per joint, the random-sample hull alone ÷ the full inner estimate
     /// (how much random sampling underestimates the range).
-    pub random_hull: [RatioStats; MAX_DOF],
+    pub random_hull: Vec<RatioStats>,
     /// Inner-estimate torques that fell outside an enclosure (must be 0).
     pub misses: usize,
 }
@@ -214,14 +214,20 @@ pub fn tightness_report<R: Rng + ?Sized>(
             }
         }
     }
-    let [a, b, c, d] = ratios;
+    // Per joint of the model.
+    let [a, b, c, d] = ratios.map(|r| {
+        r.into_iter()
+            .take(model.dof)
+            .map(stats)
+            .collect::<Vec<_>>()
+    });
     TightnessReport {
         states,
         samples,
-        interval_rnea: a.map(stats),
-        bary_box: b.map(stats),
-        robust: c.map(stats),
-        random_hull: d.map(stats),
+        interval_rnea: a,
+        bary_box: b,
+        robust: c,
+        random_hull: d,
         misses,
     }
 }
