@@ -146,6 +146,9 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
     let names = ssm_shm_types::services::service_name(&opts.prefix, "ssm/*");
     tracing::info!(
         services = %names,
+        robot = %opts.model.name,
+        dof = opts.model.dof,
+        capsules = opts.model.ssl.len(),
         rate_hz = 1.0 / cfg.period,
         max_checks = ?opts.max_checks,
         watchdog = ?notifier.watchdog(),
