@@ -44,9 +44,14 @@ static GLOBAL: Counting = Counting;
 /// 2,000 checks of the reference scenario under `cfg`: the allocations
 /// counted and the reasons and fallbacks seen.
 fn run(model: &RobotModel, cfg: &ServiceConfig) -> (usize, [usize; 16], usize) {
-    // The task is drawn for the Panda as shipped (the payload bound of
+    // The task is drawn for the arm as shipped (the payload bound of
     // `model` may make every task infeasible).
-    let task = reference_task(&RobotModel::panda().unwrap(), 7, 10.0).unwrap();
+    let shipped = if model.dof == 7 {
+        RobotModel::panda().unwrap()
+    } else {
+        model.clone()
+    };
+    let task = reference_task(&shipped, 7, 10.0).unwrap();
     let human = HumanModel::default();
     // Inputs prepared up front (building them may allocate; the check may not).
     let inputs: Vec<_> = (0..2000u64)
@@ -113,4 +118,14 @@ fn two_thousand_checks_allocate_nothing_under_every_limit_set_and_the_fallback()
     let (allocs, _, fallbacks) = run(&heavy, &base);
     assert_eq!(allocs, 0, "the check allocated (fallback)");
     assert!(fallbacks > 100, "{fallbacks} fallbacks");
+    // An arm of another joint count and capsule count, from its URDF.
+    let ur5 = ssm_lab::files::load_model(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../config/robots/ur5.toml"
+    ))
+    .unwrap();
+    assert_eq!((ur5.dof, ur5.ssl.len()), (6, 6));
+    let (allocs, reasons, _) = run(&ur5, &base);
+    assert_eq!(allocs, 0, "the check allocated (UR5)");
+    assert!(reasons[0] > 0 && reasons[4] > 0, "UR5: {reasons:?}");
 }
