@@ -404,3 +404,83 @@ fn fitted_capsules_cover_the_collision_meshes() {
         "{e}"
     );
 }
+
+/// Hostile edits of the UR5's URDF and robot file never panic the loader:
+/// each is loaded or refused with a message, and a refused URDF value is
+/// reported with an element and a line of the URDF (or a field).
+#[test]
+fn hostile_edits_of_a_urdf_and_a_robot_file_never_panic() {
+    use proptest::prelude::*;
+    let (file, urdf) = ur5_file();
+    let robot_text = std::fs::read_to_string(format!("{ROOT}/config/robots/ur5.toml")).unwrap();
+    // Every number in an attribute of the URDF: its byte range.
+    let mut numbers = Vec::new();
+    let bytes = urdf.as_bytes();
+    let mut i = 0;
+    while i < bytes.len() {
+        let c = bytes[i];
+        if (c == b'-' || c.is_ascii_digit())
+            && i > 0
+            && (bytes[i - 1] == b'"' || bytes[i - 1] == b' ')
+        {
+            let start = i;
+            while i < bytes.len() && (bytes[i].is_ascii_digit() || b".-eE+".contains(&bytes[i])) {
+                i += 1;
+            }
+            numbers.push((start, i));
+        } else {
+            i += 1;
+        }
+    }
+    assert!(numbers.len() > 100);
+    let values = [
+        "nan", "inf", "-1", "0", "1e300", "-1e-300", "", "x", "3.0 4.0",
+    ];
+    let mut runner = proptest::test_runner::TestRunner::new(proptest::test_runner::Config {
+        cases: 400,
+        failure_persistence: None,
+        ..Default::default()
+    });
+    let (loaded, refused) = (std::cell::Cell::new(0), std::cell::Cell::new(0));
+    runner
+        .run(
+            &(
+                0..numbers.len(),
+                0..values.len(),
+                0..robot_text.lines().count(),
+            ),
+            |(n, v, line)| {
+                let (a, b) = numbers[n];
+                let edited = format!("{}{}{}", &urdf[..a], values[v], &urdf[b..]);
+                match build(&file, &edited, "ur5.urdf") {
+                    Ok(m) => {
+                        prop_assert!(m.dof == 6);
+                        loaded.set(loaded.get() + 1);
+                    }
+                    Err(e) => {
+                        let msg = e.to_string();
+                        prop_assert!(!msg.is_empty());
+                        if let RobotFileError::Element { line, .. } = &e {
+                            prop_assert!(*line > 0, "no line in: {}", msg);
+                        }
+                        refused.set(refused.get() + 1);
+                    }
+                }
+                // A robot file with one line removed: parsed or refused.
+                let cut: String = robot_text
+                    .lines()
+                    .enumerate()
+                    .filter(|(k, _)| *k != line)
+                    .map(|(_, l)| format!("{l}\n"))
+                    .collect();
+                if let Ok(f) = toml::from_str::<RobotFile>(&cut) {
+                    let _ = build(&f, &urdf, "ur5.urdf");
+                }
+                Ok(())
+            },
+        )
+        .unwrap();
+    let (loaded, refused) = (loaded.get(), refused.get());
+    eprintln!("hostile URDF edits: {loaded} loaded, {refused} refused");
+    assert!(refused > 0 && loaded > 0);
+}

@@ -215,12 +215,7 @@ pub fn tightness_report<R: Rng + ?Sized>(
         }
     }
     // Per joint of the model.
-    let [a, b, c, d] = ratios.map(|r| {
-        r.into_iter()
-            .take(model.dof)
-            .map(stats)
-            .collect::<Vec<_>>()
-    });
+    let [a, b, c, d] = ratios.map(|r| r.into_iter().take(model.dof).map(stats).collect::<Vec<_>>());
     TightnessReport {
         states,
         samples,
