@@ -484,3 +484,31 @@ fn hostile_edits_of_a_urdf_and_a_robot_file_never_panic() {
     eprintln!("hostile URDF edits: {loaded} loaded, {refused} refused");
     assert!(refused > 0 && loaded > 0);
 }
+
+/// Every shipped robot gets the reference task (the demo's and the
+/// simulator's) from its home pose: waypoints within its limits, legs
+/// within its speed limits; the slow Kinova by the reachable draw.
+#[test]
+fn every_shipped_robot_gets_a_reference_task() {
+    use ssm_lab::scenario::{joint_range_acceptance, kinematic_limits, reference_task};
+    for (name, dof) in ROBOTS {
+        let model = robot(name);
+        let lim = kinematic_limits(&model);
+        let acceptance = joint_range_acceptance(&lim, 0.05, 2.0);
+        for seed in 1..=3 {
+            let task = reference_task(&model, seed, 0.0).unwrap_or_else(|e| {
+                panic!("{name} seed {seed}: {e:?} (acceptance {acceptance:e})")
+            });
+            assert_eq!(task.dof, dof);
+            assert_eq!(task.path.dof as usize, dof);
+            assert_eq!(task.waypoints[0], model.home, "{name}: starts at home");
+            for w in task.waypoints.windows(2) {
+                for i in 0..dof {
+                    assert!(w[1][i] >= lim.q_min[i] && w[1][i] <= lim.q_max[i]);
+                    assert!(1.875 * (w[1][i] - w[0][i]).abs() / 2.0 <= lim.qd_max[i] + 1e-12);
+                }
+            }
+        }
+        eprintln!("{name}: joint-range acceptance {acceptance:.2e}");
+    }
+}

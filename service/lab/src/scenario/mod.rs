@@ -23,5 +23,5 @@ pub use reference::{
 pub use ssm_client::restart_law;
 pub use trajectory::{
     BRAKE_TIME, KinematicLimits, MAX_BACKTRACKS, MAX_LEG_DRAWS, READY_POSE, Spread, Task,
-    TaskError, random_task,
+    TaskError, joint_range_acceptance, max_leg_step, random_task,
 };

@@ -29,7 +29,8 @@ use ssm_core::scalar::V3;
 use ssm_core::zones::segment_distance;
 
 use crate::scenario::{
-    HumanModel, KinematicLimits, Spread, Task, TaskError, random_task, walking_human,
+    HumanModel, KinematicLimits, Spread, Task, TaskError, joint_range_acceptance, random_task,
+    walking_human,
 };
 use ssm_shm_types::{
     CONTRACT_VERSION, HumanState, MAX_DOF, PathMessage, RobotMode, RobotState, TimingPoint,
@@ -140,6 +141,14 @@ pub fn reference_task_with(
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut ws = DynamicsWorkspace::new();
     let lim = kinematic_limits(model);
+    // A slow arm (its legs reach little of its joint range): draw where a
+    // leg can reach, not over the whole range (the Panda's draw is kept).
+    let spread = match spread {
+        Spread::JointRange { margin } if joint_range_acceptance(&lim, margin, 2.0) < 1e-3 => {
+            Spread::Reachable { margin }
+        }
+        s => s,
+    };
     random_task(&mut rng, &lim, &model.home, 5, 2.0, spread, t0, |a, b| {
         leg_clear(model, a, b) && leg_torque_feasible(model, &mut ws, a, b, 2.0)
     })

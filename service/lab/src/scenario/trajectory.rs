@@ -162,6 +162,36 @@ pub enum Spread {
         /// Fraction of each joint's range kept free at both limits.
         margin: f64,
     },
+    /// Over the position range, `margin` inside both limits, but within
+    /// what one leg can reach from the previous waypoint (95 % of the
+    /// largest step the speed, acceleration and jerk limits allow in one
+    /// leg): for slow arms, whose joint-range draws would almost never
+    /// give a feasible leg.
+    Reachable {
+        /// Fraction of each joint's range kept free at both limits.
+        margin: f64,
+    },
+}
+
+/// The largest step of joint `i` in one rest-to-rest quintic leg of `t`
+/// s within its speed, acceleration and jerk limits (peaks `1.875 Δ/t`,
+/// `5.7735 Δ/t²`, `60 Δ/t³`).
+pub fn max_leg_step(lim: &KinematicLimits, i: usize, t: f64) -> f64 {
+    (lim.qd_max[i] * t / 1.875)
+        .min(lim.qdd_max[i] * t * t / 5.773_502_7)
+        .min(lim.jerk_max[i] * t * t * t / 60.0)
+}
+
+/// The chance that a waypoint drawn over the joint range (`margin`
+/// inside the limits) is a kinematically feasible leg from the middle of
+/// the range: the product over joints of the reachable share of the range.
+pub fn joint_range_acceptance(lim: &KinematicLimits, margin: f64, t: f64) -> f64 {
+    (0..lim.dof)
+        .map(|i| {
+            let range = (1.0 - 2.0 * margin) * (lim.q_max[i] - lim.q_min[i]);
+            (2.0 * max_leg_step(lim, i, t) / range).min(1.0)
+        })
+        .product()
 }
 
 impl Spread {
@@ -180,10 +210,25 @@ impl Spread {
         Self::JointRange { margin: 0.05 }
     }
 
-    /// The interval joint `i` is drawn in, given the start pose.
-    fn interval(&self, lim: &KinematicLimits, start: &[f64; MAX_DOF], i: usize) -> (f64, f64) {
+    /// The interval joint `i` is drawn in, given the start pose, the
+    /// waypoint the leg leaves and the leg duration.
+    fn interval(
+        &self,
+        lim: &KinematicLimits,
+        start: &[f64; MAX_DOF],
+        from: &[f64; MAX_DOF],
+        i: usize,
+        t: f64,
+    ) -> (f64, f64) {
         let range = lim.q_max[i] - lim.q_min[i];
         match *self {
+            Spread::Reachable { margin } => {
+                let step = 0.95 * max_leg_step(lim, i, t);
+                (
+                    (from[i] - step).max(lim.q_min[i] + margin * range),
+                    (from[i] + step).min(lim.q_max[i] - margin * range),
+                )
+            }
             Spread::AroundStart { radius, margin } => (
                 (start[i] - radius).max(lim.q_min[i] + margin * range),
                 (start[i] + radius).min(lim.q_max[i] - margin * range),
@@ -233,7 +278,7 @@ pub fn random_task<R: Rng + ?Sized>(
         let mut found = None;
         for _ in 0..MAX_LEG_DRAWS {
             let to: [f64; MAX_DOF] = core::array::from_fn(|i| {
-                let (lo, hi) = spread.interval(lim, start, i);
+                let (lo, hi) = spread.interval(lim, start, &from, i, leg_duration);
                 if lo < hi {
                     rng.random_range(lo..hi)
                 } else {
