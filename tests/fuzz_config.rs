@@ -168,6 +168,7 @@ fn check_service(c: &ServiceConfig) -> Result<(), TestCaseError> {
     within("resolution", s.resolution, 1e-5, 0.1)?;
     within("relative_resolution", s.relative_resolution, 0.0, 0.1)?;
     prop_assert!((1..=64).contains(&s.max_verifications));
+    prop_assert!((16..=100_000).contains(&s.max_setpoints));
     within("target_utilization", s.target, 0.5, 1.0)?;
     within("max_robot_age", c.max_robot_age, 1e-4, 1.0)?;
     within("max_human_age", c.max_human_age, 1e-4, 2.0)?;
@@ -520,6 +521,7 @@ fn scanner_names_fields_like_the_loaders() {
         "model",
         "check.rate_hz",
         "stop_time.max_verifications",
+        "stop_time.max_setpoints",
         "inputs.max_future",
     ] {
         assert!(paths.iter().any(|x| x == p), "{p} not found");

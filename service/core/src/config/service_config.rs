@@ -74,6 +74,8 @@ pub struct RawStopTime {
     pub relative_resolution: f64,
     /// Verifications allowed per check.
     pub max_verifications: u32,
+    /// Robust torque evaluations allowed per check (the work budget).
+    pub max_setpoints: u32,
     /// Utilisation the predictor aims at, in (0, 1].
     pub target_utilization: f64,
     /// `"all"` (position, speed, acceleration, jerk, robust torque) or
@@ -262,6 +264,7 @@ fn unreachable_shipped() -> ServiceConfig {
                 t_min: f64::NAN,
                 t_wc: f64::NAN,
                 max_verifications: 0,
+                max_setpoints: 0,
                 resolution: f64::NAN,
                 relative_resolution: f64::NAN,
                 target: f64::NAN,
@@ -396,6 +399,13 @@ impl ServiceConfig {
                 why: "must be in 1..=64",
             });
         }
+        if !(16..=100_000).contains(&st.max_setpoints) {
+            return Err(ConfigError::Invalid {
+                field: "stop_time.max_setpoints",
+                value: f64::from(st.max_setpoints),
+                why: "must be in 16..=100000",
+            });
+        }
         let target = range(
             "stop_time.target_utilization",
             st.target_utilization,
@@ -425,6 +435,7 @@ impl ServiceConfig {
                     t_min,
                     t_wc,
                     max_verifications: st.max_verifications,
+                    max_setpoints: st.max_setpoints,
                     resolution: res,
                     relative_resolution: rel_res,
                     target,

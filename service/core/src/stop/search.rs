@@ -18,7 +18,9 @@
 //! configured worst case `t_wc` is returned with the reason.
 
 use super::bracket::{jerk_lower_bound, kinematic_lower_bound};
-use super::verify::{LimitSet, VerifyConfig, VerifyWorkspace, torque_utilization, verify_stop};
+use super::verify::{
+    Limit, LimitSet, VerifyConfig, VerifyWorkspace, torque_utilization, verify_stop,
+};
 use crate::model::RobotModel;
 use ssm_shm_types::{JointPath, MAX_DOF, StopPlan, TimingPoint};
 
@@ -35,6 +37,10 @@ pub struct SearchConfig {
     pub t_wc: f64,
     /// Verifications allowed per search.
     pub max_verifications: u32,
+    /// Robust torque evaluations allowed per search (the work budget that
+    /// bounds a check's time): when they run out, the best plan verified
+    /// so far is the answer, else the fallback ([`StopTimeError::Budget`]).
+    pub max_setpoints: u32,
     /// Grid of candidate stop times, s (at least).
     pub resolution: f64,
     /// Grid relative to the previous stop time: the grid step is
@@ -57,6 +63,9 @@ pub enum StopTimeError {
     ReversalBound,
     /// The robot is at the end of the path.
     PathEnd,
+    /// The work budget (`max_setpoints`) ran out before any candidate
+    /// verified.
+    Budget,
 }
 
 /// Result of the search.
@@ -212,9 +221,16 @@ pub fn min_stop_time(
         }
     }
     while out.verifications < cfg.max_verifications {
+        ws.budget = cfg.max_setpoints.saturating_sub(out.setpoints);
         let v = verify_stop(model, ws, path, &plan(t), t_ref, vcfg, true);
+        ws.budget = u32::MAX;
         out.verifications += 1;
         out.setpoints += v.setpoints;
+        if v.violation.is_some_and(|x| x.limit == Limit::Budget) {
+            // Out of work: the best verified so far, or the fallback.
+            out.fallback = Some(StopTimeError::Budget);
+            break;
+        }
         if v.feasible {
             if hi.is_none_or(|h| t < h) {
                 hi = Some(t);
@@ -319,6 +335,7 @@ mod tests {
         t_min: 0.002,
         t_wc: 0.5,
         max_verifications: 12,
+        max_setpoints: 100_000,
         resolution: 0.0005,
         relative_resolution: 0.0,
         target: 0.98,
@@ -360,6 +377,45 @@ mod tests {
                 assert!(sut.verifications <= SCFG.max_verifications);
             }
         }
+    }
+
+    /// The work budget bounds the evaluations of a search exactly; what it
+    /// returns as verified verifies with no budget; with too little work
+    /// for any candidate it falls back with its reason.
+    #[test]
+    fn the_work_budget_bounds_the_evaluations_and_keeps_only_verified_plans() {
+        let (model, path, law) = setup();
+        let mut ws = VerifyWorkspace::new();
+        let (mut verified, mut out_of_work) = (0, 0);
+        for t_star in [0.3, 0.7, 0.9, 1.2, 1.6] {
+            let s = law.eval(t_star);
+            let full = min_stop_time(&model, &mut ws, &path, t_star, &s, 0.05, 0.0, &VCFG, &SCFG);
+            for budget in [2, 4, 8, 16, 40, full.setpoints] {
+                let cfg = SearchConfig {
+                    max_setpoints: budget,
+                    ..SCFG
+                };
+                let sut = min_stop_time(&model, &mut ws, &path, t_star, &s, 0.05, 0.0, &VCFG, &cfg);
+                assert!(sut.setpoints <= budget, "{} > {budget}", sut.setpoints);
+                assert_eq!(ws.budget, u32::MAX, "the budget is the search's only");
+                if sut.verified {
+                    verified += 1;
+                    let p = StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, sut.t_s);
+                    let mut fresh = VerifyWorkspace::new();
+                    assert!(verify_stop(&model, &mut fresh, &path, &p, 0.0, &VCFG, false).feasible);
+                    // Less work never finds a shorter verified stop.
+                    assert!(sut.t_s >= full.t_s - 1e-12);
+                } else {
+                    out_of_work += 1;
+                    assert_eq!(sut.fallback, Some(StopTimeError::Budget));
+                    assert_eq!(sut.t_s, SCFG.t_wc);
+                }
+                if budget == full.setpoints {
+                    assert_eq!((sut.t_s, sut.verified), (full.t_s, full.verified));
+                }
+            }
+        }
+        assert!(verified > 0 && out_of_work > 0, "{verified} {out_of_work}");
     }
 
     #[test]

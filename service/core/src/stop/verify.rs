@@ -71,6 +71,9 @@ pub enum Limit {
     Reversal,
     /// The stop would end beyond the end of the path.
     PathEnd,
+    /// The check's work budget of torque evaluations ran out before the
+    /// plan was verified (not verified, so treated as infeasible).
+    Budget,
 }
 
 impl Limit {
@@ -85,6 +88,7 @@ impl Limit {
             Limit::TorqueRate => "torque_rate",
             Limit::Reversal => "reversal",
             Limit::PathEnd => "path_end",
+            Limit::Budget => "budget",
         }
     }
 }
@@ -169,7 +173,7 @@ pub struct Verification {
 }
 
 /// Buffers of the verification.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone)]
 pub struct VerifyWorkspace {
     /// Dynamics buffers (point evaluations).
     pub dynamics: DynamicsWorkspace,
@@ -180,15 +184,29 @@ pub struct VerifyWorkspace {
     /// Where in the stop (`u = (t − t*)/t_s`) the last verification found
     /// its largest torque utilisation: the next one looks there first.
     pub hot_u: f64,
+    /// Robust torque evaluations the next verification may make: beyond
+    /// them it stops, not verified ([`Limit::Budget`]). Set by the search
+    /// from its work budget; unlimited for a fresh workspace.
+    pub budget: u32,
+}
+
+impl Default for VerifyWorkspace {
+    fn default() -> Self {
+        Self {
+            dynamics: DynamicsWorkspace::default(),
+            between: BetweenWorkspace::default(),
+            prev_y: Regressor::default(),
+            prev_qd: [0.0; MAX_DOF],
+            hot_u: f64::NAN,
+            budget: u32::MAX,
+        }
+    }
 }
 
 impl VerifyWorkspace {
     /// Fresh buffers.
     pub fn new() -> Self {
-        Self {
-            hot_u: f64::NAN,
-            ..Self::default()
-        }
+        Self::default()
     }
 }
 
@@ -482,6 +500,24 @@ pub fn verify_stop(
     //    visited from where the previous candidate peaked, so that an
     //    infeasible candidate fails fast.
     let tau_max = &model.limits.tau_max;
+    // The work budget: an evaluation beyond it is not made, and the plan
+    // is then not verified.
+    let budget = ws.budget;
+    let out_of_budget = |out: &mut Verification, more: u32, t: f64| -> bool {
+        if out.setpoints.saturating_add(more) <= budget {
+            return false;
+        }
+        out.feasible = false;
+        if out.violation.is_none() {
+            out.violation = Some(Violation {
+                t,
+                joint: 0,
+                limit: Limit::Budget,
+                ratio: f64::INFINITY,
+            });
+        }
+        true
+    };
     let mut eval = |k: usize, out: &mut Verification| -> [f64; MAX_DOF] {
         let t = pts.time(k);
         let s = joint_state(path, &plan.eval(t));
@@ -520,6 +556,9 @@ pub fn verify_stop(
             blocks - 1 - m
         };
         let (i0, i1) = (bi * block, ((bi + 1) * block).min(n - 1));
+        if out_of_budget(&mut out, 2, pts.time(i0)) {
+            break 'blocks;
+        }
         let (v0, v1) = (eval(i0, &mut out), eval(i1, &mut out));
         let mut top = 1;
         stack[0] = (i0, i1, v0, v1);
@@ -537,6 +576,9 @@ pub fn verify_stop(
             }
             if !(worst.0 <= 1.0) && b - a > 1 && top + 2 <= STACK {
                 let mid = (a + b) / 2;
+                if out_of_budget(&mut out, 1, pts.time(mid)) {
+                    break 'blocks;
+                }
                 let vm = eval(mid, &mut out);
                 stack[top] = (mid, b, vm, vb);
                 stack[top + 1] = (a, mid, va, vm);
