@@ -7,8 +7,13 @@ use std::process::{Command, Stdio};
 const MODEL: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../config/panda.toml");
 
 fn run(args: &[&str], stdin: &str) -> (i32, String, String) {
+    run_model(MODEL, args, stdin)
+}
+
+/// `ssm dynamics --model model ARGS` with `stdin`: exit code, stdout, stderr.
+fn run_model(model: &str, args: &[&str], stdin: &str) -> (i32, String, String) {
     let mut child = Command::new(env!("CARGO_BIN_EXE_ssm"))
-        .args(["dynamics", "--model", MODEL, "--input", "-"])
+        .args(["dynamics", "--model", model, "--input", "-"])
         .args(args)
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
@@ -177,28 +182,8 @@ fn a_urdf_arm_reads_and_writes_arrays_of_its_dof() {
     .unwrap();
     let s = &vectors["samples"][0];
     let line = serde_json::json!({"q": s["q"], "qd": s["v"], "qdd": s["a"]}).to_string();
-    let run_ur5 = |stdin: &str| {
-        let mut child = Command::new(env!("CARGO_BIN_EXE_ssm"))
-            .args(["dynamics", "--input", "-", "--model"])
-            .arg(format!("{root}/config/robots/ur5.toml"))
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .stderr(Stdio::piped())
-            .spawn()
-            .expect("ssm starts");
-        child
-            .stdin
-            .take()
-            .expect("stdin")
-            .write_all(stdin.as_bytes())
-            .expect("write");
-        let out = child.wait_with_output().expect("ssm ends");
-        (
-            out.status.code().unwrap_or(-1),
-            String::from_utf8_lossy(&out.stdout).into_owned(),
-            String::from_utf8_lossy(&out.stderr).into_owned(),
-        )
-    };
+    let ur5 = format!("{root}/config/robots/ur5.toml");
+    let run_ur5 = |stdin: &str| run_model(&ur5, &[], stdin);
     let (code, out, err) = run_ur5(&format!("{line}\n"));
     assert_eq!(code, 0, "{err}");
     let rec: serde_json::Value = serde_json::from_str(out.trim()).unwrap();
