@@ -323,19 +323,33 @@ fn fitted_capsules_cover_the_collision_meshes() {
     let caps = fit_robot_file(format!("{ROOT}/config/robots/ur5.toml")).unwrap();
     assert_eq!(caps.len(), 6);
     // Each body's link carries one mesh, in its own frame (no collision
-    // origin in this URDF).
-    let meshes = [
-        ("shoulder_link", "shoulder"),
-        ("upper_arm_link", "upperarm"),
-        ("forearm_link", "forearm"),
-        ("wrist_1_link", "wrist1"),
-        ("wrist_2_link", "wrist2"),
-        ("wrist_3_link", "wrist3"),
+    // origin in these URDFs).
+    let ur5 = [
+        ("shoulder_link", "ur5/meshes/collision/shoulder"),
+        ("upper_arm_link", "ur5/meshes/collision/upperarm"),
+        ("forearm_link", "ur5/meshes/collision/forearm"),
+        ("wrist_1_link", "ur5/meshes/collision/wrist1"),
+        ("wrist_2_link", "ur5/meshes/collision/wrist2"),
+        ("wrist_3_link", "ur5/meshes/collision/wrist3"),
     ];
-    for (c, (link, mesh)) in caps.iter().zip(meshes) {
+    let panda_caps = fit_robot_file(format!("{ROOT}/config/robots/panda.toml")).unwrap();
+    assert_eq!(panda_caps.len(), 7);
+    let panda: Vec<(String, String)> = (1..=7)
+        .map(|k| {
+            (
+                format!("panda_link{k}"),
+                format!("panda/meshes/collision/link{k}"),
+            )
+        })
+        .collect();
+    let cases = caps
+        .iter()
+        .zip(ur5.map(|(l, m)| (l.to_owned(), m.to_owned())))
+        .chain(panda_caps.iter().zip(panda));
+    for (c, (link, mesh)) in cases {
         assert_eq!(c.link, link);
         let v = stl_vertices(std::path::Path::new(&format!(
-            "{ROOT}/config/robots/ur5/meshes/collision/{mesh}.stl"
+            "{ROOT}/config/robots/{mesh}.stl"
         )))
         .unwrap();
         let shape = parry3d_f64::shape::Capsule::new(
