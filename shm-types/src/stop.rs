@@ -84,7 +84,7 @@ impl StopPlan {
         if disc < 0.0 {
             return f64::INFINITY;
         }
-        let den = b + disc.sqrt();
+        let den = b + libm::sqrt(disc);
         if !(den > 0.0) {
             return f64::INFINITY;
         }
@@ -158,6 +158,24 @@ impl StopPlan {
 
 #[cfg(test)]
 mod tests {
+    /// The stop law's square root (no std) is bit for bit the std one:
+    /// both sides of the contract compute the same plan.
+    #[test]
+    fn libm_sqrt_is_the_correctly_rounded_sqrt() {
+        extern crate std;
+        let mut x = 1e-300_f64;
+        while x < 1e300 {
+            for y in [x, x * 1.000_000_1, x * 3.7, x * 0.5 + 1e-3] {
+                assert_eq!(
+                    libm::sqrt(y).to_bits(),
+                    std::primitive::f64::sqrt(y).to_bits(),
+                    "{y}"
+                );
+            }
+            x *= 1.37;
+        }
+    }
+
     use super::*;
 
     fn plans() -> [StopPlan; 4] {
