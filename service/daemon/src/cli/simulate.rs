@@ -286,21 +286,29 @@ fn write_sweep(
         std::fs::File::create(out.join("runs.csv"))
             .with_context(|| format!("writing {}", out.display()))?,
     );
+    // One radius column per robot capsule of the model.
+    let capsules = runs
+        .iter()
+        .map(|r| r.mean_radius_m.len())
+        .max()
+        .unwrap_or(0);
+    let radius_cols: String = (1..=capsules)
+        .map(|k| format!("mean_radius_{k}_m,"))
+        .collect();
     writeln!(
         csv,
-        "payload_bound_kg,sim,mean_stop_time_s,mean_radius_1_m,mean_radius_2_m,mean_radius_3_m,mean_radius_4_m,task_time_s,stops,oracle_ratio,fallbacks,time_stopping_s,time_at_rest_s,time_restarting_s,stopping_fraction,rest_fraction,restarting_fraction,interrupted_fraction"
+        "payload_bound_kg,sim,mean_stop_time_s,{radius_cols}task_time_s,stops,oracle_ratio,fallbacks,time_stopping_s,time_at_rest_s,time_restarting_s,stopping_fraction,rest_fraction,restarting_fraction,interrupted_fraction"
     )?;
     for r in runs {
+        let radii: String = (0..capsules)
+            .map(|k| format!("{},", r.mean_radius_m.get(k).copied().unwrap_or(f64::NAN)))
+            .collect();
         writeln!(
             csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            "{},{},{},{radii}{},{},{},{},{},{},{},{},{},{},{}",
             r.payload_bound_kg,
             r.sim,
             r.mean_stop_time_s,
-            r.mean_radius_m[0],
-            r.mean_radius_m[1],
-            r.mean_radius_m[2],
-            r.mean_radius_m[3],
             r.task_time_s,
             r.stops,
             r.oracle_ratio,
@@ -317,13 +325,18 @@ fn write_sweep(
     csv.flush()?;
     let mut rows = Vec::new();
     println!(
-        "| payload bound [kg] | mean stop time [ms] | mean radius 1..4 [m] | mean task time [s] | mean stops | robust/oracle | stopping / at rest / restarting [% of task time] | fallbacks |"
+        "| payload bound [kg] | mean stop time [ms] | mean radius 1..{capsules} [m] | mean task time [s] | mean stops | robust/oracle | stopping / at rest / restarting [% of task time] | fallbacks |"
     );
     println!("|---|---|---|---|---|---|---|---|");
     for b in SWEEP_BOUNDS {
         let rs: Vec<&SweepRun> = runs.iter().filter(|r| r.payload_bound_kg == b).collect();
-        let radius: Vec<f64> = (0..4)
-            .map(|k| mean(rs.iter().map(|r| r.mean_radius_m[k])))
+        let radius: Vec<f64> = (0..capsules)
+            .map(|k| {
+                mean(
+                    rs.iter()
+                        .map(|r| r.mean_radius_m.get(k).copied().unwrap_or(f64::NAN)),
+                )
+            })
             .collect();
         let row = serde_json::json!({
             "payload_bound_kg": b, "sims": sims,

@@ -58,11 +58,19 @@ pub fn sweep_plots(
         y_label: "mean t_s [ms]".into(),
         groups: by_bound(runs, |r| 1e3 * r.mean_stop_time_s),
     }];
-    for k in 0..4 {
+    // One panel per zone (robot capsule), at most four (the Panda's).
+    let zones = runs
+        .iter()
+        .map(|r| r.mean_radius_m.len())
+        .max()
+        .unwrap_or(0);
+    for k in 0..zones.min(4) {
         panels.push(BoxPanel {
             title: format!("zone {} radius vs payload bound [kg]", k + 1),
             y_label: format!("mean r_SZ,{} [m]", k + 1),
-            groups: by_bound(runs, |r| r.mean_radius_m[k]),
+            groups: by_bound(runs, |r| {
+                r.mean_radius_m.get(k).copied().unwrap_or(f64::NAN)
+            }),
         });
     }
     panels.push(BoxPanel {

@@ -18,9 +18,7 @@ use ssm_core::check::{CheckInputs, CheckWorkspace, InputError, check};
 use ssm_core::config::{CheckSettings, ServiceConfig};
 use ssm_core::model::RobotModel;
 use ssm_core::stop::{VerifyWorkspace, joint_state, min_stop_time, torque_utilization};
-use ssm_shm_types::{
-    CONTRACT_VERSION, HumanState, MAX_DOF, MAX_SSL, PathMessage, RobotState, TimingLaw,
-};
+use ssm_shm_types::{CONTRACT_VERSION, HumanState, MAX_DOF, PathMessage, RobotState, TimingLaw};
 
 /// Share of the kinematic limits a restart ramp may use at its setpoints.
 pub const RAMP_KINEMATIC_SHARE: f64 = 0.95;
@@ -133,8 +131,8 @@ pub struct SimResult {
     pub checks: u32,
     /// `t_s` at each check while the robot followed its law and moved.
     pub stop_times: Vec<f64>,
-    /// Zone radii at those checks.
-    pub radii: Vec<[f64; MAX_SSL]>,
+    /// Zone radii at those checks (one per robot capsule).
+    pub radii: Vec<Vec<f64>>,
     /// `t_s` the oracle (true parameters known) would choose at those checks.
     pub oracle_stop_times: Vec<f64>,
     /// Checks whose stop time was the unverified fallback.
@@ -332,7 +330,8 @@ pub fn simulate(
         let following = matches!(ctl.phase(), Phase::Following | Phase::Restarting);
         if following && let Some(s) = ws.report.search {
             res.stop_times.push(s.t_s);
-            res.radii.push(cmd.radii);
+            res.radii
+                .push(cmd.radii[..(cmd.num_radii as usize).min(cmd.radii.len())].to_vec());
             if !s.verified {
                 res.fallbacks += 1;
             }

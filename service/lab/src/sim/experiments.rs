@@ -12,7 +12,6 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use ssm_core::config::ServiceConfig;
 use ssm_core::model::RobotModel;
-use ssm_shm_types::MAX_SSL;
 
 /// Seed of run `i` of an experiment seeded `seed`.
 pub fn run_seed(seed: u64, i: usize) -> u64 {
@@ -176,8 +175,8 @@ pub struct SweepRun {
     pub sim: usize,
     /// Mean `t_s` over the checks while moving, s.
     pub mean_stop_time_s: f64,
-    /// Mean radius of each zone over those checks, m.
-    pub mean_radius_m: [f64; MAX_SSL],
+    /// Mean radius of each zone (robot capsule) over those checks, m.
+    pub mean_radius_m: Vec<f64>,
     /// Time to reach the last waypoint, s (NaN if unfinished).
     pub task_time_s: f64,
     /// Stops engaged.
@@ -207,10 +206,11 @@ pub fn run_metrics(bound: f64, sim: usize, r: &SimResult) -> SweepRun {
     let t = RunTimes::of(r);
     let n = r.stop_times.len().max(1) as f64;
     let mean_stop = r.stop_times.iter().sum::<f64>() / n;
-    let mut radii = [0.0; MAX_SSL];
+    let capsules = r.radii.first().map_or(0, Vec::len);
+    let mut radii = vec![0.0; capsules];
     for x in &r.radii {
-        for k in 0..MAX_SSL {
-            radii[k] += x[k] / n;
+        for (k, v) in x.iter().enumerate().take(capsules) {
+            radii[k] += v / n;
         }
     }
     let ratios: Vec<f64> = r

@@ -180,7 +180,7 @@ fn metric_definitions_on_a_hand_made_run() {
             [0.4, 0.4, 0.4, 0.4],
         ]
         .iter()
-        .map(|r| core::array::from_fn(|k| r.get(k).copied().unwrap_or(0.0)))
+        .map(|r| r.to_vec())
         .collect(),
         oracle_stop_times: vec![0.01, 0.04, 0.03],
         fallbacks: 1,
