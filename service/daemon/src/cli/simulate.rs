@@ -355,14 +355,12 @@ fn write_sweep(
             "mean_restarting_fraction": mean(rs.iter().map(|r| r.restarting_fraction)),
             "mean_interrupted_fraction": mean(rs.iter().map(|r| r.interrupted_fraction)),
         });
+        let radii: Vec<String> = radius.iter().map(|r| format!("{r:.3}")).collect();
         println!(
-            "| {:.2} | {:.2} | {:.3} {:.3} {:.3} {:.3} | {:.2} | {:.2} | {:.3} | {:.1} / {:.1} / {:.1} (all {:.1}) | {} |",
+            "| {:.2} | {:.2} | {} | {:.2} | {:.2} | {:.3} | {:.1} / {:.1} / {:.1} (all {:.1}) | {} |",
             b,
             1e3 * f(&row["mean_stop_time_s"]),
-            radius[0],
-            radius[1],
-            radius[2],
-            radius[3],
+            radii.join(" "),
             f(&row["mean_task_time_s"]),
             f(&row["mean_stops"]),
             f(&row["mean_oracle_ratio"]),
