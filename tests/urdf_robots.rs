@@ -9,14 +9,12 @@
 
 use rand::SeedableRng;
 use serde::Deserialize;
-use ssm_core::dynamics::{
-    DynamicsWorkspace, inverse_dynamics_with, mass_matrix, robust_torque_bounds,
-};
+use ssm_core::dynamics::{DynamicsWorkspace, inverse_dynamics_with, mass_matrix};
 use ssm_core::kinematics::{Frames, forward_kinematics};
 use ssm_core::model::{Friction, RobotModel};
 use ssm_lab::files::load_model;
+use ssm_lab::random_state;
 use ssm_lab::robot_file::{RobotFile, RobotFileError, build};
-use ssm_lab::{extremal_params, random_state, sample_params, sample_torque};
 use ssm_shm_types::{MAX_DOF, pad};
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
@@ -130,36 +128,22 @@ fn every_shipped_robot_matches_pinocchio_in_kinematics_mass_matrix_and_torques()
     }
 }
 
-/// The robust enclosure of every shipped robot holds every torque of
-/// parameter sets sampled in its box (vertices with high probability) and
-/// of the extremal sets of each joint, at random states.
+/// The robust enclosure of every shipped robot (and the two others)
+/// holds every torque of parameter sets sampled in its box (half of them
+/// vertices) and of the extremal sets of each joint, at random states: the
+/// tightness report counts the misses.
 #[test]
 fn the_robust_enclosure_is_sound_for_every_shipped_robot() {
     for (name, _) in ROBOTS {
         let model = robot(name);
-        let mut ws = DynamicsWorkspace::new();
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
-        for n in 0..600 {
-            let (q, qd, qdd) = random_state(&model, &mut rng);
-            let band = robust_torque_bounds(&model, &mut ws, &q, &qd, &qdd);
-            let joint = n % model.dof;
-            let mut sets = vec![
-                extremal_params(&model, &ws, &qd, joint, 1.0),
-                extremal_params(&model, &ws, &qd, joint, -1.0),
-            ];
-            sets.push(sample_params(&model, &mut rng, 0.8, model.payload.mass_max));
-            for p in &sets {
-                let tau = sample_torque(&model, &mut ws, p, &q, &qd, &qdd);
-                for i in 0..model.dof {
-                    assert!(
-                        band[i].contains(tau[i]),
-                        "{name}: joint {i} at state {n}: {} not in {:?}",
-                        tau[i],
-                        band[i]
-                    );
-                }
-            }
-        }
+        let r = ssm_lab::tightness_report(&model, &mut rng, 300, 8);
+        assert_eq!(r.misses, 0, "{name}: torques outside an enclosure");
+        assert_eq!(r.robust.len(), model.dof);
+        assert!(
+            r.robust.iter().all(|s| s.min >= 1.0),
+            "{name}: narrower than the inner estimate"
+        );
     }
 }
 
