@@ -2,7 +2,7 @@
 //! thin file layer the CLI, the simulator and the tools use. Errors name
 //! the path ([`ModelError::Io`], [`ConfigError::Io`]).
 
-use crate::robot_file::{RobotFileError, is_robot_file, load_robot_file};
+use crate::robot_file::{RobotFileError, is_robot_file, robot_file_model};
 use ssm_core::config::{ConfigError, ServiceConfig};
 use ssm_core::model::{ModelError, RobotModel};
 use std::path::Path;
@@ -22,7 +22,7 @@ pub fn load_model(path: impl AsRef<Path>) -> Result<RobotModel, RobotFileError> 
         source,
     })?;
     if is_robot_file(&text) {
-        load_robot_file(path)
+        robot_file_model(&text, path)
     } else {
         Ok(RobotModel::from_toml_str(&text)?)
     }

@@ -19,7 +19,9 @@
 //! capsule. COLLADA (`.dae`) and other mesh formats are not read: such a
 //! link is named in the error, for its capsule to be written by hand.
 
-use crate::robot_file::{ChainLink, RobotFile, RobotFileError, chain_links, line_of};
+use crate::robot_file::{
+    ChainLink, RobotFile, RobotFileError, Tf, chain_links, element_error, read_sources,
+};
 use std::path::{Path, PathBuf};
 
 /// Sides of the polygon that stands in for a cylinder's end circle.
@@ -107,20 +109,6 @@ pub fn fit_capsule(balls: &[Ball]) -> Option<([f64; 3], [f64; 3], f64)> {
     Some((at(ta), at(tb), r + FIT_MARGIN))
 }
 
-fn apply(rot: &[[f64; 3]; 3], pos: &[f64; 3], p: &[f64; 3]) -> [f64; 3] {
-    core::array::from_fn(|i| (0..3).map(|k| rot[i][k] * p[k]).sum::<f64>() + pos[i])
-}
-
-fn compose(
-    a: (&[[f64; 3]; 3], &[f64; 3]),
-    b: (&[[f64; 3]; 3], &[f64; 3]),
-) -> ([[f64; 3]; 3], [f64; 3]) {
-    let rot = core::array::from_fn(|i| {
-        core::array::from_fn(|j| (0..3).map(|k| a.0[i][k] * b.0[k][j]).sum())
-    });
-    (rot, apply(a.0, a.1, b.1))
-}
-
 /// The balls covering one collision element, in its own frame.
 fn element_balls(g: &urdf_rs::Geometry, mesh: MeshReader<'_>) -> Result<Vec<Ball>, String> {
     use urdf_rs::Geometry as G;
@@ -198,19 +186,14 @@ pub fn fit_robot_file(path: impl AsRef<Path>) -> Result<Vec<FittedCapsule>, Robo
         path: path.display().to_string(),
         source,
     })?;
-    let file: RobotFile =
-        toml::from_str(&text).map_err(|e| RobotFileError::Format(e.to_string()))?;
+    let sources = read_sources(&text, path)?;
+    let (file, urdf, urdf_path) = (&sources.file, &sources.urdf, &sources.urdf_path);
     let robot_dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-    let urdf_path = robot_dir.join(&file.urdf);
-    let urdf = std::fs::read_to_string(&urdf_path).map_err(|source| RobotFileError::Io {
-        path: urdf_path.display().to_string(),
-        source,
-    })?;
     let urdf_name = urdf_path.display().to_string();
-    let (robot, links) = chain_links(&file, &urdf, &urdf_name)?;
+    let (robot, links) = chain_links(file, urdf, &urdf_name)?;
     let urdf_dir = urdf_path.parent().unwrap_or(Path::new(".")).to_path_buf();
     let mesh = |name: &str| -> Result<Vec<[f64; 3]>, String> {
-        let p = mesh_path(&file, &robot_dir, &urdf_dir, name);
+        let p = mesh_path(file, &robot_dir, &urdf_dir, name);
         match p
             .extension()
             .and_then(|e| e.to_str())
@@ -233,22 +216,14 @@ pub fn fit_robot_file(path: impl AsRef<Path>) -> Result<Vec<FittedCapsule>, Robo
                 continue;
             };
             for c in &link.collision {
-                let (rot, pos) = compose(
-                    (&l.rot, &l.pos),
-                    (
-                        &ssm_core::model::rpy_matrix(c.origin.rpy.0),
-                        &c.origin.xyz.0,
-                    ),
-                );
-                let local = element_balls(&c.geometry, &mesh).map_err(|message| {
-                    RobotFileError::Element {
-                        path: urdf_name.clone(),
-                        element: format!("link \"{}\"", l.link),
-                        line: line_of(&urdf, "link", &l.link),
-                        message,
-                    }
-                })?;
-                balls.extend(local.into_iter().map(|(p, r)| (apply(&rot, &pos, &p), r)));
+                let to_body = Tf {
+                    rot: l.rot,
+                    pos: l.pos,
+                }
+                .then(&Tf::of(&c.origin));
+                let local = element_balls(&c.geometry, &mesh)
+                    .map_err(|message| element_error(&urdf_name, urdf, "link", &l.link, message))?;
+                balls.extend(local.into_iter().map(|(p, r)| (to_body.apply(&p), r)));
             }
         }
         if let Some((a, bb, radius)) = fit_capsule(&balls) {

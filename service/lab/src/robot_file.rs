@@ -201,10 +201,7 @@ pub fn chain_links(
     text: &str,
     path: &str,
 ) -> Result<(urdf_rs::Robot, Vec<ChainLink>), RobotFileError> {
-    let robot = urdf_rs::read_from_string(text).map_err(|e| RobotFileError::Urdf {
-        path: path.to_owned(),
-        message: e.to_string(),
-    })?;
+    let robot = parse_urdf(text, path)?;
     let links = {
         let ch = chain(&robot, file, text, path)?;
         let body_link = |b: usize| {
@@ -282,6 +279,46 @@ pub fn is_robot_file(text: &str) -> bool {
     toml::from_str::<toml::Table>(text).is_ok_and(|t| t.contains_key("urdf"))
 }
 
+/// A robot file as read: the file, its URDF's text and path.
+#[derive(Debug, Clone)]
+pub struct RobotSources {
+    /// The robot file.
+    pub file: RobotFile,
+    /// The URDF's text.
+    pub urdf: String,
+    /// The URDF's path (relative to the robot file's folder).
+    pub urdf_path: PathBuf,
+}
+
+/// Parse the robot file `text` (read from `path`) and read its URDF.
+///
+/// # Errors
+///
+/// [`RobotFileError::Format`], or [`RobotFileError::Io`] for the URDF.
+pub fn read_sources(text: &str, path: &Path) -> Result<RobotSources, RobotFileError> {
+    let file: RobotFile =
+        toml::from_str(text).map_err(|e| RobotFileError::Format(e.to_string()))?;
+    let urdf_path = path
+        .parent()
+        .map_or_else(|| PathBuf::from(&file.urdf), |d| d.join(&file.urdf));
+    let urdf = read(&urdf_path)?;
+    Ok(RobotSources {
+        file,
+        urdf,
+        urdf_path,
+    })
+}
+
+/// Build the validated model of the robot file `text` (read from `path`).
+///
+/// # Errors
+///
+/// See [`RobotFileError`].
+pub fn robot_file_model(text: &str, path: &Path) -> Result<RobotModel, RobotFileError> {
+    let s = read_sources(text, path)?;
+    build(&s.file, &s.urdf, &s.urdf_path.display().to_string())
+}
+
 /// Read a robot file and its URDF, and build the validated model.
 ///
 /// # Errors
@@ -289,14 +326,32 @@ pub fn is_robot_file(text: &str) -> bool {
 /// See [`RobotFileError`].
 pub fn load_robot_file(path: impl AsRef<Path>) -> Result<RobotModel, RobotFileError> {
     let path = path.as_ref();
-    let text = read(path)?;
-    let file: RobotFile =
-        toml::from_str(&text).map_err(|e| RobotFileError::Format(e.to_string()))?;
-    let urdf_path = path
-        .parent()
-        .map_or_else(|| PathBuf::from(&file.urdf), |d| d.join(&file.urdf));
-    let urdf_text = read(&urdf_path)?;
-    build(&file, &urdf_text, &urdf_path.display().to_string())
+    robot_file_model(&read(path)?, path)
+}
+
+/// Parse the URDF `text` (read from `path`).
+fn parse_urdf(text: &str, path: &str) -> Result<urdf_rs::Robot, RobotFileError> {
+    urdf_rs::read_from_string(text).map_err(|e| RobotFileError::Urdf {
+        path: path.to_owned(),
+        message: e.to_string(),
+    })
+}
+
+/// The error about the URDF element `<tag name="name">` of `text` (read
+/// from `path`), with its line.
+pub(crate) fn element_error(
+    path: &str,
+    text: &str,
+    tag: &str,
+    name: &str,
+    message: String,
+) -> RobotFileError {
+    RobotFileError::Element {
+        path: path.to_owned(),
+        element: format!("{tag} \"{name}\""),
+        line: line_of(text, tag, name),
+        message,
+    }
 }
 
 fn read(path: &Path) -> Result<String, RobotFileError> {
@@ -347,9 +402,9 @@ const I3: M3 = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]];
 
 /// A rigid transform `x ↦ rot · x + pos`.
 #[derive(Debug, Clone, Copy)]
-struct Tf {
-    rot: M3,
-    pos: [f64; 3],
+pub(crate) struct Tf {
+    pub(crate) rot: M3,
+    pub(crate) pos: [f64; 3],
 }
 
 impl Tf {
@@ -357,17 +412,21 @@ impl Tf {
         rot: I3,
         pos: [0.0; 3],
     };
-    fn of(p: &urdf_rs::Pose) -> Tf {
+    pub(crate) fn of(p: &urdf_rs::Pose) -> Tf {
         Tf {
             rot: ssm_core::model::rpy_matrix(p.rpy.0),
             pos: p.xyz.0,
         }
     }
-    fn then(&self, b: &Tf) -> Tf {
+    pub(crate) fn then(&self, b: &Tf) -> Tf {
         Tf {
             rot: mul(&self.rot, &b.rot),
-            pos: add(&mv(&self.rot, &b.pos), &self.pos),
+            pos: self.apply(&b.pos),
         }
+    }
+    /// The point `p` mapped: `rot · p + pos`.
+    pub(crate) fn apply(&self, p: &[f64; 3]) -> [f64; 3] {
+        add(&mv(&self.rot, p), &self.pos)
     }
     fn rotated(rot: M3) -> Tf {
         Tf { rot, pos: [0.0; 3] }
@@ -484,12 +543,8 @@ fn chain<'a>(
     text: &str,
     path: &str,
 ) -> Result<Chain<'a>, RobotFileError> {
-    let elem = |tag: &str, name: &str, message: String| RobotFileError::Element {
-        path: path.to_owned(),
-        element: format!("{tag} \"{name}\""),
-        line: line_of(text, tag, name),
-        message,
-    };
+    let elem =
+        |tag: &str, name: &str, message: String| element_error(path, text, tag, name, message);
     for (field, name) in [("base_link", &file.base_link), ("tip_link", &file.tip_link)] {
         if !robot.links.iter().any(|l| &l.name == name) {
             return Err(RobotFileError::Field {
@@ -595,10 +650,7 @@ fn chain<'a>(
 ///
 /// See [`RobotFileError`].
 pub fn build(file: &RobotFile, text: &str, path: &str) -> Result<RobotModel, RobotFileError> {
-    let robot = urdf_rs::read_from_string(text).map_err(|e| RobotFileError::Urdf {
-        path: path.to_owned(),
-        message: e.to_string(),
-    })?;
+    let robot = parse_urdf(text, path)?;
     let ch = chain(&robot, file, text, path)?;
     let n = ch.joints.len();
     let max = ssm_shm_types::MAX_DOF;
@@ -611,12 +663,8 @@ pub fn build(file: &RobotFile, text: &str, path: &str) -> Result<RobotModel, Rob
             ),
         });
     }
-    let elem = |tag: &str, name: &str, message: String| RobotFileError::Element {
-        path: path.to_owned(),
-        element: format!("{tag} \"{name}\""),
-        line: line_of(text, tag, name),
-        message,
-    };
+    let elem =
+        |tag: &str, name: &str, message: String| element_error(path, text, tag, name, message);
     // Frame turns: joint frame k is the child link frame turned so that
     // the axis is z.
     let mut turn = Vec::with_capacity(n);
@@ -748,8 +796,7 @@ pub fn build(file: &RobotFile, text: &str, path: &str) -> Result<RobotModel, Rob
                 ),
             });
         };
-        let p = mv(&tf.rot, &lp.point);
-        let p = add(&p, &tf.pos);
+        let p = tf.apply(&lp.point);
         let p = if *body == 0 {
             p
         } else {
@@ -833,12 +880,13 @@ fn rename(e: ModelError, ch: &Chain<'_>, text: &str, path: &str) -> RobotFileErr
         } else {
             ("joint", j.name.as_str())
         };
-        return RobotFileError::Element {
-            path: path.to_owned(),
-            element: format!("{tag} \"{name}\""),
-            line: line_of(text, tag, name),
-            message: format!("{} ({field}) {problem}", sub.trim_start_matches('.')),
-        };
+        return element_error(
+            path,
+            text,
+            tag,
+            name,
+            format!("{} ({field}) {problem}", sub.trim_start_matches('.')),
+        );
     }
     RobotFileError::Model(e)
 }
