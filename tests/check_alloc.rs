@@ -41,17 +41,16 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// 2,000 checks of the reference scenario under `cfg`: the allocations
-/// counted and the reasons and fallbacks seen.
-fn run(model: &RobotModel, cfg: &ServiceConfig) -> (usize, [usize; 16], usize) {
-    // The task is drawn for the arm as shipped (the payload bound of
-    // `model` may make every task infeasible).
-    let shipped = if model.dof == 7 {
-        RobotModel::panda().unwrap()
-    } else {
-        model.clone()
-    };
-    let task = reference_task(&shipped, 7, 10.0).unwrap();
+/// 2,000 checks by `model` of the reference scenario of `shipped` (the
+/// arm as shipped: the payload bound of `model` may make every task
+/// infeasible) under `cfg`: the allocations counted and the reasons and
+/// fallbacks seen.
+fn run(
+    model: &RobotModel,
+    shipped: &RobotModel,
+    cfg: &ServiceConfig,
+) -> (usize, [usize; 16], usize) {
+    let task = reference_task(shipped, 7, 10.0).unwrap();
     let human = HumanModel::default();
     // Inputs prepared up front (building them may allocate; the check may not).
     let inputs: Vec<_> = (0..2000u64)
@@ -103,7 +102,7 @@ fn two_thousand_checks_allocate_nothing_under_every_limit_set_and_the_fallback()
         ("all + torque rate", &rate),
         ("torque + torque rate", &torque_rate),
     ] {
-        let (allocs, reasons, _) = run(&model, cfg);
+        let (allocs, reasons, _) = run(&model, &model, cfg);
         assert_eq!(allocs, 0, "the check allocated ({name})");
         // The run covered the branches that matter: continue, danger,
         // invalid input.
@@ -115,7 +114,7 @@ fn two_thousand_checks_allocate_nothing_under_every_limit_set_and_the_fallback()
     // A payload bound no stop can carry: nothing verifies, every plan is
     // the fallback.
     let heavy = model.with_payload_max(30.0).unwrap();
-    let (allocs, _, fallbacks) = run(&heavy, &base);
+    let (allocs, _, fallbacks) = run(&heavy, &model, &base);
     assert_eq!(allocs, 0, "the check allocated (fallback)");
     assert!(fallbacks > 100, "{fallbacks} fallbacks");
     // An arm of another joint count and capsule count, from its URDF.
@@ -125,7 +124,7 @@ fn two_thousand_checks_allocate_nothing_under_every_limit_set_and_the_fallback()
     ))
     .unwrap();
     assert_eq!((ur5.dof, ur5.ssl.len()), (6, 6));
-    let (allocs, reasons, _) = run(&ur5, &base);
+    let (allocs, reasons, _) = run(&ur5, &ur5, &base);
     assert_eq!(allocs, 0, "the check allocated (UR5)");
     assert!(reasons[0] > 0 && reasons[4] > 0, "UR5: {reasons:?}");
 }

@@ -309,21 +309,8 @@ fn state_at(
     seq: u64,
     path_id: u64,
 ) -> ssm_shm_types::RobotState {
-    let p = path.eval(point.gamma);
-    ssm_shm_types::RobotState {
-        version: CONTRACT_VERSION,
-        mode: mode as u32,
-        dof: path.dof,
-        reserved: 0,
-        seq,
-        stamp_ns: (t * 1e9).round() as u64,
-        path_id,
-        q: p.q,
-        qd: core::array::from_fn(|i| p.dq[i] * point.gamma_dot),
-        gamma: point.gamma,
-        gamma_dot: point.gamma_dot,
-        gamma_ddot: point.gamma_ddot,
-    }
+    let stamp_ns = (t * 1e9).round() as u64;
+    ssm_shm_types::RobotState::at_path_point(mode, seq, stamp_ns, path_id, path, point)
 }
 
 /// `s` with its robot state replaced by one at `point` (stamp `t`).

@@ -294,10 +294,4 @@ impl RobotModel {
         b[self.dof] = self.payload.body_box();
         b
     }
-
-    /// Bodies in the dynamics: the links and the payload, `dof + 1`.
-    #[inline]
-    pub fn bodies(&self) -> usize {
-        self.dof + 1
-    }
 }

@@ -10,7 +10,7 @@ use ssm_client::ports::{ControllerPorts, RoundTrip};
 use ssm_core::stop::VerifyWorkspace;
 use ssm_daemon::{monotonic_ns, sleep_until};
 use ssm_lab::scenario::reference_task;
-use ssm_lab::sim::{PhaseTimes, RESTART_LEAD, choose_restart};
+use ssm_lab::sim::{PhaseTimes, RESTART_LEAD, restart_for};
 use ssm_shm_types::{
     CONTRACT_VERSION, JointPath, PathMessage, Reason, RobotState, SafetyCommand, TimingLaw,
 };
@@ -241,15 +241,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             let lead = (RESTART_LEAD * cfg.reaction_time)
                 .max(round_trip + cfg.period)
                 .min(MAX_RESTART_LEAD);
-            if let Some(l) = choose_restart(
-                &model,
-                &mut vws,
-                &task,
-                t + lead,
-                ctl.rest_gamma(),
-                task.rate(),
-                cfg.controller_dt,
-            ) {
+            if let Some(l) = restart_for(&model, &mut vws, &task, &ctl, t, lead, &cfg) {
                 ctl.publish(l);
             }
         }

@@ -203,23 +203,25 @@ pub fn choose_restart(
 pub const RESTART_LEAD: f64 = 0.5;
 
 /// The restart law a controller at rest (`ctl`) publishes at `t` s on
-/// `task`: the ramp starts [`RESTART_LEAD`] reaction times ahead, from
-/// where it rests, back to the task's nominal rate; the shortest of
-/// [`choose_restart`]. The one rule of the simulator and the mock
-/// controller.
+/// `task`: the ramp starts `lead` s ahead (the simulator:
+/// [`RESTART_LEAD`] reaction times; the mock controller: a round trip
+/// ahead), from where it rests, back to the task's nominal rate; the
+/// shortest of [`choose_restart`]. The one rule of the simulator and the
+/// mock controller.
 pub fn restart_for(
     model: &RobotModel,
     ws: &mut VerifyWorkspace,
     task: &Task,
     ctl: &ControllerCore,
     t: f64,
+    lead: f64,
     cfg: &CheckSettings,
 ) -> Option<TimingLaw> {
     choose_restart(
         model,
         ws,
         task,
-        t + RESTART_LEAD * cfg.reaction_time,
+        t + lead,
         ctl.rest_gamma(),
         task.rate(),
         cfg.controller_dt,
@@ -285,7 +287,8 @@ pub fn simulate(
         }
         // At rest: publish the restart law, ramp half a reaction time ahead.
         if ctl.phase() == Phase::Stopped {
-            match restart_for(check_model, &mut restart_ws, task, &ctl, t, cfg) {
+            let lead = RESTART_LEAD * cfg.reaction_time;
+            match restart_for(check_model, &mut restart_ws, task, &ctl, t, lead, cfg) {
                 Some(l) => {
                     ctl.publish(l);
                 }
