@@ -86,11 +86,21 @@ pub const MAX_SUBSCRIBERS: usize = 8;
 /// periodically ([`PATH`]).
 pub const HISTORY_SIZE: usize = 1;
 
-/// Largest subscriber buffer a created service admits. Not required of a
-/// channel found: the ssm subscribers ask for a buffer of
-/// [`SUBSCRIBER_BUFFER_SIZE`] and drain it to the newest sample at every
-/// read anyway.
-pub const SUBSCRIBER_MAX_BUFFER_SIZE: usize = 1;
+/// Largest subscriber buffer a created service admits. The service and
+/// the peers ask for a buffer of [`SUBSCRIBER_BUFFER_SIZE`] (1) and drain
+/// it to the newest sample at every read; the flight recorder (`ssm
+/// record`) asks for up to [`RECORDER_BUFFER_SIZE`], so that it loses no
+/// sample while its thread is descheduled (256 robot states: 256 ms at
+/// 1 kHz). It sizes the publisher's data segment (iceoryx2:
+/// `max_subscribers · (this + borrowed) + history + loaned` samples, e.g.
+/// 8 · 258 · 7224 B ≈ 15 MB of sparse shared memory for the path).
+/// Not required of a channel found (a channel created with 1 is used as
+/// it is; a recorder on it may lose samples and says so).
+pub const SUBSCRIBER_MAX_BUFFER_SIZE: usize = 256;
+
+/// Buffer the flight recorder asks for (at most the channel's
+/// `subscriber_max_buffer_size`): every sample is kept until it reads it.
+pub const RECORDER_BUFFER_SIZE: usize = SUBSCRIBER_MAX_BUFFER_SIZE;
 
 /// Buffer each ssm subscriber asks for (`subscriber_builder().buffer_size`):
 /// with [`ENABLE_SAFE_OVERFLOW`] the newest sample replaces the one not

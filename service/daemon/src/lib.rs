@@ -40,6 +40,7 @@ mod error;
 pub mod notify;
 pub mod ports;
 mod realtime;
+pub mod recording;
 mod stats;
 
 pub use clock::{Wake, monotonic_ns, set_timer_slack_ns, sleep_until};

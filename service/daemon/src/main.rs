@@ -44,6 +44,10 @@ enum Command {
     MockTracker(cli::mock_tracker::Args),
     /// The safety service: read robot, path and human over shared memory, publish commands.
     Serve(cli::serve::Args),
+    /// The flight recorder: every sample of the four services into an MCAP file.
+    Record(cli::record::Args),
+    /// Re-run the check on a recording's inputs; compare every command bit for bit.
+    Replay(cli::replay::Args),
 }
 
 fn main() -> ExitCode {
@@ -70,6 +74,8 @@ fn main() -> ExitCode {
         Command::Demo(a) => cli::demo::run(&a),
         Command::MockTracker(a) => cli::mock_tracker::run(&a),
         Command::Serve(a) => cli::serve::run(&a),
+        Command::Record(a) => cli::record::run(&a),
+        Command::Replay(a) => cli::replay::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -36,6 +36,11 @@ pub struct Args {
     /// Scenario seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Record every sample into this MCAP file (`ssm record` as a fourth
+    /// process, started first and stopped last); replay it with `ssm
+    /// replay FILE`.
+    #[arg(long)]
+    record: Option<PathBuf>,
 }
 
 struct Guard(Vec<(&'static str, Child)>);
@@ -107,6 +112,36 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     println!("ssm demo: service, tracker and controller over shared memory (prefix {prefix}) ...");
     let mut guard = Guard(Vec::new());
+    // Killed on an early return; stopped with SIGTERM at the end.
+    let mut recorder = Guard(Vec::new());
+    if let Some(out) = &args.record {
+        let first = ssm_daemon::recording::segment_path(out, false, 1);
+        let _ = std::fs::remove_file(&first);
+        let mut rec_args: Vec<String> = vec![
+            "--out".into(),
+            out.to_string_lossy().into_owned(),
+            "--config".into(),
+            config.clone(),
+        ];
+        rec_args.extend(rate.iter().cloned());
+        rec_args.extend(model_arg.iter().cloned());
+        let mut child = spawn("record", &rec_args)?;
+        // Subscribed before anyone publishes: the recording has every sample.
+        let t = Instant::now();
+        while !first.exists() {
+            anyhow::ensure!(
+                child.try_wait()?.is_none(),
+                "the recorder (ssm record) exited at start"
+            );
+            anyhow::ensure!(
+                t.elapsed() < Duration::from_secs(20),
+                "the recorder did not start within 20 s"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        println!("ssm demo: recording into {}", first.display());
+        recorder.0.push(("record", child));
+    }
     guard.0.push((
         "serve",
         spawn(
@@ -168,6 +203,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         }
     }
     guard.0.clear();
+    if let Some((_, mut r)) = recorder.0.pop() {
+        // Last, so that the final commands are in the recording.
+        terminate(&r);
+        if wait_for(&mut r, Duration::from_secs(10))?.is_none() {
+            eprintln!("ssm demo: record did not stop on SIGTERM; killing it");
+            let _ = r.kill();
+            let _ = r.wait();
+        }
+    }
     anyhow::ensure!(
         status.is_some_and(|s| s.success()),
         "the mock controller failed: {status:?}"

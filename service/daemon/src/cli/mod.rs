@@ -6,6 +6,8 @@ pub mod dynamics;
 pub mod fit_capsules;
 pub mod mock_controller;
 pub mod mock_tracker;
+pub mod record;
+pub mod replay;
 pub mod serve;
 pub mod simulate;
 pub mod simulate_plots;
