@@ -1,1 +1,391 @@
-//! Record and replay (stub).
+//! The flight recorder and its replay over real processes and real shared
+//! memory: a demo-like run recorded (every sample, the settings), replayed
+//! bit for bit; a changed setting found; a recorder killed with `kill -9`
+//! leaves a readable file. Timing numbers are printed, not asserted.
+#![allow(clippy::unwrap_used, clippy::panic)] // test code
+
+mod common;
+
+use common::{Proc, read_json, scratch, shipped_config, unique_prefix};
+use mcap::read::Options;
+use ssm_daemon::recording::{self, meta};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+/// One scenario at a time (real-time processes, two cores).
+static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// Start the recorder and wait until it writes its file (subscribed).
+fn start_recorder(dir: &Path, prefix: &str, out: &Path, extra: &[&str]) -> Proc {
+    start_recorder_until(dir, prefix, out, out, extra)
+}
+
+/// Start the recorder on `out` and wait until `first` (its first file) exists.
+fn start_recorder_until(
+    dir: &Path,
+    prefix: &str,
+    out: &Path,
+    first: &Path,
+    extra: &[&str],
+) -> Proc {
+    let summary = dir.join("record.json");
+    let mut args = vec![
+        "record",
+        "--prefix",
+        prefix,
+        "--out",
+        out.to_str().unwrap(),
+        "--config",
+        shipped_config(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let mut rec = Proc::start(dir, "record", &args, &[]);
+    let until = Instant::now() + Duration::from_secs(30);
+    while !first.exists() {
+        assert!(rec.alive(), "recorder exited:\n{}", rec.log());
+        assert!(Instant::now() < until, "recorder did not start");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    rec
+}
+
+/// `ssm replay FILE extra…`: its stdout, and the number after `key: `.
+fn replay(file: &Path, extra: &[&str]) -> (String, BTreeMap<String, String>) {
+    let out = Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .arg("replay")
+        .arg(file)
+        .args(extra)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        out.status.success(),
+        "replay failed:\n{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines = text
+        .lines()
+        .filter_map(|l| l.split_once(": "))
+        .map(|(k, v)| (k.to_owned(), v.to_owned()))
+        .collect();
+    (text, lines)
+}
+
+fn num(lines: &BTreeMap<String, String>, key: &str) -> u64 {
+    lines[key].parse().unwrap()
+}
+
+/// Messages per topic and the metadata of a whole (finished) file.
+fn read_back(file: &Path) -> (BTreeMap<String, Vec<mcap::Message<'static>>>, mcap::Summary) {
+    let buf = std::fs::read(file).unwrap();
+    let summary = mcap::Summary::read(&buf)
+        .unwrap()
+        .expect("a summary section");
+    let mut by_topic: BTreeMap<String, Vec<_>> = BTreeMap::new();
+    for m in mcap::MessageStream::new(&buf).unwrap() {
+        let m = m.unwrap();
+        by_topic.entry(m.channel.topic.clone()).or_default().push(m);
+    }
+    (by_topic, summary)
+}
+
+fn seqs<T: recording::Wire>(msgs: &[mcap::Message<'static>]) -> Vec<u64> {
+    msgs.iter()
+        .map(|m| recording::from_bytes::<T>(&m.data).expect("size").seq())
+        .collect()
+}
+
+/// No gap and no session restart: every sample from the first to the last.
+fn without_gaps(name: &str, s: &[u64]) {
+    for w in s.windows(2) {
+        assert_eq!(w[1], w[0] + 1, "{name}: sequence {} -> {}", w[0], w[1]);
+    }
+}
+
+#[test]
+fn a_recorded_run_holds_every_sample_and_replays_bit_for_bit() {
+    let _one = serial();
+    let prefix = unique_prefix("rec");
+    let dir = scratch(&prefix);
+    let d = dir.to_str().unwrap();
+    let file = dir.join("run.mcap");
+    let mut rec = start_recorder(&dir, &prefix, &file, &[]);
+    let mut serve = Proc::start(
+        &dir,
+        "serve",
+        &[
+            "serve",
+            "--prefix",
+            &prefix,
+            "--config",
+            shipped_config(),
+            "--report",
+            d,
+        ],
+        &[],
+    );
+    let mut tracker = Proc::start(
+        &dir,
+        "tracker",
+        &["mock-tracker", "--prefix", &prefix, "--seconds", "30"],
+        &[],
+    );
+    let mut ctl = Proc::start(
+        &dir,
+        "controller",
+        &[
+            "mock-controller",
+            "--prefix",
+            &prefix,
+            "--config",
+            shipped_config(),
+            "--report",
+            d,
+            "--seconds",
+            "5",
+            "--repeat",
+        ],
+        &[],
+    );
+    let status = ctl
+        .wait_exit(Duration::from_secs(60))
+        .expect("controller ends");
+    assert!(status.success(), "{}", ctl.log());
+    assert!(tracker.terminate().success());
+    assert!(serve.terminate().success());
+    assert!(rec.terminate().success(), "{}", rec.log());
+    let ctl_report = read_json(&dir.join("controller.json"));
+    let svc = read_json(&dir.join("service.json"));
+    let summary = read_json(&dir.join("record.json"));
+    eprintln!(
+        "recorder: {}",
+        rec.log()
+            .lines()
+            .filter(|l| l.contains("ssm record:"))
+            .collect::<Vec<_>>()
+            .join("\n")
+    );
+
+    let (by_topic, mcap_summary) = read_back(&file);
+    // Schemas and channels.
+    let mut types: Vec<(String, String, String)> = mcap_summary
+        .channels
+        .values()
+        .map(|c| {
+            let s = c.schema.as_ref().expect("a schema");
+            (c.topic.clone(), s.name.clone(), s.encoding.clone())
+        })
+        .collect();
+    types.sort();
+    assert_eq!(
+        types,
+        [
+            ("/ssm/command", "ssm::SafetyCommand::v2"),
+            ("/ssm/human", "ssm::HumanState::v2"),
+            ("/ssm/path", "ssm::PathMessage::v2"),
+            ("/ssm/robot_state", "ssm::RobotState::v2"),
+        ]
+        .map(|(t, n)| (
+            t.to_owned(),
+            n.to_owned(),
+            recording::SCHEMA_ENCODING.to_owned()
+        ))
+    );
+    assert!(mcap_summary.chunk_indexes.len() > 1, "chunked");
+    assert!(
+        mcap_summary
+            .chunk_indexes
+            .iter()
+            .all(|c| c.compression == "zstd")
+    );
+    // Every sample the peers published: the controller's states, the
+    // service's commands, without a gap.
+    let robot = seqs::<ssm_shm_types::RobotState>(&by_topic["/ssm/robot_state"]);
+    let commands = seqs::<ssm_shm_types::SafetyCommand>(&by_topic["/ssm/command"]);
+    let humans = seqs::<ssm_shm_types::HumanState>(&by_topic["/ssm/human"]);
+    without_gaps("robot", &robot);
+    without_gaps("command", &commands);
+    without_gaps("human", &humans);
+    assert_eq!(
+        robot.len() as u64,
+        ctl_report["states_published"].as_u64().unwrap()
+    );
+    assert_eq!(robot[0], 1);
+    assert_eq!(commands.len() as u64, svc["checks"].as_u64().unwrap());
+    assert_eq!(commands[0], 1);
+    assert!(!by_topic["/ssm/path"].is_empty());
+    for t in ["/ssm/robot_state", "/ssm/command", "/ssm/human"] {
+        assert_eq!(summary["channels"][t]["gaps"], 0, "{summary}");
+    }
+    eprintln!(
+        "recorded {} states, {} paths, {} humans, {} commands; recorder CPU {:.2} s over {:.1} s",
+        robot.len(),
+        by_topic["/ssm/path"].len(),
+        humans.len(),
+        commands.len(),
+        summary["cpu_s"].as_f64().unwrap(),
+        summary["seconds"].as_f64().unwrap()
+    );
+
+    // Metadata: the settings' text, its SHA-256, the model, the version.
+    let buf = std::fs::read(&file).unwrap();
+    let mut metadata = BTreeMap::new();
+    for idx in &mcap_summary.metadata_indexes {
+        let m = mcap::read::metadata(&buf, idx).unwrap();
+        metadata.insert(m.name.clone(), m.metadata);
+    }
+    let cfg_text = std::fs::read_to_string(shipped_config()).unwrap();
+    assert_eq!(metadata[meta::CONFIG][meta::TEXT], cfg_text);
+    assert_eq!(
+        metadata[meta::CONFIG][meta::SHA256],
+        recording::sha256_hex(cfg_text.as_bytes())
+    );
+    let model_path = PathBuf::from(&metadata[meta::MODEL][meta::PATH]);
+    let model_text = std::fs::read_to_string(&model_path).unwrap();
+    assert_eq!(metadata[meta::MODEL][meta::TEXT], model_text);
+    assert_eq!(
+        metadata[meta::MODEL][meta::SHA256],
+        recording::sha256_hex(model_text.as_bytes())
+    );
+    assert_eq!(
+        metadata[meta::RECORDING][meta::VERSION],
+        env!("CARGO_PKG_VERSION")
+    );
+    assert_eq!(metadata[meta::RECORDING]["prefix"], prefix);
+    assert_eq!(
+        metadata[meta::CHANNELS]["/ssm/robot_state.buffer"],
+        ssm_shm_types::services::RECORDER_BUFFER_SIZE.to_string()
+    );
+    assert_eq!(
+        metadata[meta::SUMMARY]["/ssm/command.messages"],
+        commands.len().to_string()
+    );
+
+    // Replay with the recorded settings: every command bit for bit.
+    let (text, lines) = replay(&file, &[]);
+    eprintln!("{text}");
+    assert_eq!(num(&lines, "mismatches"), 0, "{text}");
+    assert_eq!(num(&lines, "compared"), commands.len() as u64, "{text}");
+    assert_eq!(num(&lines, "unsynced"), 0, "{text}");
+
+    // A changed setting (the human's speed) changes the zones: found.
+    let changed = dir.join("faster_human.toml");
+    let faster = cfg_text.replacen("human_speed = 1.6", "human_speed = 2.0", 1);
+    assert_ne!(
+        faster, cfg_text,
+        "the shipped settings name human_speed = 1.6"
+    );
+    std::fs::write(&changed, faster).unwrap();
+    let (text, lines) = replay(&file, &["--config", changed.to_str().unwrap()]);
+    assert!(num(&lines, "mismatches") > 0, "{text}");
+    eprintln!("with human_speed = 2.0: mismatches {}", lines["mismatches"]);
+}
+
+#[test]
+fn a_recorder_killed_with_sigkill_leaves_a_file_readable_up_to_the_last_second() {
+    let _one = serial();
+    let prefix = unique_prefix("rec9");
+    let dir = scratch(&prefix);
+    let file = dir.join("killed.mcap");
+    let mut rec = start_recorder(&dir, &prefix, &file, &[]);
+    let _serve = Proc::start(
+        &dir,
+        "serve",
+        &["serve", "--prefix", &prefix, "--config", shipped_config()],
+        &[],
+    );
+    let _tracker = Proc::start(
+        &dir,
+        "tracker",
+        &["mock-tracker", "--prefix", &prefix, "--seconds", "30"],
+        &[],
+    );
+    std::thread::sleep(Duration::from_secs(3));
+    let killed_ns = ssm_daemon::monotonic_ns().unwrap();
+    rec.kill9();
+
+    let buf = std::fs::read(&file).unwrap();
+    // A finished file would have a summary; this one was cut short.
+    let mut last_log = 0u64;
+    let mut n = 0u64;
+    let mut humans = 0u64;
+    for m in mcap::MessageStream::new_with_options(&buf, Options::IgnoreEndMagic.into()).unwrap() {
+        let Ok(m) = m else { break };
+        n += 1;
+        humans += u64::from(m.channel.topic == "/ssm/human");
+        last_log = last_log.max(m.log_time);
+    }
+    let lost_s = (killed_ns.saturating_sub(last_log)) as f64 * 1e-9;
+    eprintln!(
+        "kill -9: {} bytes, {n} messages ({humans} human samples) readable; the last received {lost_s:.3} s before the kill",
+        buf.len()
+    );
+    assert!(humans > 1000, "{n} messages");
+    assert!(
+        last_log > 0 && lost_s < 1.0,
+        "last message {lost_s} s before the kill"
+    );
+    // The replay reads it as well (the settings are in its first records).
+    let (text, lines) = replay(&file, &[]);
+    assert!(text.contains("cut short"), "{text}");
+    assert_eq!(num(&lines, "mismatches"), 0, "{text}");
+}
+
+#[test]
+fn rotation_writes_numbered_files_that_replay_as_one_recording() {
+    let _one = serial();
+    let prefix = unique_prefix("rot");
+    let dir = scratch(&prefix);
+    let out = dir.join("rot.mcap");
+    let first = recording::segment_path(&out, true, 1);
+    let mut rec = start_recorder_until(&dir, &prefix, &out, &first, &["--rotate-s", "1"]);
+    let mut serve = Proc::start(
+        &dir,
+        "serve",
+        &["serve", "--prefix", &prefix, "--config", shipped_config()],
+        &[],
+    );
+    let mut tracker = Proc::start(
+        &dir,
+        "tracker",
+        &["mock-tracker", "--prefix", &prefix, "--seconds", "30"],
+        &[],
+    );
+    std::thread::sleep(Duration::from_millis(3500));
+    assert!(tracker.terminate().success());
+    assert!(serve.terminate().success());
+    assert!(rec.terminate().success(), "{}", rec.log());
+    let files: Vec<PathBuf> = (1..)
+        .map(|i| recording::segment_path(&out, true, i))
+        .take_while(|p| p.exists())
+        .collect();
+    assert!(files.len() >= 3, "{files:?}");
+    let mut commands = Vec::new();
+    for f in &files {
+        let (by_topic, _) = read_back(f);
+        commands.extend(seqs::<ssm_shm_types::SafetyCommand>(
+            by_topic.get("/ssm/command").map_or(&[][..], Vec::as_slice),
+        ));
+    }
+    without_gaps("command across files", &commands);
+    let out = Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .arg("replay")
+        .args(&files)
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.lines().any(|l| l == "mismatches: 0"), "{text}");
+    assert!(
+        text.lines()
+            .any(|l| l == format!("compared: {}", commands.len())),
+        "{text}"
+    );
+}
