@@ -1,8 +1,11 @@
 //! Client side of the safety service: what a controller integrator links.
 //! The ports to the service ([`ports`]), the controller's side of the
-//! contract as a pure state machine ([`controller`]) and the restart law a
-//! controller at rest publishes ([`restart_law`]). No simulation code: the
-//! scenario models live in `ssm_lab::scenario`.
+//! contract as a pure state machine ([`controller`]), the restart law a
+//! controller at rest publishes ([`restart_law`]), the whole controller
+//! loop behind one call per tick ([`driver`]) and the same as a C library
+//! ([`ffi`], header `include/ssm_client.h`, built as `libssm_client.a`
+//! and `libssm_client.so`). No simulation code: the scenario models live
+//! in `ssm_lab::scenario`.
 //!
 //! ```
 //! use ssm_client::restart_law;
@@ -14,8 +17,12 @@
 #![deny(missing_docs)]
 
 pub mod controller;
+pub mod driver;
+pub mod ffi;
 pub mod ports;
 mod restart;
 
+pub use driver::{BRAKE_TIME, Driver, DriverConfig, DriverError, Setpoint, task_path_and_law};
+pub use ffi::monotonic_ns;
 pub use restart::restart_law;
 pub use ssm_shm_types::{MAX_DOF, MAX_SSL, pad};

@@ -32,7 +32,9 @@ pub fn restart_law(
     let g_b = 1.0 - 0.5 * rate * brake;
     if g1 >= g_b {
         let d = 1.0 - gamma0;
-        let dur = (1.875 * d / rate).max(1e-3);
+        // Durations as the breaks give them (at a large clock time,
+        // `(t + dur) - t` is not `dur`; the law is validated on its breaks).
+        let dur = seconds_after(t_start, (1.875 * d / rate).max(1e-3));
         let c = [
             gamma0,
             0.0,
@@ -43,8 +45,13 @@ pub fn restart_law(
         ];
         return TimingLaw::new(&[t_start, t_start + dur], &[c]);
     }
+    let ramp = seconds_after(t_start, ramp);
+    let g1 = gamma0 + 0.5 * rate * ramp;
     let t1 = t_start + ramp;
     let t_b = t1 + (g_b - g1) / rate;
+    let brake = seconds_after(t_b, brake);
+    // The brake covers `rate·brake/2` of that duration: it ends at 1.
+    let g_b = 1.0 - 0.5 * rate * brake;
     let ramp_c = [
         gamma0,
         0.0,
@@ -64,6 +71,12 @@ pub fn restart_law(
         0.0,
     ];
     TimingLaw::new(&[t_start, t1, t_b, t_b + d], &[ramp_c, lin, brake_c])
+}
+
+/// The duration `dt` as it comes out of `t + dt` on the clock: the
+/// difference of the breaks the law is evaluated on.
+fn seconds_after(t: f64, dt: f64) -> f64 {
+    (t + dt) - t
 }
 
 #[cfg(test)]
@@ -86,6 +99,23 @@ mod tests {
         for n in 0..1000 {
             let p = sut.eval(10.0 + n as f64 * 0.01);
             assert!(p.gamma_dot >= 0.0 && p.gamma_dot <= 0.1 + 1e-12);
+        }
+    }
+
+    #[test]
+    fn a_fast_restart_at_a_large_clock_time_ends_at_rest_on_its_breaks() {
+        // Regression: the coefficients used the nominal durations, the
+        // validation the differences of the breaks; at t = 4e5 s and a
+        // rate of 1.5/s the brake's end missed rest by 1e-7/s² and the
+        // law was refused (a robot at rest never restarted).
+        for t0 in [1e3, 4e5, 3e6] {
+            for gamma0 in [0.1, 0.44, 0.9] {
+                let law = restart_law(t0 + 0.0076, gamma0, 1.538, 0.25, 0.1);
+                assert!(law.is_ok(), "t0 {t0}, γ0 {gamma0}: {law:?}");
+                // And it reaches the end of the path (a task finishes).
+                let end = law.unwrap().eval(t0 + 10.0).gamma;
+                assert!((end - 1.0).abs() < 1e-13, "t0 {t0}, γ0 {gamma0}: {end}");
+            }
         }
     }
 

@@ -48,8 +48,9 @@ pub struct KinematicLimits {
 }
 
 /// How long the nominal law takes to brake `γ` to rest over the hold at
-/// the last waypoint, s (the arm is already at rest there).
-pub const BRAKE_TIME: f64 = 0.1;
+/// the last waypoint, s (the arm is already at rest there): the client's
+/// [`ssm_client::BRAKE_TIME`].
+pub const BRAKE_TIME: f64 = ssm_client::BRAKE_TIME;
 
 /// A task: waypoints, path and nominal timing law.
 #[derive(Debug, Clone, PartialEq)]
@@ -78,13 +79,9 @@ impl Task {
         leg_duration: f64,
         t0: f64,
     ) -> Result<Self, PathError> {
-        let legs = waypoints.len().saturating_sub(1) as f64;
-        let t_brake = t0 + legs * leg_duration;
-        let t_end = t_brake + BRAKE_TIME;
-        let timing = TimingLaw::to_rest(t0, t_brake, t_end)?;
-        let hold = TimingLaw::brake_start(t0, t_brake, t_end);
         let joints: Vec<&[f64]> = waypoints.iter().map(|w| &w[..dof.min(MAX_DOF)]).collect();
-        let path = JointPath::rest_to_rest_with_hold(&joints, hold)?;
+        // The one construction, shared with the client's driver.
+        let (path, timing) = ssm_client::task_path_and_law(&joints, leg_duration, t0, BRAKE_TIME)?;
         Ok(Self {
             dof,
             waypoints,
