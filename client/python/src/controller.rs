@@ -54,12 +54,11 @@ impl RobotStatePublisher {
         if s.stamp_ns == 0 {
             return Err(PyValueError::new_err("stamp_ns is 0"));
         }
-        if let Some(v) = s
-            .q
-            .iter()
-            .chain(&s.qd)
-            .chain(&[s.gamma, s.gamma_dot, s.gamma_ddot])
-            .find(|v| !v.is_finite())
+        if let Some(v) =
+            s.q.iter()
+                .chain(&s.qd)
+                .chain(&[s.gamma, s.gamma_dot, s.gamma_ddot])
+                .find(|v| !v.is_finite())
         {
             return Err(PyValueError::new_err(format!(
                 "robot state: {v} is not finite (q, qd, gamma, gamma_dot, gamma_ddot)"

@@ -1,6 +1,6 @@
 //! Python bindings of the ssm client (`ssm_client._native`): the
-//! tracker's port ([`Tracker`]), the command reader ([`CommandReader`]),
-//! the controller's ports ([`RobotStatePublisher`], [`PathPublisher`]) and
+//! tracker's port (`Tracker`), the command reader (`CommandReader`),
+//! the controller's ports (`RobotStatePublisher`, `PathPublisher`) and
 //! the path, law and stop-plan types a Python controller evaluates.
 //!
 //! Every port opens its channel with the contract's settings
