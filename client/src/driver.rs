@@ -452,6 +452,9 @@ impl Driver {
     /// on the thread that opened it.
     pub fn open(prefix: &str, cfg: DriverConfig) -> Result<Self, OpenError> {
         cfg.validate().map_err(OpenError::Config)?;
+        // As the ssm binary: iceoryx2's errors only (not its warning that
+        // it runs on its default config), unless IOX2_LOG_LEVEL asks.
+        iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
         let node = NodeBuilder::new()
             .name(
                 &NodeName::new("ssm_controller")

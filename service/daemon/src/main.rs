@@ -42,6 +42,8 @@ enum Command {
     Demo(cli::demo::Args),
     /// The walking human over shared memory.
     MockTracker(cli::mock_tracker::Args),
+    /// The reference task as a task file for a C/C++ controller (client/examples/cpp).
+    Task(cli::task::Args),
     /// The safety service: read robot, path and human over shared memory, publish commands.
     Serve(cli::serve::Args),
     /// The flight recorder: every sample of the four services into an MCAP file.
@@ -73,6 +75,7 @@ fn main() -> ExitCode {
         Command::MockController(a) => cli::mock_controller::run(&a),
         Command::Demo(a) => cli::demo::run(&a),
         Command::MockTracker(a) => cli::mock_tracker::run(&a),
+        Command::Task(a) => cli::task::run(&a),
         Command::Serve(a) => cli::serve::run(&a),
         Command::Record(a) => cli::record::run(&a),
         Command::Replay(a) => cli::replay::run(&a),

@@ -11,6 +11,7 @@ pub mod replay;
 pub mod serve;
 pub mod simulate;
 pub mod simulate_plots;
+pub mod task;
 pub mod tightness;
 
 use anyhow::Context;
