@@ -34,18 +34,28 @@
 mod capture;
 mod error;
 pub mod meta;
+mod picture;
 mod read;
 mod replay;
 mod sink;
+mod whatif;
 pub mod wire;
 
 pub use capture::{
     ChannelSummary, RECORDER_NODE_NAME, RecordOptions, RecordSummary, record, source_metadata,
 };
 pub use error::RecordError;
+pub use picture::{CellCheck, action_name, cell_png, reason_name, timeline_png};
 pub use read::{Recorded, Recording, RecordingFile};
-pub use replay::{Mismatch, ReplayReport, ReplaySettings, replay};
+pub use replay::{
+    Mismatch, ReplayOptions, ReplayReport, ReplaySettings, Replayed, replay, replay_with,
+};
 pub use sink::segment_path;
+pub use whatif::{
+    CheckPair, Distributions, Episode, EpisodeCounts, ReplayCounts, Spread, StopCounts, TaskTime,
+    WhatIfError, WhatIfReport, WhatIfRun, is_moving, is_stop, recorded_stop, run_whatif,
+    whatif_report, whatif_stop, write_report,
+};
 pub use wire::{Wire, from_bytes, to_bytes};
 
 /// Encoding of every schema: a C declaration (docs/contract.md §3).

@@ -32,7 +32,9 @@ use super::wire::{Wire, to_bytes};
 use ssm_core::RobotModel;
 use ssm_core::check::{CheckInputs, CheckWorkspace, check};
 use ssm_core::config::ServiceConfig;
-use ssm_shm_types::{HumanState, PathMessage, RobotState, SafetyCommand};
+use ssm_shm_types::{
+    Action, HumanState, PathMessage, RobotMode, RobotState, SafetyCommand, StopPlan,
+};
 use std::collections::HashMap;
 
 /// What replay runs the check with.
@@ -117,6 +119,14 @@ pub fn differing_fields(a: &SafetyCommand, b: &SafetyCommand) -> Vec<&'static st
     d
 }
 
+/// Two stop plans equal bit for bit.
+fn same_plan(a: &StopPlan, b: &StopPlan) -> bool {
+    [a.t_star, a.gamma, a.gamma_dot, a.gamma_ddot, a.t_s]
+        .iter()
+        .zip([b.t_star, b.gamma, b.gamma_dot, b.gamma_ddot, b.t_s])
+        .all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
 /// Recorded samples of one input, found by `seq` (id for paths).
 struct Index<'a, T> {
     all: &'a [Recorded<T>],
@@ -188,9 +198,56 @@ impl<'a> Paths<'a> {
     }
 }
 
+/// How [`replay_with`] runs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct ReplayOptions {
+    /// Open loop (for a what-if with other settings): after each check,
+    /// remember the recorded command's stop plan as commanded (when the
+    /// recorded command is a stop with a plan answering a state not
+    /// already stopping, and the replayed command is not that very stop),
+    /// so that the recorded robot, which executed the recorded service's
+    /// plans, is not rejected as stopping on a plan never commanded.
+    /// Off for the bit-exact replay (the recorded plans are then the
+    /// replayed ones).
+    pub recorded_stops: bool,
+}
+
+/// One replayed check, as [`replay_with`] hands it to its visitor.
+#[derive(Debug, Clone, Copy)]
+pub struct Replayed<'a> {
+    /// Index of the command in [`Recording::command`].
+    pub index: usize,
+    /// The recorded command.
+    pub recorded: &'a SafetyCommand,
+    /// The replayed command (`None`: an input the command names is not in
+    /// the recording; not replayed).
+    pub replayed: Option<SafetyCommand>,
+    /// The recorded robot state the command names (`None`: none named, or
+    /// not in the recording).
+    pub robot: Option<&'a RobotState>,
+    /// The recorded human sample the command names.
+    pub human: Option<&'a HumanState>,
+    /// The path message the check ran with.
+    pub path: Option<&'a PathMessage>,
+    /// The replay was synchronised at this check (compared).
+    pub synced: bool,
+    /// The replayed command equals the recorded one bit for bit.
+    pub matched: bool,
+}
+
 /// Re-run the check on every recorded command's inputs (see the module
 /// documentation for the rules).
 pub fn replay(rec: &Recording, s: &ReplaySettings) -> ReplayReport {
+    replay_with(rec, s, ReplayOptions::default(), |_| {})
+}
+
+/// [`replay`], handing every check to `visit` in the recorded order.
+pub fn replay_with<'a>(
+    rec: &'a Recording,
+    s: &ReplaySettings,
+    opts: ReplayOptions,
+    mut visit: impl FnMut(&Replayed<'a>),
+) -> ReplayReport {
     let start = std::time::Instant::now();
     let cfg = &s.config;
     let model = &s.model;
@@ -205,8 +262,18 @@ pub fn replay(rec: &Recording, s: &ReplaySettings) -> ReplayReport {
     };
     let mut last_seq: Option<u64> = None;
     let mut synced = false;
-    for rc in &rec.command {
+    for (index, rc) in rec.command.iter().enumerate() {
         let c = &rc.msg;
+        let not_replayed = |robot, human| Replayed {
+            index,
+            recorded: c,
+            replayed: None,
+            robot,
+            human,
+            path: None,
+            synced: false,
+            matched: false,
+        };
         let fresh_session = last_seq.is_none_or(|l| c.seq <= l);
         if fresh_session {
             ws = CheckWorkspace::new(cfg);
@@ -227,6 +294,7 @@ pub fn replay(rec: &Recording, s: &ReplaySettings) -> ReplayReport {
                     report.missing_inputs += 1;
                     synced = false;
                     ws.command_seq = c.seq;
+                    visit(&not_replayed(None, None));
                     continue;
                 }
             },
@@ -239,6 +307,7 @@ pub fn replay(rec: &Recording, s: &ReplaySettings) -> ReplayReport {
                     report.missing_inputs += 1;
                     synced = false;
                     ws.command_seq = c.seq;
+                    visit(&not_replayed(robot, None));
                     continue;
                 }
             },
@@ -276,10 +345,10 @@ pub fn replay(rec: &Recording, s: &ReplaySettings) -> ReplayReport {
                 },
             )
         };
-        let (replayed, matched) = if candidates.len() == 1 {
+        let (replayed, matched, path) = if candidates.len() == 1 {
             let cmd = run(&mut ws, candidates[0]);
             let same = to_bytes(&cmd) == to_bytes(c);
-            (cmd, same)
+            (cmd, same, candidates[0])
         } else {
             let mut found = None;
             for (i, &cand) in candidates.iter().enumerate() {
@@ -289,26 +358,49 @@ pub fn replay(rec: &Recording, s: &ReplaySettings) -> ReplayReport {
                     if i > 0 {
                         report.path_inferred += 1;
                     }
-                    found = Some((trial, cmd));
+                    found = Some((trial, cmd, cand));
                     break;
                 }
             }
             match found {
-                Some((trial, cmd)) => {
+                Some((trial, cmd, cand)) => {
                     ws = trial;
-                    (cmd, true)
+                    (cmd, true, cand)
                 }
-                None => (run(&mut ws, candidates[0]), false),
+                None => (run(&mut ws, candidates[0]), false, candidates[0]),
             }
         };
         let accepted = ws.report.input_error.is_none();
+        if opts.recorded_stops
+            && c.action == Action::Stop as u32
+            && c.plan_valid == 1
+            && robot.is_some_and(|r| r.mode != RobotMode::Stopping as u32)
+            && !(replayed.action == c.action
+                && replayed.plan_valid == 1
+                && same_plan(&replayed.plan, &c.plan))
+        {
+            ws.stops.record(c.path_id, c.plan);
+        }
+        let mut seen = Replayed {
+            index,
+            recorded: c,
+            replayed: Some(replayed),
+            robot,
+            human,
+            path,
+            synced,
+            matched,
+        };
         if !synced {
             report.unsynced += 1;
             if matched && accepted {
                 synced = true;
             }
+            visit(&seen);
             continue;
         }
+        seen.synced = true;
+        visit(&seen);
         report.compared += 1;
         if !matched {
             report.mismatches += 1;
