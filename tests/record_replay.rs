@@ -389,3 +389,214 @@ fn rotation_writes_numbered_files_that_replay_as_one_recording() {
         "{text}"
     );
 }
+
+/// One short recorded run (record + serve + tracker + controller for 5 s),
+/// made once and shared by the what-if tests.
+fn shared_recording() -> &'static Path {
+    static REC: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    REC.get_or_init(|| {
+        let _one = serial();
+        let prefix = unique_prefix("whatif");
+        let dir = scratch(&prefix);
+        let file = dir.join("whatif.mcap");
+        let mut rec = start_recorder(&dir, &prefix, &file, &[]);
+        let mut serve = Proc::start(
+            &dir,
+            "serve",
+            &["serve", "--prefix", &prefix, "--config", shipped_config()],
+            &[],
+        );
+        let mut tracker = Proc::start(
+            &dir,
+            "tracker",
+            &["mock-tracker", "--prefix", &prefix, "--seconds", "30"],
+            &[],
+        );
+        let mut ctl = Proc::start(
+            &dir,
+            "controller",
+            &[
+                "mock-controller",
+                "--prefix",
+                &prefix,
+                "--config",
+                shipped_config(),
+                "--seconds",
+                "5",
+                "--repeat",
+            ],
+            &[],
+        );
+        let status = ctl
+            .wait_exit(Duration::from_secs(60))
+            .expect("controller ends");
+        assert!(status.success(), "{}", ctl.log());
+        assert!(tracker.terminate().success());
+        assert!(serve.terminate().success());
+        assert!(rec.terminate().success(), "{}", rec.log());
+        file
+    })
+}
+
+/// The shipped settings with `human_speed = 2.0`, written next to `file`.
+fn faster_human_config(file: &Path) -> PathBuf {
+    let text = std::fs::read_to_string(shipped_config()).unwrap();
+    let faster = text.replacen("human_speed = 1.6", "human_speed = 2.0", 1);
+    assert_ne!(faster, text, "the shipped settings name human_speed = 1.6");
+    let p = file.with_file_name("faster_human.toml");
+    std::fs::write(&p, faster).unwrap();
+    p
+}
+
+/// A PNG that decodes, of a sensible size and not of one colour: the
+/// number of distinct colours.
+fn decoded_png(path: &Path) -> usize {
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    let (w, h) = img.dimensions();
+    assert!(w >= 800 && h >= 600, "{}: {w}x{h}", path.display());
+    let colours: std::collections::HashSet<[u8; 3]> = img.pixels().map(|p| p.0).collect();
+    assert!(
+        colours.len() > 20,
+        "{}: {} colours",
+        path.display(),
+        colours.len()
+    );
+    // Mostly white background, but far from all of it.
+    let white = img.pixels().filter(|p| p.0 == [255, 255, 255]).count();
+    let frac = white as f64 / f64::from(w * h);
+    assert!(
+        frac < 0.97,
+        "{}: {:.1} % white",
+        path.display(),
+        frac * 100.0
+    );
+    colours.len()
+}
+
+fn u(v: &serde_json::Value, path: &[&str]) -> u64 {
+    let mut x = v;
+    for k in path {
+        x = &x[*k];
+    }
+    x.as_u64()
+        .unwrap_or_else(|| panic!("{}: {x}", path.join(".")))
+}
+
+fn f(v: &serde_json::Value, path: &[&str]) -> f64 {
+    let mut x = v;
+    for k in path {
+        x = &x[*k];
+    }
+    x.as_f64()
+        .unwrap_or_else(|| panic!("{}: {x}", path.join(".")))
+}
+
+#[test]
+fn a_what_if_with_the_recorded_settings_adds_and_removes_no_stop() {
+    let file = shared_recording();
+    let out = file.with_file_name("same");
+    let (text, lines) = replay(file, &["--report", out.to_str().unwrap()]);
+    assert_eq!(num(&lines, "mismatches"), 0, "{text}");
+    assert_eq!(num(&lines, "continue to stop"), 0, "{text}");
+    assert_eq!(num(&lines, "stop to continue"), 0, "{text}");
+    let js = read_json(&out.join("whatif.json"));
+    assert_eq!(u(&js, &["stops", "continue_to_stop"]), 0, "{js}");
+    assert_eq!(u(&js, &["stops", "stop_to_continue"]), 0);
+    assert_eq!(u(&js, &["episodes", "added"]), 0);
+    assert_eq!(u(&js, &["episodes", "removed"]), 0);
+    assert_eq!(u(&js, &["replay", "action_differs"]), 0);
+    assert_eq!(
+        u(&js, &["stops", "recorded"]),
+        u(&js, &["stops", "what_if"])
+    );
+    assert_eq!(js["recorded"], js["what_if"], "the same distributions");
+    assert_eq!(
+        f(&js, &["task_time", "estimated_s"]),
+        f(&js, &["task_time", "recorded_s"])
+    );
+    assert!(f(&js, &["task_time", "recorded_s"]) > 3.0, "{js}");
+    decoded_png(&out.join("timeline.png"));
+}
+
+#[test]
+fn a_what_if_with_a_faster_human_adds_stops_and_draws_the_cell() {
+    let file = shared_recording();
+    let cfg = faster_human_config(file);
+    let out = file.with_file_name("faster");
+    let (text, lines) = replay(
+        file,
+        &[
+            "--config",
+            cfg.to_str().unwrap(),
+            "--report",
+            out.to_str().unwrap(),
+            "--at",
+            "2.5",
+        ],
+    );
+    eprintln!("{text}");
+    let js = read_json(&out.join("whatif.json"));
+    let mismatches = num(&lines, "mismatches");
+    assert_eq!(u(&js, &["replay", "mismatches"]), mismatches);
+    let (rec_stops, wi_stops) = (
+        u(&js, &["stops", "recorded"]),
+        u(&js, &["stops", "what_if"]),
+    );
+    let (added, removed) = (
+        u(&js, &["stops", "continue_to_stop"]),
+        u(&js, &["stops", "stop_to_continue"]),
+    );
+    assert!(wi_stops > rec_stops, "{js}");
+    assert!(added > 0, "{js}");
+    // The counts agree with each other and with the mismatches: a flip is
+    // an action that differs, which is a mismatch.
+    assert_eq!(wi_stops, rec_stops + added - removed);
+    let differs = u(&js, &["replay", "action_differs"]);
+    assert!(added + removed <= differs && differs <= mismatches, "{js}");
+    assert_eq!(num(&lines, "continue to stop"), added);
+    // Larger zones: the radii grow by at least Δv_h · t_r at every moving check.
+    let p50 = |who: &str| f(&js, &[who, "radius_max_m", "p50"]);
+    assert!(p50("what_if") > p50("recorded") + 0.4 * 0.010, "{js}");
+    assert!(f(&js, &["task_time", "estimated_s"]) >= f(&js, &["task_time", "recorded_s"]));
+    assert_eq!(js["settings"]["what_if"]["human_speed_m_s"], 2.0);
+    assert_eq!(js["settings"]["recorded"]["human_speed_m_s"], 1.6);
+    decoded_png(&out.join("timeline.png"));
+    // The cell at the check nearest 2.5 s.
+    let cells: Vec<PathBuf> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| {
+            p.file_name()
+                .is_some_and(|n| n.to_string_lossy().starts_with("cell_2."))
+        })
+        .collect();
+    assert_eq!(cells.len(), 1, "{cells:?}");
+    decoded_png(&cells[0]);
+    assert!(text.contains("cell: "), "{text}");
+}
+
+#[test]
+fn at_outside_the_recording_is_an_error_naming_its_range() {
+    let file = shared_recording();
+    let out_dir = file.with_file_name("outside");
+    for at in ["1000", "-5", "mono:1.0", "soon"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_ssm"))
+            .arg("replay")
+            .arg(file)
+            .args(["--report", out_dir.to_str().unwrap(), "--at", at])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "--at {at}: {err}");
+        if at == "soon" {
+            assert!(err.contains("not a time"), "{err}");
+        } else {
+            assert!(
+                err.contains("outside the recording") && err.contains("from 0 to"),
+                "--at {at}: {err}"
+            );
+        }
+    }
+}

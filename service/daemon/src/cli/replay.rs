@@ -52,7 +52,12 @@ pub struct Args {
     /// DIR/cell_<t>.png: seconds since the recording's first check (e.g.
     /// `4.25`), or `mono:` and seconds of CLOCK_MONOTONIC (e.g.
     /// `mono:81234.5`, the clock of every stamp). Needs --report.
-    #[arg(long, value_name = "TIME", requires = "report")]
+    #[arg(
+        long,
+        value_name = "TIME",
+        requires = "report",
+        allow_hyphen_values = true
+    )]
     at: Option<String>,
 }
 

@@ -22,12 +22,17 @@
 //! decision is not simulated: the recorded inputs are replayed open loop,
 //! so after an added stop the recorded robot goes on moving in the
 //! replay, and after a removed one it stands as recorded. The estimate is
-//! the recorded duration, plus for every added episode the time its checks
-//! span plus one check period (the robot would have stood at least while
-//! the check said stop; braking and restarting are not counted), minus
-//! for every removed episode the recorded standstill it caused (from its
-//! first stop check to the first later check at which the recorded robot
-//! follows and moves again, or the end of the recording).
+//! the recorded duration (first to last check),
+//!
+//! * plus one check period per `continue → stop` flip: the robot would
+//!   have stood at least while the check said stop (braking and
+//!   restarting are not counted; a longer episode, or one that starts
+//!   earlier, counts by its extra checks),
+//! * minus one check period per `stop → continue` flip outside a removed
+//!   episode,
+//! * minus, for every removed episode, the recorded standstill it caused
+//!   (from its first stop check to the first later check at which the
+//!   recorded robot follows and moves again, or the end of the recording).
 
 use super::read::Recording;
 use super::replay::{ReplayOptions, ReplayReport, ReplaySettings, Replayed, replay_with};
@@ -338,9 +343,10 @@ pub struct TaskTime {
     pub estimated_s: f64,
     /// `estimated_s − recorded_s`.
     pub delta_s: f64,
-    /// Standing added by the added episodes, s.
+    /// Standing added: one check period per `continue → stop` flip, s.
     pub added_standing_s: f64,
-    /// Recorded standstill of the removed episodes, s.
+    /// Standing given back: the recorded standstill of the removed
+    /// episodes and one period per other `stop → continue` flip, s.
     pub removed_standing_s: f64,
     /// How the estimate is made.
     pub method: &'static str,
@@ -391,10 +397,12 @@ pub struct WhatIfReport {
     pub what_if: Distributions,
 }
 
-const METHOD: &str = "an estimate, open loop: the recorded duration, plus for each added \
-    episode the time its stop checks span plus one check period, minus for each removed \
-    episode the recorded standstill it caused; the robot's motion after a changed decision \
-    is not simulated (braking and restarting after an added stop are not counted)";
+const METHOD: &str = "an estimate, open loop: the recorded duration, plus one check period \
+    per continue-to-stop flip (the robot would stand at least while the check says stop), \
+    minus one check period per stop-to-continue flip outside a removed episode, minus the \
+    recorded standstill of each removed episode (from its first stop check until the robot \
+    follows and moves again); the robot's motion after a changed decision is not simulated \
+    (braking and restarting after an added stop are not counted)";
 
 /// The stop check of a pair in the recorded run.
 pub fn recorded_stop(c: &CheckPair) -> bool {
@@ -437,8 +445,19 @@ pub fn whatif_report(
         })
         .collect();
     let recorded_s = checks.last().map_or(0.0, |c| c.t);
-    let added_standing_s: f64 = added.iter().map(|e| e.end_s - e.start_s + run.period).sum();
-    let removed_standing_s: f64 = removed.iter().filter_map(|e| e.standstill_s).sum();
+    // Each continue → stop flip: the robot would stand for that check's
+    // period; each stop → continue flip outside a removed episode: it would
+    // move for that period; a removed episode: its recorded standstill.
+    let in_removed = |i: usize| removed.iter().any(|e| e.first <= i && i <= e.last);
+    let (mut to_stop, mut to_continue) = (0usize, 0usize);
+    for (i, c) in checks.iter().enumerate() {
+        let (r, w) = (recorded_stop(c), whatif_stop(c));
+        to_stop += usize::from(!r && w);
+        to_continue += usize::from(r && !w && !in_removed(i));
+    }
+    let added_standing_s = to_stop as f64 * run.period;
+    let removed_standing_s = to_continue as f64 * run.period
+        + removed.iter().filter_map(|e| e.standstill_s).sum::<f64>();
     let estimated_s = (recorded_s + added_standing_s - removed_standing_s).max(0.0);
     WhatIfReport {
         files: rec

@@ -444,3 +444,67 @@ fn draw_rows(
         ty.tick,
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::common::test_util::{check_png, temp_png};
+    use super::*;
+
+    fn spec() -> Timeline {
+        let t: Vec<f64> = (0..400).map(|i| f64::from(i) * 0.01).collect();
+        // Noisy, with a gap (NaN) in the middle.
+        let wave: Vec<f64> = t
+            .iter()
+            .map(|&x| {
+                if (1.5..1.8).contains(&x) {
+                    f64::NAN
+                } else {
+                    (x * 3.0).sin() + 0.05 * (x * 400.0).sin()
+                }
+            })
+            .collect();
+        Timeline {
+            title: "timeline".into(),
+            t: t.clone(),
+            panels: vec![TimelinePanel {
+                y_label: "value [m]".into(),
+                series: vec![
+                    TimelineSeries {
+                        label: "a".into(),
+                        values: wave.clone(),
+                    },
+                    TimelineSeries {
+                        label: "b".into(),
+                        values: wave.iter().map(|v| v + 0.1).collect(),
+                    },
+                ],
+                reference: Some((0.0, "zero".into())),
+            }],
+            rows: vec![DecisionRow {
+                label: "row".into(),
+                spans: vec![(0.0, 1.0, 0), (1.0, 3.99, 1)],
+            }],
+            categories: vec![
+                ("stop".into(), [214, 39, 40]),
+                ("go".into(), [170, 220, 170]),
+            ],
+        }
+    }
+
+    #[test]
+    fn a_timeline_with_gaps_and_rows_is_drawn() {
+        let path = temp_png("timeline");
+        assert_eq!(timeline(&path, &spec()), Ok(()));
+        check_png(&path, "timeline", timeline_size(1, 1));
+    }
+
+    #[test]
+    fn a_span_naming_no_category_is_refused() {
+        let mut sut = spec();
+        sut.rows[0].spans.push((0.0, 1.0, 7));
+        assert!(matches!(
+            timeline(Path::new("/nonexistent/x.png"), &sut),
+            Err(PlotError::BadArgument(_))
+        ));
+    }
+}
