@@ -1,7 +1,9 @@
 //! Python bindings of the ssm client (`ssm_client._native`): the
 //! tracker's port (`Tracker`), the command reader (`CommandReader`),
-//! the controller's ports (`RobotStatePublisher`, `PathPublisher`) and
-//! the path, law and stop-plan types a Python controller evaluates.
+//! the controller's ports (`RobotStatePublisher`, `PathPublisher`), the
+//! controller state machine with its ports (`Controller`, the C library's
+//! driver) and the path, law and stop-plan types a Python controller
+//! evaluates.
 //!
 //! Every port opens its channel with the contract's settings
 //! (`ssm_client::ports`), under a service-name prefix that must match
@@ -15,6 +17,7 @@
 mod clock;
 mod command;
 mod controller;
+mod driver;
 mod laws;
 mod tracker;
 
@@ -79,5 +82,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(laws::own_stop_plan, m)?)?;
     m.add_class::<controller::RobotStatePublisher>()?;
     m.add_class::<controller::PathPublisher>()?;
+    m.add_class::<driver::Controller>()?;
     Ok(())
 }

@@ -9,6 +9,9 @@
   of a controller written in Python, with :class:`JointPath`,
   :class:`TimingLaw` and :class:`StopPlan` evaluated exactly as the
   service evaluates them.
+* :class:`Controller` is the whole controller side (the C library's
+  driver): the contract's state machine with its ports; ``set_task`` then
+  ``tick()`` each period returns the setpoint.
 
 Time: every stamp is ns of ``CLOCK_MONOTONIC`` (:func:`monotonic_ns`, the
 same as ``time.monotonic_ns()`` on Linux). A human sample's stamp is the
@@ -34,6 +37,7 @@ from ._native import (
     MAX_HUMAN_RADIUS,
     Command,
     CommandReader,
+    Controller,
     JointPath,
     PathPublisher,
     PortError,
@@ -55,6 +59,7 @@ __all__ = [
     "MAX_HUMAN_RADIUS",
     "Command",
     "CommandReader",
+    "Controller",
     "JointPath",
     "PathPublisher",
     "PortError",
