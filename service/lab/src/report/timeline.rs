@@ -241,11 +241,10 @@ pub fn timeline(path: &Path, spec: &Timeline) -> Result<(), PlotError> {
         spec.rows.len() as u32 * TIMELINE_ROW_HEIGHT + 24
     };
     let n_panels = spec.panels.len() as u32;
-    let panel_h = if n_panels == 0 {
-        0
-    } else {
-        body_h.saturating_sub(BAND + rows_h) / n_panels
-    };
+    let panel_h = body_h
+        .saturating_sub(BAND + rows_h)
+        .checked_div(n_panels)
+        .unwrap_or(0);
     let mut rest = body;
     for (i, (p, &y)) in spec.panels.iter().zip(&ranges).enumerate() {
         let last = i + 1 == spec.panels.len() && spec.rows.is_empty();
