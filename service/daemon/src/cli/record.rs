@@ -2,8 +2,10 @@
 //! service (see `ssm_daemon::recording`).
 
 use anyhow::Context;
+use ssm_daemon::recording::scene::{LiveView, ViewOptions};
 use ssm_daemon::recording::{self, RecordOptions, meta};
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 use std::time::Duration;
 
 /// Arguments.
@@ -43,6 +45,19 @@ pub struct Args {
     /// Write the summary (counts, gaps per channel, CPU time) as JSON here.
     #[arg(long)]
     summary: Option<PathBuf>,
+    /// Also write the Foxglove view beside the raw channels: per command
+    /// a `foxglove.SceneUpdate` (capsules, zones coloured by the
+    /// decision, humans, the reason), the model's `foxglove.FrameTransforms`
+    /// and a JSON check record for plots (docs/foxglove.md).
+    #[arg(long)]
+    foxglove: bool,
+    /// Serve the same view live over Foxglove's WebSocket protocol on
+    /// 127.0.0.1 (Foxglove: Open connection, ws://127.0.0.1:PORT).
+    #[arg(long)]
+    live: bool,
+    /// Port of --live (0: any free one; the one taken is printed).
+    #[arg(long, default_value_t = 8765)]
+    port: u16,
 }
 
 fn read(path: &Path, what: &str) -> anyhow::Result<String> {
@@ -60,14 +75,15 @@ fn positive(v: Option<f64>, flag: &str) -> anyhow::Result<Option<Duration>> {
 }
 
 /// The metadata of the settings, the model and (for a robot file) its
-/// URDF, as the service would load them; fails as `ssm serve` would.
-pub fn sources(
+/// URDF, as the service would load them, and the model; fails as `ssm
+/// serve` would.
+pub fn sources_and_model(
     config: &Path,
     model: Option<&Path>,
     rate_hz: Option<f64>,
-) -> anyhow::Result<Vec<mcap::records::Metadata>> {
+) -> anyhow::Result<(Vec<mcap::records::Metadata>, ssm_core::RobotModel)> {
     let cfg = super::load_config_rate(config, rate_hz)?;
-    let _ = super::model_for(config, &cfg, model, None)?;
+    let robot = super::model_for(config, &cfg, model, None)?;
     let text = read(config, "--config")?;
     let rate = rate_hz.map_or_else(String::new, |r| r.to_string());
     let mut out = vec![recording::source_metadata(
@@ -101,15 +117,31 @@ pub fn sources(
             &[],
         ));
     }
-    Ok(out)
+    Ok((out, robot))
 }
 
 /// Run the subcommand.
 pub fn run(args: &Args) -> anyhow::Result<()> {
+    let (sources, model) = sources_and_model(&args.config, args.model.as_deref(), args.rate_hz)?;
+    let live = if args.live {
+        let l = LiveView::start("127.0.0.1", args.port).context("--live")?;
+        eprintln!(
+            "ssm record: live view at ws://127.0.0.1:{} (Foxglove: Open connection, Foxglove WebSocket)",
+            l.port()
+        );
+        Some(Arc::new(l))
+    } else {
+        None
+    };
+    let view = (args.foxglove || live.is_some()).then(|| ViewOptions {
+        model,
+        in_file: args.foxglove,
+        live: live.clone(),
+    });
     let opts = RecordOptions {
         prefix: args.prefix.clone(),
         out: args.out.clone(),
-        sources: sources(&args.config, args.model.as_deref(), args.rate_hz)?,
+        sources,
         rotate_bytes: args
             .rotate_mb
             .map(|mb| {
@@ -120,8 +152,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         rotate_after: positive(args.rotate_s, "--rotate-s")?,
         flush: positive(Some(args.flush_s), "--flush-s")?.unwrap_or(Duration::from_millis(250)),
         duration: positive(args.seconds, "--seconds")?,
+        view,
     };
-    let s = recording::record(&opts)?;
+    let result = recording::record(&opts);
+    drop(opts);
+    if let Some(l) = live.and_then(|l| Arc::try_unwrap(l).ok()) {
+        l.stop();
+    }
+    let s = result?;
     for (t, c) in &s.channels {
         eprintln!(
             "ssm record: {t}: {} messages, {} lost (sequence gaps), {} sessions, buffer {}",
@@ -141,6 +179,12 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             .collect::<Vec<_>>()
             .join(", ")
     );
+    if args.foxglove || args.live {
+        eprintln!(
+            "ssm record: Foxglove view of {} commands ({} not encoded)",
+            s.scenes, s.scene_errors
+        );
+    }
     if let Some(p) = &args.summary {
         let text = serde_json::to_string_pretty(&s)?;
         std::fs::write(p, text).with_context(|| format!("writing {}", p.display()))?;

@@ -3,6 +3,7 @@
 //! sample to the writer (this thread), which writes, flushes and rotates.
 
 use super::meta;
+use super::scene::{SceneBuilder, ViewOptions};
 use super::sink::Sink;
 use super::wire::{Wire, to_bytes};
 use super::{RecordError, sha256_hex, topic};
@@ -39,6 +40,9 @@ pub struct RecordOptions {
     pub flush: Duration,
     /// Stop after this long (tests); `None`: until SIGINT/SIGTERM.
     pub duration: Option<Duration>,
+    /// The Foxglove view of every command (docs/foxglove.md): into the
+    /// file and/or served live; `None`: the raw channels only.
+    pub view: Option<ViewOptions>,
 }
 
 /// What one channel of a recording holds.
@@ -102,6 +106,10 @@ pub struct RecordSummary {
     pub seconds: f64,
     /// CPU time of the recorder process (user + system), s.
     pub cpu_s: f64,
+    /// Commands whose Foxglove view was built (0 without the view).
+    pub scenes: u64,
+    /// Commands whose view could not be encoded.
+    pub scene_errors: u64,
 }
 
 impl RecordSummary {
@@ -385,7 +393,15 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary, RecordError> {
     let rotate_ns = opts
         .rotate_after
         .map(|d| u64::try_from(d.as_nanos()).unwrap_or(u64::MAX));
-    let mut sink = Sink::new(&opts.out, opts.rotate_bytes, rotate_ns, header);
+    let view_in_file = opts.view.as_ref().is_some_and(|v| v.in_file);
+    let mut sink =
+        Sink::new(&opts.out, opts.rotate_bytes, rotate_ns, header).with_view(view_in_file);
+    // The view is built here, in the writer, never in the capture thread.
+    let mut scene = opts
+        .view
+        .as_ref()
+        .map(|v| SceneBuilder::new(v.model.clone()));
+    let live = opts.view.as_ref().and_then(|v| v.live.clone());
     let first = sink.open_next(start_ns, &keys)?;
     tracing::info!(file = %first.display(), prefix = %opts.prefix, "ssm record: recording");
 
@@ -434,6 +450,32 @@ pub fn record(opts: &RecordOptions) -> Result<RecordSummary, RecordError> {
                     }
                 } else {
                     summary.not_written += 1;
+                }
+                if let Some(b) = scene.as_mut() {
+                    match b.sample(item.k, &item.bytes) {
+                        Ok(Some(view)) => {
+                            summary.scenes += 1;
+                            if let Some(l) = &live {
+                                l.send(view, item.recv_ns);
+                            }
+                            if view_in_file && sink.is_open() {
+                                let written =
+                                    view.parts().iter().enumerate().try_for_each(|(j, d)| {
+                                        sink.write_view(j, sequence, item.recv_ns, item.stamp_ns, d)
+                                    });
+                                if let Err(e) = written {
+                                    retry_at = Some(on_error(&mut sink, &mut summary, e, now));
+                                }
+                            }
+                        }
+                        Ok(None) => {}
+                        Err(e) => {
+                            if summary.scene_errors == 0 {
+                                tracing::warn!(error = %e, "ssm record: cannot encode the Foxglove view of a command (further ones are counted)");
+                            }
+                            summary.scene_errors += 1;
+                        }
+                    }
                 }
             }
             Ok(Event::Ready(..)) => {}

@@ -27,6 +27,13 @@
 //! channel found and the buffer the recorder got); `ssm.summary` at the
 //! end of a file that was closed normally.
 //!
+//! With the view on (`ssm record --foxglove`, `--live`; [`scene`],
+//! docs/foxglove.md), every file also has three channels Foxglove
+//! decodes, one message each per command: `/ssm/view/scene`
+//! (`foxglove.SceneUpdate`, protobuf), `/ssm/view/tf`
+//! (`foxglove.FrameTransforms`, protobuf) and `/ssm/view/check` (JSON);
+//! the raw channels above are unchanged, and the replay ignores the rest.
+//!
 //! This module lives in `ssm_daemon` because recording opens shared
 //! memory (only this crate does), and the replay reads the same format;
 //! it keeps the `mcap` dependency out of the offline `ssm_lab`.
@@ -37,6 +44,7 @@ pub mod meta;
 mod picture;
 mod read;
 mod replay;
+pub mod scene;
 mod sink;
 mod whatif;
 pub mod wire;

@@ -34,6 +34,8 @@ struct Open {
     writer: Writer<BufWriter<File>>,
     path: PathBuf,
     ids: Ids,
+    /// Channel ids of the Foxglove view (`scene::view_channels`), if on.
+    view_ids: Option<[u16; 3]>,
     opened_ns: u64,
     bytes_at_flush: u64,
 }
@@ -45,6 +47,8 @@ pub(super) struct Sink {
     rotate_bytes: Option<u64>,
     rotate_ns: Option<u64>,
     index: u32,
+    /// Whether every file also gets the Foxglove view's channels.
+    view: bool,
     open: Option<Open>,
     /// Metadata written at the start of every file (with the file index
     /// filled in).
@@ -74,10 +78,18 @@ impl Sink {
             rotate_bytes,
             rotate_ns,
             index: 0,
+            view: false,
             open: None,
             header,
             files: Vec::new(),
         }
+    }
+
+    /// Give every file (from the next one opened) the Foxglove view's
+    /// channels (`scene::view_channels`).
+    pub(super) fn with_view(mut self, on: bool) -> Self {
+        self.view = on;
+        self
     }
 
     /// Whether a file is open.
@@ -132,6 +144,20 @@ impl Sink {
             SafetyCommand::BASE,
         )
         .map_err(&e)?;
+        let view_ids = if self.view {
+            let mut v = [0u16; 3];
+            for (id, c) in v.iter_mut().zip(super::scene::view_channels()) {
+                let schema = writer
+                    .add_schema(&c.schema_name, &c.schema_encoding, &c.schema_data)
+                    .map_err(&e)?;
+                *id = writer
+                    .add_channel(schema, c.topic, &c.message_encoding, &BTreeMap::new())
+                    .map_err(&e)?;
+            }
+            Some(v)
+        } else {
+            None
+        };
         for m in &self.header {
             let mut m = m.clone();
             if m.name == super::meta::RECORDING {
@@ -145,6 +171,7 @@ impl Sink {
             writer,
             path: path.clone(),
             ids,
+            view_ids,
             opened_ns: now_ns,
             bytes_at_flush: 0,
         });
@@ -165,6 +192,33 @@ impl Sink {
         };
         let header = MessageHeader {
             channel_id: o.ids[k],
+            sequence,
+            log_time,
+            publish_time,
+        };
+        o.writer
+            .write_to_known_channel(&header, data)
+            .map_err(mcap_err(&o.path))
+    }
+
+    /// Write one message of the view's channel `j` (the order of
+    /// `scene::view_channels`); nothing when the view is off.
+    pub(super) fn write_view(
+        &mut self,
+        j: usize,
+        sequence: u32,
+        log_time: u64,
+        publish_time: u64,
+        data: &[u8],
+    ) -> Result<(), RecordError> {
+        let Some(o) = self.open.as_mut() else {
+            return Ok(());
+        };
+        let Some(channel_id) = o.view_ids.and_then(|v| v.get(j).copied()) else {
+            return Ok(());
+        };
+        let header = MessageHeader {
+            channel_id,
             sequence,
             log_time,
             publish_time,
