@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Check the systemd files offline (no systemd as PID 1 needed):
-#  1. `systemd-analyze verify` on the unit; any warning fails, since verify
+#  1. `systemd-analyze verify` on each unit (ssm.service, ssm-record.service); any warning fails, since verify
 #     exits 0 on unknown keys and bad values and only prints them;
 #  2. `systemd-analyze security --offline=yes`: fail if the exposure is above
 #     SSM_MAX_EXPOSURE (default 1.5; 0 = locked down, 10 = unprotected);
@@ -14,7 +14,6 @@
 # line unchanged). User=ssm needs no such trick: verify does not resolve users.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-unit=systemd/ssm.service
 max_exposure=${SSM_MAX_EXPOSURE:-1.5}
 
 as_root() {
@@ -52,44 +51,52 @@ systemd-analyze --version | head -n 1
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
-echo "-- verify $unit (ExecStart program -> /bin/true in a temporary copy)"
-grep -q '^ExecStart=/usr/local/bin/ssm ' "$unit" || {
-    echo "error: $unit: expected 'ExecStart=/usr/local/bin/ssm ...'" >&2
-    exit 1
-}
-sed 's|^ExecStart=/usr/local/bin/ssm |ExecStart=/bin/true |' "$unit" >"$tmp/ssm.service"
-if ! systemd-analyze verify --man=no "$tmp/ssm.service" >"$tmp/verify.log" 2>&1; then
-    cat "$tmp/verify.log" >&2
-    echo "error: systemd-analyze verify failed" >&2
-    exit 1
-fi
-if [ -s "$tmp/verify.log" ]; then
-    sed "s|$tmp/|$(dirname "$unit")/|" "$tmp/verify.log" >&2
-    echo "error: systemd-analyze verify printed warnings (above)" >&2
-    exit 1
-fi
-echo "ok"
+check_unit() {
+    local unit=$1 name line exposure
+    echo "-- verify $unit (ExecStart program -> /bin/true in a temporary copy)"
+    grep -q '^ExecStart=/usr/local/bin/ssm ' "$unit" || {
+        echo "error: $unit: expected 'ExecStart=/usr/local/bin/ssm ...'" >&2
+        exit 1
+    }
+    name=$(basename "$unit")
+    sed 's|^ExecStart=/usr/local/bin/ssm |ExecStart=/bin/true |' "$unit" >"$tmp/$name"
+    if ! systemd-analyze verify --man=no "$tmp/$name" >"$tmp/verify.log" 2>&1; then
+        cat "$tmp/verify.log" >&2
+        echo "error: systemd-analyze verify failed" >&2
+        exit 1
+    fi
+    if [ -s "$tmp/verify.log" ]; then
+        sed "s|$tmp/|$(dirname "$unit")/|" "$tmp/verify.log" >&2
+        echo "error: systemd-analyze verify printed warnings (above)" >&2
+        exit 1
+    fi
+    echo "ok"
 
-echo "-- security --offline=yes $unit (fail above $max_exposure)"
-systemd-analyze security --offline=yes "$unit" >"$tmp/security.log" 2>&1 || {
-    cat "$tmp/security.log" >&2
-    echo "error: systemd-analyze security failed" >&2
-    exit 1
+    echo "-- security --offline=yes $unit (fail above $max_exposure)"
+    systemd-analyze security --offline=yes "$unit" >"$tmp/security.log" 2>&1 || {
+        cat "$tmp/security.log" >&2
+        echo "error: systemd-analyze security failed" >&2
+        exit 1
+    }
+    grep '✗' "$tmp/security.log" || true
+    line=$(grep 'Overall exposure level' "$tmp/security.log" || true)
+    exposure=$(printf '%s\n' "$line" | sed -n 's/.*: \([0-9][0-9.]*\).*/\1/p')
+    if [ -z "$exposure" ]; then
+        cat "$tmp/security.log" >&2
+        echo "error: no exposure level in the output above" >&2
+        exit 1
+    fi
+    echo "$line"
+    if awk -v e="$exposure" -v m="$max_exposure" 'BEGIN { exit !(e > m) }'; then
+        echo "error: exposure $exposure > $max_exposure" >&2
+        exit 1
+    fi
+    echo "ok: exposure $exposure <= $max_exposure"
 }
-grep '✗' "$tmp/security.log" || true
-line=$(grep 'Overall exposure level' "$tmp/security.log" || true)
-exposure=$(printf '%s\n' "$line" | sed -n 's/.*: \([0-9][0-9.]*\).*/\1/p')
-if [ -z "$exposure" ]; then
-    cat "$tmp/security.log" >&2
-    echo "error: no exposure level in the output above" >&2
-    exit 1
-fi
-echo "$line"
-if awk -v e="$exposure" -v m="$max_exposure" 'BEGIN { exit !(e > m) }'; then
-    echo "error: exposure $exposure > $max_exposure" >&2
-    exit 1
-fi
-echo "ok: exposure $exposure <= $max_exposure"
+
+for unit in systemd/ssm.service systemd/ssm-record.service; do
+    check_unit "$unit"
+done
 
 echo "-- sysusers and tmpfiles on a scratch root"
 if command -v systemd-sysusers >/dev/null 2>&1; then
