@@ -390,6 +390,57 @@ fn rotation_writes_numbered_files_that_replay_as_one_recording() {
     );
 }
 
+#[test]
+fn the_service_and_a_peer_restarting_under_the_recorder_do_not_end_the_recording() {
+    let _one = serial();
+    let prefix = unique_prefix("rerun");
+    let dir = scratch(&prefix);
+    let file = dir.join("restarts.mcap");
+    let mut rec = start_recorder(&dir, &prefix, &file, &[]);
+    let serve_args = ["serve", "--prefix", &prefix, "--config", shipped_config()];
+    let tracker_args = ["mock-tracker", "--prefix", &prefix, "--seconds", "30"];
+    let mut serve = Proc::start(&dir, "serve1", &serve_args, &[]);
+    let mut tracker = Proc::start(&dir, "tracker1", &tracker_args, &[]);
+    std::thread::sleep(Duration::from_millis(1500));
+    // The service restarts, then the tracker (each counts seq from 1 again).
+    assert!(serve.terminate().success(), "{}", serve.log());
+    std::thread::sleep(Duration::from_millis(300));
+    let mut serve = Proc::start(&dir, "serve2", &serve_args, &[]);
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(tracker.terminate().success());
+    let mut tracker = Proc::start(&dir, "tracker2", &tracker_args, &[]);
+    std::thread::sleep(Duration::from_millis(1500));
+    assert!(rec.alive(), "the recorder ended:\n{}", rec.log());
+    assert!(tracker.terminate().success());
+    assert!(serve.terminate().success(), "{}", serve.log());
+    assert!(rec.terminate().success(), "{}", rec.log());
+
+    let (by_topic, _) = read_back(&file);
+    let restarts = |s: &[u64]| s.windows(2).filter(|w| w[1] < w[0]).count();
+    let commands = seqs::<ssm_shm_types::SafetyCommand>(&by_topic["/ssm/command"]);
+    let humans = seqs::<ssm_shm_types::HumanState>(&by_topic["/ssm/human"]);
+    eprintln!(
+        "restarts: {} commands, {} human samples recorded",
+        commands.len(),
+        humans.len()
+    );
+    // Both service sessions and both tracker sessions are in the one file,
+    // each without a gap.
+    assert_eq!(restarts(&commands), 1, "service sessions: {commands:?}");
+    assert_eq!(restarts(&humans), 1, "tracker sessions");
+    for s in [&commands, &humans] {
+        let cut = s.windows(2).position(|w| w[1] < w[0]).unwrap() + 1;
+        assert!(cut > 100 && s.len() - cut > 100, "{} and {}", cut, s.len() - cut);
+        without_gaps("first session", &s[..cut]);
+        without_gaps("second session", &s[cut..]);
+    }
+    // The replay starts the check afresh at the service's restart.
+    let (text, lines) = replay(&file, &[]);
+    assert_eq!(num(&lines, "sessions"), 2, "{text}");
+    assert_eq!(num(&lines, "mismatches"), 0, "{text}");
+    assert_eq!(num(&lines, "compared"), commands.len() as u64, "{text}");
+}
+
 /// One short recorded run (record + serve + tracker + controller for 5 s),
 /// made once and shared by the what-if tests.
 fn shared_recording() -> &'static Path {
