@@ -430,7 +430,12 @@ fn the_service_and_a_peer_restarting_under_the_recorder_do_not_end_the_recording
     assert_eq!(restarts(&humans), 1, "tracker sessions");
     for s in [&commands, &humans] {
         let cut = s.windows(2).position(|w| w[1] < w[0]).unwrap() + 1;
-        assert!(cut > 100 && s.len() - cut > 100, "{} and {}", cut, s.len() - cut);
+        assert!(
+            cut > 100 && s.len() - cut > 100,
+            "{} and {}",
+            cut,
+            s.len() - cut
+        );
         without_gaps("first session", &s[..cut]);
         without_gaps("second session", &s[cut..]);
     }
