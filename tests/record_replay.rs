@@ -446,6 +446,84 @@ fn the_service_and_a_peer_restarting_under_the_recorder_do_not_end_the_recording
     assert_eq!(num(&lines, "compared"), commands.len() as u64, "{text}");
 }
 
+/// A small file system of its own (tmpfs), unmounted on drop.
+struct TinyFs(PathBuf);
+
+impl Drop for TinyFs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_is_a_logged_error_of_the_recorder_and_never_touches_the_service() {
+    let _one = serial();
+    let prefix = unique_prefix("full");
+    let dir = scratch(&prefix);
+    let mnt = dir.join("tiny");
+    std::fs::create_dir_all(&mnt).unwrap();
+    let mounted = Command::new("mount")
+        .args(["-t", "tmpfs", "-o", "size=256k", "tmpfs"])
+        .arg(&mnt)
+        .output();
+    if !mounted.as_ref().is_ok_and(|o| o.status.success()) {
+        eprintln!("skipped: cannot mount a tmpfs here (needs root): {mounted:?}");
+        return;
+    }
+    let _fs = TinyFs(mnt.clone());
+    let file = mnt.join("full.mcap");
+    let mut rec = start_recorder(&dir, &prefix, &file, &[]);
+    let report = dir.join("serve");
+    let mut serve = Proc::start(
+        &dir,
+        "serve",
+        &[
+            "serve",
+            "--prefix",
+            &prefix,
+            "--config",
+            shipped_config(),
+            "--report",
+            report.to_str().unwrap(),
+        ],
+        &[],
+    );
+    let mut tracker = Proc::start(
+        &dir,
+        "tracker",
+        &["mock-tracker", "--prefix", &prefix, "--seconds", "30"],
+        &[],
+    );
+    // 256 kB hold about a second of the service and the tracker.
+    std::thread::sleep(Duration::from_secs(4));
+    assert!(
+        rec.alive(),
+        "the recorder ended on a full disk:\n{}",
+        rec.log()
+    );
+    assert!(tracker.terminate().success());
+    assert!(serve.terminate().success(), "{}", serve.log());
+    assert!(rec.terminate().success(), "{}", rec.log());
+    let log = rec.log();
+    assert!(log.contains("cannot write the recording"), "{log}");
+    let summary = read_json(&dir.join("record.json"));
+    let errors = summary["write_errors"].as_u64().unwrap();
+    let lost = summary["not_written"].as_u64().unwrap();
+    eprintln!("full disk: {errors} write errors, {lost} samples not written");
+    assert!(errors >= 1 && lost > 1000, "{summary}");
+    // The service ran on as if nothing happened: a check every period.
+    let service = read_json(&report.join("service.json"));
+    let checks = service["checks"].as_u64().unwrap();
+    assert!(checks > 600, "{checks} checks in ~4 s at 200 Hz");
+    // What reached the disk before it filled is readable.
+    let buf = std::fs::read(&file).unwrap();
+    let readable = mcap::MessageStream::new_with_options(&buf, Options::IgnoreEndMagic.into())
+        .unwrap()
+        .take_while(Result::is_ok)
+        .count();
+    assert!(readable > 100, "{readable} messages readable");
+}
+
 /// One short recorded run (record + serve + tracker + controller for 5 s),
 /// made once and shared by the what-if tests.
 fn shared_recording() -> &'static Path {
