@@ -524,6 +524,43 @@ fn a_full_disk_is_a_logged_error_of_the_recorder_and_never_touches_the_service()
     assert!(readable > 100, "{readable} messages readable");
 }
 
+#[test]
+fn a_recording_of_the_demo_replays_with_no_mismatch_and_opens_in_foxglove() {
+    let _one = serial();
+    let prefix = unique_prefix("demorec");
+    let dir = scratch(&prefix);
+    let file = dir.join("demo.mcap");
+    let out = Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .args([
+            "demo",
+            "--seconds",
+            "6",
+            "--config",
+            shipped_config(),
+            "--record",
+        ])
+        .arg(&file)
+        .arg("--report")
+        .arg(dir.join("report"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let (by_topic, _) = read_back(&file);
+    let commands = by_topic["/ssm/command"].len();
+    assert!(commands > 600, "{commands} commands in 6 s at 200 Hz");
+    for view in ["/ssm/view/scene", "/ssm/view/tf", "/ssm/view/check"] {
+        assert_eq!(by_topic.get(view).map_or(0, Vec::len), commands, "{view}");
+    }
+    let (text, lines) = replay(&file, &[]);
+    assert_eq!(num(&lines, "compared"), commands as u64, "{text}");
+    assert_eq!(num(&lines, "mismatches"), 0, "{text}");
+}
+
 /// One short recorded run (record + serve + tracker + controller for 5 s),
 /// made once and shared by the what-if tests.
 fn shared_recording() -> &'static Path {

@@ -36,9 +36,9 @@ pub struct Args {
     /// Scenario seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
-    /// Record every sample into this MCAP file (`ssm record` as a fourth
-    /// process, started first and stopped last); replay it with `ssm
-    /// replay FILE`.
+    /// Record every sample into this MCAP file (`ssm record --foxglove`
+    /// as a fourth process, started first and stopped last: the raw
+    /// channels and the Foxglove view); replay it with `ssm replay FILE`.
     #[arg(long)]
     record: Option<PathBuf>,
 }
@@ -122,6 +122,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             out.to_string_lossy().into_owned(),
             "--config".into(),
             config.clone(),
+            // A demo recording opens in Foxglove with its 3D view.
+            "--foxglove".into(),
         ];
         rec_args.extend(rate.iter().cloned());
         rec_args.extend(model_arg.iter().cloned());
