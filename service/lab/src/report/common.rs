@@ -4,6 +4,7 @@
 use std::path::Path;
 
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -142,6 +143,55 @@ pub(crate) fn check_finite(what: &str, values: &[f64]) -> Result<(), PlotError> 
             values[i]
         ))),
     }
+}
+
+/// The axes of one panel of a figure over time: `t` on x (tick labels and
+/// `x_desc` only on the `last` panel, in a band of `x_band` px), `y` on y
+/// with `y_label`, light grid, `legend_w` px kept free on the right for
+/// the legend. The panels of `time_series` and `timeline` share it.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn time_panel<'a, 'b>(
+    area: &'a Area<'b>,
+    (t0, t1): (f64, f64),
+    (y0, y1): (f64, f64),
+    y_label: &str,
+    (last, x_desc, x_band): (bool, &str, u32),
+    x_labels: usize,
+    y_labels: usize,
+    (legend_w, y_area): (u32, u32),
+) -> Result<
+    ChartContext<'a, BitMapBackend<'b>, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    PlotError,
+> {
+    let ty = FIGURE_TEXT;
+    let mut chart = ChartBuilder::on(area)
+        .margin_top(8)
+        .margin_bottom(if last { 4 } else { 8 })
+        .margin_left(12)
+        .margin_right(legend_w + 24)
+        .x_label_area_size(if last { x_band } else { 0 })
+        .y_label_area_size(y_area)
+        .build_cartesian_2d(t0..t1, y0..y1)
+        .map_err(drawing)?;
+    let x_fmt = |v: &f64| fmt_tick(*v, t1 - t0);
+    let y_fmt = |v: &f64| fmt_tick(*v, y1 - y0);
+    let mut mesh = chart.configure_mesh();
+    mesh.light_line_style(RGBColor(242, 242, 242))
+        .bold_line_style(RGBColor(218, 218, 218))
+        .max_light_lines(1)
+        .axis_style(INK)
+        .x_labels(x_labels)
+        .y_labels(y_labels)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
+        .label_style(text(ty.tick))
+        .axis_desc_style(text(ty.desc))
+        .y_desc(y_label);
+    if last {
+        mesh.x_desc(x_desc);
+    }
+    mesh.draw().map_err(drawing)?;
+    Ok(chart)
 }
 
 /// The label of a linear-axis tick `v` on an axis spanning `span`: the

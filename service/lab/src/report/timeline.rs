@@ -17,7 +17,7 @@ use plotters::style::text_anchor::{HPos, Pos, VPos};
 use super::PlotError;
 use super::common::{
     Area, FIGURE_TEXT, INK, LIMIT_RED, Swatch, canvas, check_finite, color, draw_legend, fmt_tick,
-    min_max, plot_range, text, text_width, tick_label_width, titled,
+    min_max, plot_range, text, text_width, tick_label_width, time_panel, titled,
 };
 use super::error::drawing;
 
@@ -286,33 +286,16 @@ fn draw_panel(
 ) -> Result<(), PlotError> {
     let ty = FIGURE_TEXT;
     let (t0, t1) = layout.range;
-    let mut chart = ChartBuilder::on(area)
-        .margin_top(8)
-        .margin_bottom(if last { 4 } else { 8 })
-        .margin_left(12)
-        .margin_right(layout.legend_w + 24)
-        .x_label_area_size(if last { BAND } else { 0 })
-        .y_label_area_size(layout.y_area)
-        .build_cartesian_2d(t0..t1, y0..y1)
-        .map_err(drawing)?;
-    let x_fmt = |v: &f64| fmt_tick(*v, t1 - t0);
-    let y_fmt = |v: &f64| fmt_tick(*v, y1 - y0);
-    let mut mesh = chart.configure_mesh();
-    mesh.light_line_style(RGBColor(242, 242, 242))
-        .bold_line_style(RGBColor(218, 218, 218))
-        .max_light_lines(1)
-        .axis_style(INK)
-        .x_labels(14)
-        .y_labels(Y_TICKS)
-        .x_label_formatter(&x_fmt)
-        .y_label_formatter(&y_fmt)
-        .label_style(text(ty.tick))
-        .axis_desc_style(text(ty.desc))
-        .y_desc(p.y_label.as_str());
-    if last {
-        mesh.x_desc(X_DESC);
-    }
-    mesh.draw().map_err(drawing)?;
+    let mut chart = time_panel(
+        area,
+        (t0, t1),
+        (y0, y1),
+        p.y_label.as_str(),
+        (last, X_DESC, BAND),
+        14,
+        Y_TICKS,
+        (layout.legend_w, layout.y_area),
+    )?;
     if let Some((v, _)) = &p.reference {
         chart
             .draw_series(std::iter::once(DashedPathElement::new(
