@@ -43,20 +43,9 @@ pub const SSM_MAX_WAYPOINTS: u32 = 16;
 pub const SSM_CONTRACT_VERSION: u32 = 2;
 
 /// `CLOCK_MONOTONIC` in ns (`tv_sec·10⁹ + tv_nsec`), the one clock of the
-/// contract; 0 if the clock cannot be read.
+/// contract; 0 if the clock cannot be read ([`crate::clock::monotonic_ns`]).
 pub fn monotonic_ns() -> u64 {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: clock_gettime writes one timespec we own.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    if rc != 0 {
-        return 0;
-    }
-    (ts.tv_sec as u64)
-        .saturating_mul(1_000_000_000)
-        .saturating_add(ts.tv_nsec as u64)
+    crate::clock::monotonic_ns().unwrap_or(0)
 }
 
 /// The result of every call; 0 is success.

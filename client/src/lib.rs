@@ -16,6 +16,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod clock;
 pub mod controller;
 pub mod driver;
 pub mod ffi;

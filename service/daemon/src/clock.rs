@@ -2,29 +2,11 @@
 //! instant of it (`clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME)`).
 //!
 //! Stamps in the messages are `CLOCK_MONOTONIC` nanoseconds, shared by all
-//! processes of the machine; `std::time::Instant` uses the same clock on
-//! Linux but does not expose its value, hence these two thin calls.
-#![allow(unsafe_code)] // two libc calls on plain values, see the SAFETY notes
+//! processes of the machine (read by [`ssm_client::clock`], which the C
+//! API and the Python package use too).
+#![allow(unsafe_code)] // libc calls on plain values, see the SAFETY notes
 
-/// Nanoseconds of `CLOCK_MONOTONIC`.
-///
-/// # Errors
-///
-/// The OS error if the clock cannot be read (not on Linux in practice).
-pub fn monotonic_ns() -> std::io::Result<u64> {
-    let mut ts = libc::timespec {
-        tv_sec: 0,
-        tv_nsec: 0,
-    };
-    // SAFETY: `ts` is a valid, writable timespec owned by this frame.
-    let rc = unsafe { libc::clock_gettime(libc::CLOCK_MONOTONIC, &mut ts) };
-    if rc != 0 {
-        return Err(std::io::Error::last_os_error());
-    }
-    Ok((ts.tv_sec as u64)
-        .saturating_mul(1_000_000_000)
-        .saturating_add(ts.tv_nsec as u64))
-}
+pub use ssm_client::clock::monotonic_ns;
 
 /// Set this thread's timer slack to `ns` (Linux `PR_SET_TIMERSLACK`):
 /// the kernel may otherwise delay a timed wake-up by up to 50 µs to batch
