@@ -28,27 +28,7 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
 /// `ssm record` on `prefix` into `out` with `extra`, started and
 /// subscribed (its file exists).
 fn start_recorder(dir: &Path, tag: &str, prefix: &str, out: &Path, extra: &[&str]) -> Proc {
-    let summary = dir.join(format!("{tag}.json"));
-    let mut args = vec![
-        "record",
-        "--prefix",
-        prefix,
-        "--out",
-        out.to_str().unwrap(),
-        "--config",
-        shipped_config(),
-        "--summary",
-        summary.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    let mut rec = Proc::start(dir, tag, &args, &[]);
-    let until = Instant::now() + Duration::from_secs(30);
-    while !out.exists() {
-        assert!(rec.alive(), "recorder exited:\n{}", rec.log());
-        assert!(Instant::now() < until, "recorder did not start");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    rec
+    common::recorder(dir, tag, prefix, out, out, extra)
 }
 
 /// The service, the tracker and (if `controller_s`) the mock controller

@@ -6,13 +6,13 @@
 
 mod common;
 
-use common::{Proc, read_json, scratch, shipped_config, unique_prefix};
+use common::{Proc, read_json, recorder, scratch, shipped_config, unique_prefix};
 use mcap::read::Options;
 use ssm_daemon::recording::{self, meta};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 /// One scenario at a time (real-time processes, two cores).
 static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
@@ -23,38 +23,7 @@ fn serial() -> std::sync::MutexGuard<'static, ()> {
 
 /// Start the recorder and wait until it writes its file (subscribed).
 fn start_recorder(dir: &Path, prefix: &str, out: &Path, extra: &[&str]) -> Proc {
-    start_recorder_until(dir, prefix, out, out, extra)
-}
-
-/// Start the recorder on `out` and wait until `first` (its first file) exists.
-fn start_recorder_until(
-    dir: &Path,
-    prefix: &str,
-    out: &Path,
-    first: &Path,
-    extra: &[&str],
-) -> Proc {
-    let summary = dir.join("record.json");
-    let mut args = vec![
-        "record",
-        "--prefix",
-        prefix,
-        "--out",
-        out.to_str().unwrap(),
-        "--config",
-        shipped_config(),
-        "--summary",
-        summary.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    let mut rec = Proc::start(dir, "record", &args, &[]);
-    let until = Instant::now() + Duration::from_secs(30);
-    while !first.exists() {
-        assert!(rec.alive(), "recorder exited:\n{}", rec.log());
-        assert!(Instant::now() < until, "recorder did not start");
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    rec
+    recorder(dir, "record", prefix, out, out, extra)
 }
 
 /// `ssm replay FILE extra…`: its stdout, and the number after `key: `.
@@ -346,7 +315,7 @@ fn rotation_writes_numbered_files_that_replay_as_one_recording() {
     let dir = scratch(&prefix);
     let out = dir.join("rot.mcap");
     let first = recording::segment_path(&out, true, 1);
-    let mut rec = start_recorder_until(&dir, &prefix, &out, &first, &["--rotate-s", "1"]);
+    let mut rec = recorder(&dir, "record", &prefix, &out, &first, &["--rotate-s", "1"]);
     let mut serve = Proc::start(
         &dir,
         "serve",

@@ -231,3 +231,37 @@ pub fn dead_nodes_of(pid: libc::pid_t) -> usize {
     .unwrap();
     n
 }
+
+/// `ssm record` on `prefix` into `out` with `extra` (and `--summary
+/// DIR/TAG.json`), started and subscribed: waits until `first` (its first
+/// file: `out`, or the first of a rotated series) exists.
+pub fn recorder(
+    dir: &Path,
+    tag: &str,
+    prefix: &str,
+    out: &Path,
+    first: &Path,
+    extra: &[&str],
+) -> Proc {
+    let summary = dir.join(format!("{tag}.json"));
+    let mut args = vec![
+        "record",
+        "--prefix",
+        prefix,
+        "--out",
+        out.to_str().unwrap(),
+        "--config",
+        shipped_config(),
+        "--summary",
+        summary.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    let mut rec = Proc::start(dir, tag, &args, &[]);
+    let until = Instant::now() + Duration::from_secs(30);
+    while !first.exists() {
+        assert!(rec.alive(), "recorder exited:\n{}", rec.log());
+        assert!(Instant::now() < until, "recorder did not start");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    rec
+}
