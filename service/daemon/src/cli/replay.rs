@@ -49,7 +49,7 @@ pub struct Args {
     #[arg(long, value_name = "DIR")]
     report: Option<PathBuf>,
     /// Also draw the cell at the check nearest TIME into
-    /// DIR/cell_<t>.png: seconds since the recording's first check (e.g.
+    /// `DIR/cell_<t>.png`: seconds since the recording's first check (e.g.
     /// `4.25`), or `mono:` and seconds of CLOCK_MONOTONIC (e.g.
     /// `mono:81234.5`, the clock of every stamp). Needs --report.
     #[arg(
