@@ -176,7 +176,9 @@ fn the_ports_create_the_contract_and_refuse_what_it_forbids() {
     // Created by the ports: the contract's settings.
     let name = service_name(&prefix, services::PATH);
     let created = open_latest::<ssm_shm_types::PathMessage>(&node, &name, MAX_PUBLISHERS).unwrap();
-    assert_eq!(settings_of(&created), services::CREATE);
+    let path_size = core::mem::size_of::<ssm_shm_types::PathMessage>();
+    assert_eq!(settings_of(&created), services::create_settings(path_size));
+    assert_eq!(settings_of(&created).subscriber_max_buffer_size, 36);
 
     // Safe overflow off: refused, named.
     let name = service_name(&prefix, services::COMMAND);

@@ -9,8 +9,9 @@
 //! and never blocks its writer.
 //!
 //! Who creates a channel does not matter: [`open_latest`] opens it if it
-//! exists, else creates it with [`services::CREATE`]. A channel a peer
-//! created with other settings is used if it meets
+//! exists, else creates it with the contract's settings
+//! ([`services::create_settings`]). A channel a peer created with other
+//! settings is used if it meets
 //! [`services::required`] (exactly one publisher, safe overflow), and
 //! refused with one line naming the service, the setting found and the
 //! one required otherwise ([`PortError::Settings`]).
@@ -173,8 +174,9 @@ fn payload_found(node: &Node<ipc::Service>, sn: &ServiceName) -> String {
 }
 
 /// Open `name` if it exists, else create it with the contract's settings
-/// ([`services::CREATE`]); either way the channel has the settings
-/// [`services::required`] asks for, and `max_publishers` (the contract:
+/// ([`services::create_settings`] of its payload); either way the channel
+/// has the settings [`services::required`] asks for, and `max_publishers`
+/// (the contract:
 /// [`MAX_PUBLISHERS`]) exactly.
 ///
 /// The payload type (type name, size, alignment) is checked by iceoryx2;
@@ -258,7 +260,7 @@ pub fn open_latest<T: Debug + ZeroCopySend>(
                 });
             }
         }
-        let c = services::CREATE;
+        let c = services::create_settings(core::mem::size_of::<T>());
         match node
             .service_builder(&sn)
             .publish_subscribe::<T>()

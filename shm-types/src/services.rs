@@ -86,20 +86,43 @@ pub const MAX_SUBSCRIBERS: usize = 8;
 /// periodically ([`PATH`]).
 pub const HISTORY_SIZE: usize = 1;
 
-/// Largest subscriber buffer a created service admits. The service and
-/// the peers ask for a buffer of [`SUBSCRIBER_BUFFER_SIZE`] (1) and drain
-/// it to the newest sample at every read; the flight recorder (`ssm
-/// record`) asks for up to [`RECORDER_BUFFER_SIZE`], so that it loses no
-/// sample while its thread is descheduled (256 robot states: 256 ms at
-/// 1 kHz). It sizes the publisher's data segment (iceoryx2:
-/// `max_subscribers · (this + borrowed) + history + loaned` samples, e.g.
-/// 8 · 258 · 7224 B ≈ 15 MB of sparse shared memory for the path).
-/// Not required of a channel found (a channel created with 1 is used as
-/// it is; a recorder on it may lose samples and says so).
+/// Largest subscriber buffer a created service admits, in samples (and
+/// at most [`MAX_BUFFER_BYTES`] a subscriber: see
+/// [`subscriber_max_buffer_size`]). The service and the peers ask for a
+/// buffer of [`SUBSCRIBER_BUFFER_SIZE`] (1) and drain it to the newest
+/// sample at every read; the flight recorder (`ssm record`) asks for the
+/// channel's maximum, so that it loses no sample while its thread is
+/// descheduled (256 robot states: 256 ms at 1 kHz). Not required of a
+/// channel found (a channel created with 1 is used as it is; a recorder on
+/// it may lose samples and says so).
 pub const SUBSCRIBER_MAX_BUFFER_SIZE: usize = 256;
 
-/// Buffer the flight recorder asks for (at most the channel's
-/// `subscriber_max_buffer_size`): every sample is kept until it reads it.
+/// Most bytes of one subscriber's buffer on a created service. The
+/// publisher's data segment holds `max_subscribers · (buffer + borrowed) +
+/// history + loaned` samples, and the service maps (and, with
+/// `lock_memory`, locks) the segments of the channels it reads: 256 path
+/// messages of 7224 B would be 15 MB for the path alone.
+pub const MAX_BUFFER_BYTES: usize = 256 * 1024;
+
+/// The largest subscriber buffer a created service of a payload of
+/// `payload_size` bytes admits: [`SUBSCRIBER_MAX_BUFFER_SIZE`] samples,
+/// but no more than [`MAX_BUFFER_BYTES`]; at least 1. `RobotState`,
+/// `HumanState` and `SafetyCommand`: 256; `PathMessage`: 36 (3.6 s of the
+/// path re-published every 100 ms).
+pub const fn subscriber_max_buffer_size(payload_size: usize) -> usize {
+    let by_bytes = MAX_BUFFER_BYTES / if payload_size == 0 { 1 } else { payload_size };
+    let n = if by_bytes < SUBSCRIBER_MAX_BUFFER_SIZE {
+        by_bytes
+    } else {
+        SUBSCRIBER_MAX_BUFFER_SIZE
+    };
+    if n == 0 { 1 } else { n }
+}
+
+/// Buffer the flight recorder asks for on a channel of `RobotState`
+/// (the 1 kHz one; on every channel it asks for
+/// [`subscriber_max_buffer_size`] of the payload, at most what the
+/// channel admits): every sample is kept until it reads it.
 pub const RECORDER_BUFFER_SIZE: usize = SUBSCRIBER_MAX_BUFFER_SIZE;
 
 /// Buffer each ssm subscriber asks for (`subscriber_builder().buffer_size`):
@@ -165,6 +188,16 @@ pub const CREATE: ChannelSettings = ChannelSettings {
     safe_overflow: ENABLE_SAFE_OVERFLOW,
     max_nodes: MAX_NODES,
 };
+
+/// The settings of a channel of a payload of `payload_size` bytes as the
+/// ssm ports create it: [`CREATE`], with the subscriber buffer
+/// [`subscriber_max_buffer_size`] of that payload.
+pub const fn create_settings(payload_size: usize) -> ChannelSettings {
+    ChannelSettings {
+        subscriber_max_buffer_size: subscriber_max_buffer_size(payload_size),
+        ..CREATE
+    }
+}
 
 /// The value of a channel setting.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -238,6 +271,27 @@ mod tests {
     use super::*;
     use crate::{HumanState, PathMessage, RobotState, SafetyCommand};
     use iceoryx2::prelude::ZeroCopySend;
+
+    #[test]
+    fn subscriber_buffers_hold_256_samples_or_256_kib_whichever_is_less() {
+        use core::mem::size_of;
+        for n in [
+            size_of::<RobotState>(),
+            size_of::<HumanState>(),
+            size_of::<SafetyCommand>(),
+        ] {
+            assert_eq!(
+                subscriber_max_buffer_size(n),
+                SUBSCRIBER_MAX_BUFFER_SIZE,
+                "{n} B"
+            );
+        }
+        let path = subscriber_max_buffer_size(size_of::<PathMessage>());
+        assert_eq!(path, 36);
+        assert!(path * size_of::<PathMessage>() <= MAX_BUFFER_BYTES);
+        assert_eq!(subscriber_max_buffer_size(0), SUBSCRIBER_MAX_BUFFER_SIZE);
+        assert_eq!(subscriber_max_buffer_size(usize::MAX), 1);
+    }
 
     #[test]
     fn prefixes_are_joined_once() {

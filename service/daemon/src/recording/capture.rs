@@ -1,5 +1,7 @@
 //! `record`: subscribe to the four services from a thread of its own
-//! (buffer [`RECORDER_BUFFER_SIZE`], polled every 0.5 ms), hand every
+//! (the largest buffer each channel admits,
+//! [`services::subscriber_max_buffer_size`]: 256 samples, 36 path
+//! messages; polled every 0.5 ms), hand every
 //! sample to the writer (this thread), which writes, flushes and rotates.
 
 use super::meta;
@@ -12,7 +14,7 @@ use crate::ports::open_latest;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use mcap::records::Metadata;
-use ssm_shm_types::services::{self, MAX_PUBLISHERS, RECORDER_BUFFER_SIZE, service_name};
+use ssm_shm_types::services::{self, MAX_PUBLISHERS, service_name};
 use ssm_shm_types::{HumanState, PathMessage, RobotState, SafetyCommand};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -190,9 +192,8 @@ fn subscribe<T: Wire>(
     let name = service_name(prefix, T::BASE);
     let channel = open_latest::<T>(node, &name, MAX_PUBLISHERS)?;
     let c = channel.static_config();
-    let buffer = RECORDER_BUFFER_SIZE
-        .min(c.subscriber_max_buffer_size())
-        .max(1);
+    let wanted = services::subscriber_max_buffer_size(core::mem::size_of::<T>());
+    let buffer = wanted.min(c.subscriber_max_buffer_size()).max(1);
     let t = topic(T::BASE);
     keys.insert(format!("{t}.service"), name.clone());
     keys.insert(format!("{t}.type"), T::TYPE_NAME.into());
@@ -206,11 +207,11 @@ fn subscribe<T: Wire>(
         format!("{t}.max_subscribers"),
         c.max_subscribers().to_string(),
     );
-    if buffer < RECORDER_BUFFER_SIZE {
+    if buffer < wanted {
         tracing::warn!(
             service = %name,
             buffer,
-            wanted = RECORDER_BUFFER_SIZE,
+            wanted,
             "the channel admits a smaller subscriber buffer (created by an older peer?): samples may be lost"
         );
     }
