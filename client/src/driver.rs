@@ -606,7 +606,8 @@ impl Driver {
         {
             return Err(DriverError::ClockBack { now_ns, last_ns });
         }
-        let mono = crate::ffi::monotonic_ns();
+        // An unreadable clock reads 0: every stamp is then "not this clock".
+        let mono = crate::clock::monotonic_ns().unwrap_or(0);
         if now_ns > mono.saturating_add(MAX_CLOCK_AHEAD_NS)
             || now_ns.saturating_add(MAX_CLOCK_BEHIND_NS) < mono
         {
