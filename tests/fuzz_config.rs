@@ -157,9 +157,11 @@ fn check_service(c: &ServiceConfig) -> Result<(), TestCaseError> {
         "controller slower than the check"
     );
     prop_assert_eq!(c.verify.dt, c.controller_dt);
-    within("reaction_time", c.reaction_time, 0.0, 1.0)?;
-    within("human_speed", c.human_speed, 0.0, 10.0)?;
+    within("reaction_time", c.reaction_time, c.period, 1.0)?;
+    within("human_speed", c.human_speed, f64::MIN_POSITIVE, 10.0)?;
     within("perception_error", c.perception_error, 0.0, 2.0)?;
+    within("restart_margin", c.restart_margin, 0.0, 2.0)?;
+    within("restart_lookahead", c.restart_lookahead, c.period, 10.0)?;
     let s = &c.search;
     within("w0", s.w0, f64::MIN_POSITIVE, 1e6)?;
     within("w1", s.w1, f64::MIN_POSITIVE, 1e6)?;
@@ -168,7 +170,7 @@ fn check_service(c: &ServiceConfig) -> Result<(), TestCaseError> {
     within("resolution", s.resolution, 1e-5, 0.1)?;
     within("relative_resolution", s.relative_resolution, 0.0, 0.1)?;
     prop_assert!((1..=64).contains(&s.max_verifications));
-    prop_assert!((16..=100_000).contains(&s.max_setpoints));
+    prop_assert!((16..=100_000).contains(&s.work_budget));
     within("target_utilization", s.target, 0.5, 1.0)?;
     within("max_robot_age", c.max_robot_age, 1e-4, 1.0)?;
     within("max_human_age", c.max_human_age, 1e-4, 2.0)?;
@@ -521,7 +523,7 @@ fn scanner_names_fields_like_the_loaders() {
         "model",
         "check.rate_hz",
         "stop_time.max_verifications",
-        "stop_time.max_setpoints",
+        "stop_time.work_budget",
         "inputs.max_future",
     ] {
         assert!(paths.iter().any(|x| x == p), "{p} not found");

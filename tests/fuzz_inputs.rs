@@ -499,18 +499,24 @@ fn run_checked(
             let ok_reason = [
                 Reason::Clear,
                 Reason::Danger,
-                Reason::VerificationFallback,
                 Reason::RobotAtRest,
+                Reason::NoVerifiedStop,
+                Reason::DangerAtRest,
+                Reason::RobotStopping,
             ]
             .iter()
             .any(|x| *x as u32 == r);
             prop_assert!(ok_reason, "reason {} after accepted inputs", r);
+            // Continue only clear (a stop verified in this check) or at rest.
             prop_assert_eq!(
-                cmd.action == Action::Stop as u32,
-                r == Reason::Danger as u32,
+                cmd.action == Action::Continue as u32,
+                r == Reason::Clear as u32 || r == Reason::RobotAtRest as u32,
                 "{:?}",
                 cmd
             );
+            if r == Reason::Clear as u32 {
+                prop_assert_eq!(cmd.flags, 0, "a continue's plan is verified: {:?}", cmd);
+            }
             check_accepted_numbers(fx, &cmd)?;
         }
     }
@@ -743,10 +749,7 @@ fn baselines_continue_and_are_deterministic() {
     // Both "moving" and "at rest" are covered.
     let reasons: Vec<u32> = fx.baselines.iter().map(|b| b.cmd.reason).collect();
     assert!(reasons.contains(&(Reason::RobotAtRest as u32)));
-    assert!(
-        reasons.contains(&(Reason::Clear as u32))
-            || reasons.contains(&(Reason::VerificationFallback as u32))
-    );
+    assert!(reasons.contains(&(Reason::Clear as u32)));
 }
 
 /// Which messages are random bytes.
@@ -2313,7 +2316,7 @@ fn finding_a_overflowing_timing_law_continues_with_a_human_at_the_hand() {
     // +∞ from τ ≈ 1e-154 s on; the on-law tolerance 1e-6 + 1e-3 |γ̇| is +∞.
     s.path.timing.coeffs[0][2] = 1e308;
     let cmd = run_fresh(&fx.model, &fx.cfg, &s, b.now_ns, &b.stops);
-    // Found: action Continue (0), reason verification_fallback, radii NaN,
+    // Found: action Continue (0), reason verification_fallback (v2), radii NaN,
     // min_clearance f64::MAX. Now: the law is rejected (a term beyond
     // MAX_TERM over its segment).
     assert_eq!(cmd.action, Action::Stop as u32, "{cmd:?}");

@@ -147,14 +147,16 @@ fn serve_answers_over_shared_memory() {
                 assert!(c.state_seq <= last_sent.get(), "{c:?}");
                 assert!(c.plan.t_s > 0.0 && c.plan.t_s <= 0.5, "{c:?}");
                 assert_eq!(c.path_id, 1, "{c:?}");
-                let reason = Reason::ALL[c.reason as usize];
+                let reason = Reason::from_u32(c.reason).unwrap();
                 assert!(
                     matches!(
                         reason,
                         Reason::Clear
                             | Reason::Danger
                             | Reason::RobotAtRest
-                            | Reason::VerificationFallback
+                            | Reason::NoVerifiedStop
+                            | Reason::RobotStopping
+                            | Reason::DangerAtRest
                     ),
                     "{c:?}"
                 );

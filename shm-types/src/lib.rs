@@ -3,8 +3,8 @@
 //!
 //! Everything both sides must agree on bit for bit lives here: the sizes of
 //! the fixed arrays, the joint-space [`JointPath`] `q(γ)`, the
-//! [`TimingLaw`] `γ(t)`, and the quintic [`StopPlan`] of the method
-//! (docs/method.md §2), all `#[repr(C)]` plain data evaluated without
+//! [`TimingLaw`] `γ(t)`, and the [`StopPlan`] (the jerk-limited brake, or
+//! the quintic of the method: docs/method.md §2), all `#[repr(C)]` plain data evaluated without
 //! allocation, so that the controller executes exactly the stop the
 //! service verified.
 //!
@@ -32,6 +32,7 @@
 
 extern crate alloc;
 
+pub mod brake;
 mod messages;
 mod own_stop;
 mod path;
@@ -41,13 +42,13 @@ mod stop;
 mod timing;
 
 pub use messages::{
-    Action, CONTRACT_VERSION, Capsule, FLAG_FALLBACK, HumanState, MAX_HUMAN_CAPSULES, PathMessage,
+    Action, CONTRACT_VERSION, Capsule, FLAG_EARLIER_PLAN, FLAG_FALLBACK, HumanState, MAX_HUMAN_CAPSULES, PathMessage,
     Reason, RobotMode, RobotState, SafetyCommand,
 };
 pub use own_stop::{own_stop_plan, stop_point};
 pub use path::{JointPath, MAX_PATH_SEGMENTS, MAX_TERM, MIN_SEGMENT, PathError, PathPoint};
 pub use poly::POLY_COEFFS;
-pub use stop::StopPlan;
+pub use stop::{PlanError, REVERSAL_ROUNDING, StopLaw, StopPlan};
 pub use timing::{GAMMA_ROUNDING, MAX_TIMING_SEGMENTS, TimingLaw, TimingPoint};
 
 /// Most actuated joints of a monitored arm.
@@ -76,14 +77,14 @@ pub const MAX_SSL: usize = 12;
 // `CONTRACT_VERSION` and of the `::vN` suffix of the type names.
 const _: () = {
     use core::mem::{align_of, size_of};
-    assert!(size_of::<StopPlan>() == 40);
+    assert!(size_of::<StopPlan>() == 96);
     assert!(size_of::<Capsule>() == 56);
     assert!(size_of::<JointPath>() == 6288);
     assert!(size_of::<TimingLaw>() == 912);
     assert!(size_of::<RobotState>() == 192);
     assert!(size_of::<PathMessage>() == 7224);
     assert!(size_of::<HumanState>() == 920);
-    assert!(size_of::<SafetyCommand>() == 216);
+    assert!(size_of::<SafetyCommand>() == 272);
     assert!(align_of::<RobotState>() == 8);
     assert!(align_of::<PathMessage>() == 8);
     assert!(align_of::<HumanState>() == 8);

@@ -16,7 +16,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this contract; bump on any change of a message layout or
 /// meaning.
-pub const CONTRACT_VERSION: u32 = 2;
+pub const CONTRACT_VERSION: u32 = 3;
 
 /// Capacity of the human capsule list.
 pub const MAX_HUMAN_CAPSULES: usize = 16;
@@ -48,7 +48,7 @@ impl RobotMode {
 /// The robot's state, published by the controller at every tick (1 kHz).
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("ssm::RobotState::v2")]
+#[type_name("ssm::RobotState::v3")]
 pub struct RobotState {
     /// [`CONTRACT_VERSION`].
     pub version: u32,
@@ -111,7 +111,7 @@ impl RobotState {
 /// The path and the timing law the robot follows when allowed to continue.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("ssm::PathMessage::v2")]
+#[type_name("ssm::PathMessage::v3")]
 pub struct PathMessage {
     /// [`CONTRACT_VERSION`].
     pub version: u32,
@@ -143,7 +143,7 @@ pub struct Capsule {
 /// The human tracker's sample.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("ssm::HumanState::v2")]
+#[type_name("ssm::HumanState::v3")]
 pub struct HumanState {
     /// [`CONTRACT_VERSION`].
     pub version: u32,
@@ -168,15 +168,17 @@ pub enum Action {
 }
 
 /// Why the command is what it is.
+///
+/// Wire value 2 is not used since contract version 3 (it was
+/// `verification_fallback`, a continue without a verified stop: a check
+/// that verifies none now answers stop, [`Reason::NoVerifiedStop`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 #[repr(u32)]
 pub enum Reason {
-    /// No danger; continue.
+    /// No danger, and a stop verified in this check; continue.
     Clear = 0,
     /// A human is inside a safety zone while the robot moves.
     Danger = 1,
-    /// No stop time could be verified; zones use `t_wc` (no danger).
-    VerificationFallback = 2,
     /// An input is missing or older than allowed.
     StaleInput = 3,
     /// An input is malformed, out of range or inconsistent.
@@ -190,8 +192,20 @@ pub enum Reason {
     WrongVersion = 6,
     /// The robot refers to a path the service has not received.
     UnknownPath = 7,
-    /// The robot is at rest and stays at rest: compliant.
+    /// The robot is at rest and its law holds it there (no restart
+    /// asked, or the restart's zones are clear): continue.
     RobotAtRest = 8,
+    /// No stop verified in this check: stop, with the most recent
+    /// verified plan the controller can still take
+    /// ([`FLAG_EARLIER_PLAN`]), else the longest plan ([`FLAG_FALLBACK`]).
+    NoVerifiedStop = 9,
+    /// The robot is at rest and the restart it asks for would move it into
+    /// an occupied zone (or no stop of that motion verifies): it stays at
+    /// rest.
+    DangerAtRest = 10,
+    /// The robot executes a stop (commanded or its own); the plan is the
+    /// one it executes and the zones are that plan's.
+    RobotStopping = 11,
 }
 
 impl Reason {
@@ -200,34 +214,46 @@ impl Reason {
         match self {
             Reason::Clear => "clear",
             Reason::Danger => "danger",
-            Reason::VerificationFallback => "verification_fallback",
             Reason::StaleInput => "stale_input",
             Reason::InvalidInput => "invalid_input",
             Reason::OutOfOrder => "out_of_order",
             Reason::WrongVersion => "wrong_version",
             Reason::UnknownPath => "unknown_path",
             Reason::RobotAtRest => "robot_at_rest",
+            Reason::NoVerifiedStop => "no_verified_stop",
+            Reason::DangerAtRest => "danger_at_rest",
+            Reason::RobotStopping => "robot_stopping",
         }
     }
 
+    /// From the wire value.
+    pub fn from_u32(v: u32) -> Option<Self> {
+        Self::ALL.iter().copied().find(|r| *r as u32 == v)
+    }
+
+    /// One more than the largest wire value (an array indexed by it).
+    pub const WIRE_SLOTS: usize = Reason::RobotStopping as usize + 1;
+
     /// All reasons, in wire order.
-    pub const ALL: [Reason; 9] = [
+    pub const ALL: [Reason; 11] = [
         Reason::Clear,
         Reason::Danger,
-        Reason::VerificationFallback,
         Reason::StaleInput,
         Reason::InvalidInput,
         Reason::OutOfOrder,
         Reason::WrongVersion,
         Reason::UnknownPath,
         Reason::RobotAtRest,
+        Reason::NoVerifiedStop,
+        Reason::DangerAtRest,
+        Reason::RobotStopping,
     ];
 }
 
 /// The service's command, one per safety check.
 #[derive(Debug, Clone, Copy, PartialEq, Default, ZeroCopySend)]
 #[repr(C)]
-#[type_name("ssm::SafetyCommand::v2")]
+#[type_name("ssm::SafetyCommand::v3")]
 pub struct SafetyCommand {
     /// [`CONTRACT_VERSION`].
     pub version: u32,
@@ -264,14 +290,23 @@ pub struct SafetyCommand {
     /// were rejected, or its numbers came out non-finite): no clearance is
     /// claimed, which is not "no human seen".
     pub min_clearance: f64,
-    /// Bit 0: the stop time is the unverified fallback `t_wc`.
+    /// Bit 0 ([`FLAG_FALLBACK`]): the plan is not verified (the longest
+    /// plan, reason `no_verified_stop`). Bit 1 ([`FLAG_EARLIER_PLAN`]): the
+    /// plan was verified by an earlier check.
     pub flags: u32,
     /// Radii in use: the model's robot capsules.
     pub num_radii: u32,
 }
 
-/// [`SafetyCommand::flags`]: the plan's stop time is the fallback.
+/// [`SafetyCommand::flags`]: the plan is not verified (no stop verified,
+/// and no earlier verified plan the controller can still take: the
+/// longest plan that neither reverses nor leaves the path, with `t_wc`).
 pub const FLAG_FALLBACK: u32 = 1;
+
+/// [`SafetyCommand::flags`]: this check verified no stop, and the plan is
+/// the most recent one an earlier check verified whose `t*` is still
+/// ahead (reason `no_verified_stop`).
+pub const FLAG_EARLIER_PLAN: u32 = 2;
 
 #[cfg(test)]
 mod tests {

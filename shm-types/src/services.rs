@@ -53,13 +53,13 @@ pub const ALL: [&str; 4] = [ROBOT_STATE, PATH, HUMAN, COMMAND];
 
 /// iceoryx2 payload type name of [`RobotState`](crate::RobotState)
 /// (its `#[type_name]`; a unit test keeps them equal).
-pub const ROBOT_STATE_TYPE: &str = "ssm::RobotState::v2";
+pub const ROBOT_STATE_TYPE: &str = "ssm::RobotState::v3";
 /// iceoryx2 payload type name of [`PathMessage`](crate::PathMessage).
-pub const PATH_TYPE: &str = "ssm::PathMessage::v2";
+pub const PATH_TYPE: &str = "ssm::PathMessage::v3";
 /// iceoryx2 payload type name of [`HumanState`](crate::HumanState).
-pub const HUMAN_TYPE: &str = "ssm::HumanState::v2";
+pub const HUMAN_TYPE: &str = "ssm::HumanState::v3";
 /// iceoryx2 payload type name of [`SafetyCommand`](crate::SafetyCommand).
-pub const COMMAND_TYPE: &str = "ssm::SafetyCommand::v2";
+pub const COMMAND_TYPE: &str = "ssm::SafetyCommand::v3";
 
 /// Publishers per service, exactly: one controller publishes robot
 /// states and paths, one tracker human samples, one safety service the

@@ -64,8 +64,7 @@ impl From<&SafetyCommand> for Command {
             x if x == Action::Stop as u32 => "stop".to_owned(),
             x => format!("unknown({x})"),
         };
-        let reason = Reason::ALL
-            .get(c.reason as usize)
+        let reason = Reason::from_u32(c.reason)
             .map_or_else(|| format!("unknown({})", c.reason), |r| r.name().to_owned());
         let n = (c.num_radii as usize).min(MAX_SSL);
         Self {

@@ -218,8 +218,8 @@ pub fn serve(opts: &ServeOptions) -> Result<ServeReport, DaemonError> {
             stats.send_errors += 1;
         }
         stats.count(&cmd);
-        if let Some(r) = Reason::ALL.get(cmd.reason as usize) {
-            last_reason = *r;
+        if let Some(r) = Reason::from_u32(cmd.reason) {
+            last_reason = r;
         }
         if let Some(e) = ws.report.input_error
             && !matches!(e, InputError::Missing(_) | InputError::Stale(_))

@@ -101,7 +101,7 @@ pub struct Stats {
     /// Commands with [`Action::Stop`].
     pub stops: u64,
     /// Commands per [`Reason`], in wire order ([`Reason::ALL`]).
-    pub reasons: [u64; Reason::ALL.len()],
+    pub reasons: [u64; Reason::WIRE_SLOTS],
     /// Commands that could not be sent.
     pub send_errors: u64,
     /// Failed receives (any input).
@@ -148,7 +148,7 @@ impl Stats {
             deadline_misses: 0,
             skipped_ticks: 0,
             stops: 0,
-            reasons: [0; Reason::ALL.len()],
+            reasons: [0; Reason::WIRE_SLOTS],
             send_errors: 0,
             receive_errors: 0,
             check: Latency::new()?,

@@ -161,6 +161,9 @@ pub enum InputError {
     /// rest, its path speed, its previous state).
     #[error("robot state inconsistent: {0}")]
     Inconsistent(Check),
+    /// The path message's motion leaves a joint's range or speed limit.
+    #[error("path message refused: {0}")]
+    BeyondLimit(super::path_limits::PathLimit),
 }
 
 impl InputError {
@@ -275,6 +278,8 @@ pub struct Validated<'a> {
     pub robot_restarted: bool,
     /// The human sample starts a new session.
     pub human_restarted: bool,
+    /// The stop a stopping robot executes (mode stopping only).
+    pub executing: Option<Executing>,
 }
 
 /// Where a sample stands against the last accepted one of its channel,
@@ -395,12 +400,13 @@ fn extremum(f: impl Fn(f64) -> f64, s: f64, mut a: f64, mut b: f64) -> f64 {
 /// golden-section search for that extremum, and if it crosses zero, for
 /// the roots on both sides (two roots closer than a step); at most
 /// [`OWN_STOP_REFINEMENTS`] of them.
-fn on_own_stop(r: &RobotState, law: &TimingLaw, t_s: f64, cfg: &CheckSettings) -> bool {
+fn on_own_stop(r: &RobotState, law: &TimingLaw, t_s: f64, cfg: &CheckSettings) -> Option<f64> {
     let t_wc = cfg.search.t_wc;
     let at = |t_e: f64| stop_point(&own_stop_plan(law, t_e, t_wc), t_s);
     let res = |t_e: f64| at(t_e).gamma - r.gamma;
     let ok = |t_e: f64| on_point(r, &at(t_e), cfg).is_ok();
-    let ok_either = |(a, b): (f64, f64)| ok(a) || ok(b);
+    let found = |t_e: f64| ok(t_e).then_some(t_e);
+    let either = |(a, b): (f64, f64)| found(a).or_else(|| found(b));
     let step = t_wc / OWN_STOP_SCAN as f64;
     let te = |k: usize| {
         if k == OWN_STOP_SCAN {
@@ -409,26 +415,26 @@ fn on_own_stop(r: &RobotState, law: &TimingLaw, t_s: f64, cfg: &CheckSettings) -
             t_s - t_wc + step * k as f64
         }
     };
-    if ok(te(0)) || ok(t_s) {
-        return true;
+    if let Some(t) = found(te(0)).or_else(|| found(t_s)) {
+        return Some(t);
     }
     // (time, residual) of the last two samples.
     let mut back = [(te(0), res(te(0))); 2];
     let mut refined = 0;
     for k in 1..=OWN_STOP_SCAN {
         if refined >= OWN_STOP_REFINEMENTS {
-            return false;
+            return None;
         }
         let (t, g) = (te(k), res(te(k)));
         let (t1, g1) = back[1];
         if g == 0.0 {
             if ok(t) {
-                return true;
+                return Some(t);
             }
         } else if g1 != 0.0 && (g < 0.0) != (g1 < 0.0) {
             refined += 1;
-            if ok_either(bisect(res, t1, t, g1)) {
-                return true;
+            if let Some(t) = either(bisect(res, t1, t, g1)) {
+                return Some(t);
             }
         } else if k >= 2 {
             let (t0, g0) = back[0];
@@ -443,17 +449,38 @@ fn on_own_stop(r: &RobotState, law: &TimingLaw, t_s: f64, cfg: &CheckSettings) -
                 refined += 1;
                 let m = extremum(res, g1.signum(), t0, t);
                 let gm = res(m);
-                if ok(m)
-                    || ((gm < 0.0) != (g1 < 0.0)
-                        && (ok_either(bisect(res, t0, m, g0)) || ok_either(bisect(res, m, t, gm))))
+                if ok(m) {
+                    return Some(m);
+                }
+                if (gm < 0.0) != (g1 < 0.0)
+                    && let Some(t) =
+                        either(bisect(res, t0, m, g0)).or_else(|| either(bisect(res, m, t, gm)))
                 {
-                    return true;
+                    return Some(t);
                 }
             }
         }
         back = [back[1], (t, g)];
     }
-    false
+    None
+}
+
+/// The stop a stopping robot was found executing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Executing {
+    /// A stop plan this service commanded (verified when it was sent).
+    Commanded(StopPlan),
+    /// The controller's own stop ([`own_stop_plan`], not verified).
+    Own(StopPlan),
+}
+
+impl Executing {
+    /// The plan.
+    pub fn plan(&self) -> &StopPlan {
+        match self {
+            Executing::Commanded(p) | Executing::Own(p) => p,
+        }
+    }
 }
 
 /// The mode's expectation: `γ`, `γ̇` (and at rest `q̇`) against the law,
@@ -464,22 +491,28 @@ fn expectation(
     path: &PathMessage,
     stops: &CommandedStops,
     cfg: &CheckSettings,
-) -> Result<(), Check> {
+) -> Result<Option<Executing>, Check> {
     let t_s = ns_to_s(r.stamp_ns);
     let law = &path.timing;
     match mode {
-        RobotMode::Following => on_point(r, &law.eval(t_s), cfg),
+        RobotMode::Following => on_point(r, &law.eval(t_s), cfg).map(|_| None),
         RobotMode::Stopping => {
             // A commanded plan is engaged at its t* (at the first tick at
             // or after it).
-            let commanded = stops.for_path(path.id).any(|p| {
+            let commanded = stops.for_path(path.id).find(|p| {
                 t_s >= p.t_star - cfg.timing_tolerance
                     && on_point(r, &stop_point(p, t_s), cfg).is_ok()
             });
-            if commanded || on_own_stop(r, law, t_s, cfg) {
-                Ok(())
-            } else {
-                Err(Check::NotOnStopPlan)
+            if let Some(p) = commanded {
+                return Ok(Some(Executing::Commanded(*p)));
+            }
+            match on_own_stop(r, law, t_s, cfg) {
+                Some(t_e) => Ok(Some(Executing::Own(own_stop_plan(
+                    law,
+                    t_e,
+                    cfg.search.t_wc,
+                )))),
+                None => Err(Check::NotOnStopPlan),
             }
         }
         RobotMode::Stopped => {
@@ -492,7 +525,7 @@ fn expectation(
             if !(e.gamma_dot.abs() <= cfg.rate_tolerance) {
                 return Err(Check::LawDoesNotHold);
             }
-            on_point(r, &e, cfg)
+            on_point(r, &e, cfg).map(|_| None)
         }
     }
 }
@@ -587,7 +620,8 @@ pub fn validate_inputs<'a>(
     if (0..n).any(|i| !((on_path.q[i] - robot.q[i]).abs() <= cfg.path_tolerance)) {
         return Err(InputError::OffPath);
     }
-    expectation(robot, mode, path, history.stops, cfg).map_err(InputError::Inconsistent)?;
+    let executing =
+        expectation(robot, mode, path, history.stops, cfg).map_err(InputError::Inconsistent)?;
     if (0..n)
         .any(|i| !((robot.qd[i] - on_path.dq[i] * robot.gamma_dot).abs() <= cfg.speed_tolerance))
     {
@@ -633,5 +667,6 @@ pub fn validate_inputs<'a>(
         human,
         robot_restarted,
         human_restarted,
+        executing,
     })
 }

@@ -37,11 +37,16 @@
 //! ```
 
 mod inputs;
+mod path_limits;
 mod run;
 
 pub use inputs::{
-    AcceptedRobot, Check, CheckInputs, CommandedStops, History, InputError, OWN_STOP_REFINEMENTS,
-    OWN_STOP_SCAN, STOP_PLAN_MEMORY, Source, Validated, order, validate_inputs,
+    AcceptedRobot, Check, CheckInputs, CommandedStops, Executing, History, InputError,
+    OWN_STOP_REFINEMENTS, OWN_STOP_SCAN, STOP_PLAN_MEMORY, Source, Validated, order,
+    validate_inputs,
+};
+pub use path_limits::{
+    PathLimit, PathLimitKind, path_limit_violation, range_violation, speed_violation,
 };
 pub use run::{CheckReport, CheckWorkspace, check};
 

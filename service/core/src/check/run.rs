@@ -1,19 +1,36 @@
 //! The safety check itself (docs/architecture.md §5, steps 1–5).
 
 use super::inputs::{
-    AcceptedRobot, CheckInputs, CommandedStops, History, InputError, validate_inputs,
+    AcceptedRobot, CheckInputs, CommandedStops, Executing, History, InputError, validate_inputs,
 };
 use super::ns_to_s;
+use super::path_limits::{PathLimit, path_limit_violation};
 use crate::config::CheckSettings;
 use crate::kinematics::{forward_kinematics, ssl_end_points};
 use crate::model::RobotModel;
 use crate::scalar::V3;
-use crate::stop::{SearchOutcome, VerifyWorkspace, min_stop_time};
+use crate::stop::{SearchOutcome, VerifyWorkspace, shortest_stop, work};
 use crate::zones::{KinematicsWorkspace, closest_human, swept_distance};
 use ssm_shm_types::{
-    Action, CONTRACT_VERSION, FLAG_FALLBACK, GAMMA_ROUNDING, MAX_DOF, MAX_SSL, Reason, RobotMode,
-    SafetyCommand, StopPlan,
+    Action, CONTRACT_VERSION, FLAG_EARLIER_PLAN, FLAG_FALLBACK, GAMMA_ROUNDING, JointPath,
+    MAX_DOF, MAX_SSL, MAX_TIMING_SEGMENTS, PathMessage, Reason, RobotMode, SafetyCommand,
+    StopPlan, TimingLaw, TimingPoint, stop_point,
 };
+
+/// What the zones of a check describe: the motion the robot will make.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ZoneMotion {
+    /// At rest on a law that holds it (no motion within the look-ahead).
+    #[default]
+    AtRest,
+    /// Following its law to `t*`, then the plan sent.
+    Following,
+    /// Executing a stop: the rest of that stop.
+    Stopping,
+    /// At rest, with a law that starts to move within the look-ahead: the
+    /// restart up to where a stop engages, then that stop.
+    Restart,
+}
 
 /// Diagnostics of the last check (not part of the command).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -30,6 +47,35 @@ pub struct CheckReport {
     pub moving: bool,
     /// Swept distances `S_r,k + S_s,k`, m.
     pub swept: [f64; MAX_SSL],
+    /// What the zones describe.
+    pub motion: ZoneMotion,
+    /// The plan sent is the most recent one an earlier check verified
+    /// (this check verified none).
+    pub earlier_plan: bool,
+    /// Work done (every pass, the swept distances included), in sub-units
+    /// of [`crate::stop::work`].
+    pub work: u32,
+}
+
+/// The last path message whose motion was checked against the joint
+/// limits, and the result (a path message is checked once, not at every
+/// check).
+#[derive(Debug, Clone, Copy)]
+pub struct PathLimitCache {
+    message: Option<PathMessage>,
+    result: Option<PathLimit>,
+}
+
+impl PathLimitCache {
+    /// The result for `msg` on `model`, computed if the message differs
+    /// from the last one.
+    pub fn check(&mut self, model: &RobotModel, msg: &PathMessage) -> Option<PathLimit> {
+        if self.message.as_ref() != Some(msg) {
+            self.result = path_limit_violation(model, &msg.path, &msg.timing);
+            self.message = Some(*msg);
+        }
+        self.result
+    }
 }
 
 /// Everything the check keeps between calls; built once.
@@ -39,7 +85,7 @@ pub struct CheckWorkspace {
     pub verify: VerifyWorkspace,
     /// Kinematics buffers.
     pub kin: KinematicsWorkspace,
-    /// `t_s,prev`.
+    /// `t_s,prev` (the quintic's search).
     pub t_prev: f64,
     /// Last accepted robot sequence number.
     pub last_robot_seq: Option<u64>,
@@ -58,6 +104,10 @@ pub struct CheckWorkspace {
     /// The stop plans commanded recently (a stopping robot must be on one
     /// of them, or on its own stop).
     pub stops: CommandedStops,
+    /// The most recent verified plan sent, with its path id.
+    pub last_verified: Option<(u64, StopPlan)>,
+    /// The path messages' joint-limit check.
+    pub path_limits: PathLimitCache,
     /// Diagnostics of the last check.
     pub report: CheckReport,
 }
@@ -77,6 +127,11 @@ impl CheckWorkspace {
             sessions: 0,
             command_seq: 0,
             stops: CommandedStops::new(),
+            last_verified: None,
+            path_limits: PathLimitCache {
+                message: None,
+                result: None,
+            },
             report: CheckReport::default(),
         }
     }
@@ -99,6 +154,78 @@ impl CheckWorkspace {
 /// Rates below this count as rest (1/s).
 const REST: f64 = 1e-9;
 
+/// Where the robot's timing comes from over a stretch of the zones.
+#[derive(Clone, Copy)]
+enum Source<'a> {
+    /// The path message's law.
+    Law(&'a TimingLaw),
+    /// A stop plan (executed as the controller does: at rest at `γ = 1`).
+    Plan(StopPlan),
+}
+
+impl Source<'_> {
+    fn eval(&self, t: f64) -> TimingPoint {
+        match self {
+            Source::Law(l) => l.eval(t),
+            Source::Plan(p) => stop_point(p, t),
+        }
+    }
+}
+
+/// The motion the zones describe and the plan the command carries.
+struct Described<'a> {
+    what: ZoneMotion,
+    /// The motion before the plan's `t*` (or, stopping, the whole rest of
+    /// the stop): its source and time span.
+    before: Option<(Source<'a>, f64, f64)>,
+    /// The plan sent (`plan_valid = 1`).
+    plan: StopPlan,
+    /// The plan's own motion is part of the zones.
+    sweep_plan: bool,
+    /// From the check time until the robot is at rest on this motion, s
+    /// (the human's time to walk: `S_h = v_h (age + until_rest)`).
+    until_rest: f64,
+    /// The plan is verified in this check.
+    verified: bool,
+}
+
+/// The first time after `t` (within `horizon`) at which `law` moves: the
+/// start of the first segment past `t` whose polynomial is not constant
+/// (or `t` itself inside one); `None` if it holds within the horizon.
+fn first_motion(law: &TimingLaw, t: f64, horizon: f64) -> Option<f64> {
+    let n = (law.n_segments as usize).min(MAX_TIMING_SEGMENTS);
+    for k in 0..n {
+        let (b0, b1) = (law.breaks[k], law.breaks[k + 1]);
+        if b1 <= t {
+            continue;
+        }
+        let start = b0.max(t);
+        if start > t + horizon {
+            return None;
+        }
+        if law.coeffs[k][1..].iter().any(|c| *c != 0.0) {
+            return Some(start);
+        }
+    }
+    None
+}
+
+/// The smallest clearance `d − r_h − r_SZ,k` over the capsule pairs, from
+/// each robot capsule's smallest surface gap: `+∞` when the sample holds
+/// no capsule (`any_human` false); `None` when a gap or a radius is not a
+/// number a clearance can be claimed from (NaN, or not finite while a
+/// human is seen: a stop, never silence).
+pub fn min_clearance(gaps: &[f64], radii: &[f64], any_human: bool) -> Option<f64> {
+    let mut m = f64::INFINITY;
+    for (g, r) in gaps.iter().zip(radii) {
+        if !r.is_finite() || g.is_nan() || (any_human && !g.is_finite()) {
+            return None;
+        }
+        m = m.min(g - r);
+    }
+    Some(m)
+}
+
 /// One safety check. Deterministic in its arguments; allocates nothing.
 pub fn check(
     model: &RobotModel,
@@ -120,9 +247,9 @@ pub fn check(
         min_clearance: f64::NAN,
         ..Default::default()
     };
-    // The ordering and continuity state changes only when the inputs are
-    // accepted (a rejected sample, e.g. a restart with another input
-    // missing, must not let a replay through later).
+    // 1. Validate. The ordering and continuity state changes only when the
+    // inputs are accepted (a rejected sample, e.g. a restart with another
+    // input missing, must not let a replay through later).
     let v = match validate_inputs(model, cfg, inp, &ws.history()) {
         Ok(v) => v,
         Err(e) => {
@@ -131,6 +258,13 @@ pub fn check(
             return cmd;
         }
     };
+    // A path message whose motion leaves the joint range or the speed
+    // limits is refused as it is published (checked once per message).
+    if let Some(e) = ws.path_limits.check(model, v.path) {
+        cmd.reason = Reason::InvalidInput as u32;
+        ws.report.input_error = Some(InputError::BeyondLimit(e));
+        return cmd;
+    }
     ws.last_robot_seq = Some(v.robot.seq);
     ws.last_human_seq = Some(v.human.seq);
     ws.last_robot_stamp = v.robot.stamp_ns;
@@ -139,54 +273,23 @@ pub fn check(
     ws.sessions += u64::from(v.robot_restarted) + u64::from(v.human_restarted);
     cmd.path_id = v.path.id;
 
-    // 2. Predict the path state at t* on the law the robot would follow.
-    // The robot's geometry is that of its sample, up to max_robot_age
-    // before t0: its motion is predicted from the sample's stamp (or t0,
-    // if stamped slightly after it).
+    // 2.–3. The motion the robot will make, and the plan: the robot's
+    // geometry is that of its sample, up to max_robot_age before t0, so
+    // its motion is predicted from the sample's stamp (or t0, if stamped
+    // slightly after it).
     let now = ns_to_s(inp.now_ns);
     let t_sample = ns_to_s(v.robot.stamp_ns).min(now);
-    let t_star = now + cfg.reaction_time;
-    let law = &v.path.timing;
+    let t_ref = ns_to_s(v.robot.stamp_ns);
     let path = &v.path.path;
-    let start = law.eval(t_star);
-    let sampled = law.eval(t_sample);
-    // At the end of the path (within rounding) nothing is left to stop:
-    // the law ends there at rest, and the joints move as q′ γ̇ → 0.
-    let at_end = sampled.gamma >= 1.0 - GAMMA_ROUNDING;
-    let moving = !at_end
-        && (sampled.gamma_dot > REST
-            || start.gamma_dot > REST
-            || start.gamma - sampled.gamma > REST);
-    ws.report.moving = moving;
-
-    // 3. Minimum verified stop time. A law that has arrived at the end of
-    // the path by t* (γ* = 1 within rounding, where it is at rest) leaves
-    // nothing to stop from t* on: the plan is the standstill there.
-    let arrived = start.gamma >= 1.0 - GAMMA_ROUNDING;
-    let (t_s, fallback) = if moving && !arrived {
-        let t_ref = ns_to_s(v.robot.stamp_ns);
-        let s = min_stop_time(
-            model,
-            &mut ws.verify,
-            path,
-            t_star,
-            &start,
-            ws.t_prev,
-            t_ref,
-            &cfg.verify,
-            &cfg.search,
-        );
-        ws.report.search = Some(s);
-        ws.t_prev = s.t_s;
-        (s.t_s, !s.verified)
-    } else {
-        (cfg.search.t_min, false)
+    let law = &v.path.timing;
+    let d = match v.executing {
+        Some(ex) => stopping(&ex, t_sample, now),
+        None => following(model, cfg, ws, v.path, v.mode, t_sample, t_ref, now),
     };
-    cmd.plan = StopPlan::new(t_star, start.gamma, start.gamma_dot, start.gamma_ddot, t_s);
+    ws.report.motion = d.what;
+    ws.report.moving = matches!(d.what, ZoneMotion::Following | ZoneMotion::Stopping);
+    cmd.plan = d.plan;
     cmd.plan_valid = 1;
-    if fallback {
-        cmd.flags |= FLAG_FALLBACK;
-    }
 
     // 4. Zones: δ from the current geometry, swept distances, radii.
     forward_kinematics(model, &v.robot.q, &mut ws.kin.frames);
@@ -203,78 +306,130 @@ pub fn check(
         }
     }
     let mut swept = [0.0; MAX_SSL];
-    if moving {
-        let dt = cfg.controller_dt;
-        swept_distance(
+    let dt = cfg.controller_dt;
+    let mut steps = 0.0;
+    if let Some((src, a, b)) = d.before {
+        sweep(model, &mut ws.kin, path, src, a, b, dt, &delta, &mut swept);
+        steps += ((b - a) / dt).ceil().max(0.0) + 1.0;
+    }
+    if d.sweep_plan {
+        let (a, b) = (d.plan.t_star, d.plan.t_star + d.plan.t_s);
+        sweep(
             model,
             &mut ws.kin,
             path,
-            |t| law.eval(t),
-            t_sample,
-            t_star,
+            Source::Plan(d.plan),
+            a,
+            b,
             dt,
             &delta,
             &mut swept,
         );
-        let plan = cmd.plan;
-        swept_distance(
-            model,
-            &mut ws.kin,
-            path,
-            |t| plan.eval(t),
-            t_star,
-            t_star + t_s,
-            dt,
-            &delta,
-            &mut swept,
-        );
+        steps += ((b - a) / dt).ceil().max(0.0) + 1.0;
     }
     ws.report.swept = swept;
-    // The human may have walked since the sample: S_h = v_h (age + t_r + t_s).
+    ws.report.work = ws
+        .report
+        .search
+        .map_or(0, |s| s.work)
+        .saturating_add((steps as u32).saturating_mul(work::SWEPT));
+    // The human may have walked since the sample, and walks on until the
+    // robot is at rest: S_h = v_h (age + until_rest).
     let human_age = ns_to_s(inp.now_ns.saturating_sub(v.human.stamp_ns));
-    let s_h = cfg.human_speed * (human_age + cfg.reaction_time + t_s);
-    let mut min_clearance = f64::INFINITY;
+    let s_h = cfg.human_speed * (human_age + d.until_rest);
     for (k, s) in model.ssl.iter().enumerate().take(n_ssl) {
         cmd.radii[k] = s.radius + swept[k] + s_h + cfg.perception_error;
-        min_clearance = min_clearance.min(gap[k] - cmd.radii[k]);
     }
-    // +∞ (no capsule in the sample) is encoded as f64::MAX.
-    cmd.min_clearance = if min_clearance.is_finite() {
-        min_clearance
-    } else {
-        f64::MAX
-    };
+    let clearance = min_clearance(&gap[..n_ssl], &cmd.radii[..n_ssl], !humans.is_empty());
 
     // Defence in depth: validation bounds every input so that nothing can
-    // overflow; should a number still come out NaN or infinite, that is
-    // no verified answer: stop (the controller stops with t_wc).
+    // overflow; should a number still come out NaN or infinite (a radius,
+    // a gap, the plan), that is no verified answer: stop (the controller
+    // stops with t_wc).
     let p = &cmd.plan;
-    if !(cmd.radii.iter().all(|r| r.is_finite())
-        && [p.t_star, p.gamma, p.gamma_dot, p.gamma_ddot, p.t_s]
-            .iter()
-            .all(|x| x.is_finite()))
-    {
+    let finite_plan = [p.t_star, p.gamma, p.gamma_dot, p.gamma_ddot, p.t_s]
+        .iter()
+        .chain(p.phase.iter())
+        .chain(p.jerk.iter())
+        .all(|x| x.is_finite());
+    let Some(clearance) = clearance.filter(|_| finite_plan) else {
         cmd.action = Action::Stop as u32;
         cmd.reason = Reason::InvalidInput as u32;
         cmd.plan_valid = 0;
         cmd.min_clearance = f64::NAN;
         ws.report.non_finite = true;
         return cmd;
-    }
-
-    // 5. Decision: danger only while the robot moves (a robot at rest is compliant).
-    let danger = moving && min_clearance < 0.0;
-    let (action, reason) = if danger {
-        (Action::Stop, Reason::Danger)
-    } else if !moving {
-        (Action::Continue, Reason::RobotAtRest)
-    } else if fallback {
-        (Action::Continue, Reason::VerificationFallback)
+    };
+    // +∞ (no capsule in the sample) is encoded as f64::MAX.
+    cmd.min_clearance = if clearance.is_finite() {
+        clearance
     } else {
-        (Action::Continue, Reason::Clear)
+        f64::MAX
+    };
+
+    // 5. Decision. Continue only with a plan verified in this check.
+    let inside = clearance < 0.0;
+    let (action, reason) = match d.what {
+        ZoneMotion::Stopping => {
+            if !d.verified {
+                cmd.flags |= FLAG_FALLBACK;
+            }
+            (
+                Action::Stop,
+                if inside {
+                    Reason::Danger
+                } else {
+                    Reason::RobotStopping
+                },
+            )
+        }
+        ZoneMotion::Following => {
+            if d.verified {
+                if inside {
+                    (Action::Stop, Reason::Danger)
+                } else {
+                    (Action::Continue, Reason::Clear)
+                }
+            } else {
+                if ws.report.earlier_plan {
+                    cmd.flags |= FLAG_EARLIER_PLAN;
+                } else {
+                    cmd.flags |= FLAG_FALLBACK;
+                }
+                (
+                    Action::Stop,
+                    if inside {
+                        Reason::Danger
+                    } else {
+                        Reason::NoVerifiedStop
+                    },
+                )
+            }
+        }
+        ZoneMotion::Restart => {
+            if d.verified && clearance >= cfg.restart_margin {
+                (Action::Continue, Reason::RobotAtRest)
+            } else {
+                // Stay at rest: a stop from the law at t*, where it still
+                // holds the robot (it moves only later).
+                cmd.plan = at_rest(law, now + cfg.reaction_time, cfg.search.t_min);
+                (
+                    Action::Stop,
+                    if d.verified {
+                        Reason::DangerAtRest
+                    } else {
+                        Reason::NoVerifiedStop
+                    },
+                )
+            }
+        }
+        ZoneMotion::AtRest => (Action::Continue, Reason::RobotAtRest),
     };
     cmd.action = action as u32;
     cmd.reason = reason as u32;
+    if d.verified && action == Action::Continue {
+        ws.last_verified = Some((cmd.path_id, cmd.plan));
+    }
     // A controller takes a stop only while following (the first it
     // receives): remember every plan it may execute. One answering a
     // stopping state cannot be (it ignores stops while stopping, and after
@@ -284,4 +439,177 @@ pub fn check(
         ws.stops.record(cmd.path_id, cmd.plan);
     }
     cmd
+}
+
+/// A stop plan at rest: from the law's state at `t_star`, `t_s` long.
+fn at_rest(law: &TimingLaw, t_star: f64, t_s: f64) -> StopPlan {
+    let s = law.eval(t_star);
+    StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, t_s)
+}
+
+#[allow(clippy::too_many_arguments)]
+fn sweep(
+    model: &RobotModel,
+    kin: &mut KinematicsWorkspace,
+    path: &JointPath,
+    src: Source<'_>,
+    from: f64,
+    to: f64,
+    dt: f64,
+    delta: &[V3<f64>; MAX_SSL],
+    out: &mut [f64; MAX_SSL],
+) {
+    swept_distance(model, kin, path, |t| src.eval(t), from, to, dt, delta, out);
+}
+
+/// A stopping robot: the zones are the rest of the stop it executes
+/// (commanded, or its own), from its sample on.
+fn stopping<'a>(ex: &Executing, t_sample: f64, now: f64) -> Described<'a> {
+    let p = *ex.plan();
+    let end = p.t_star + p.t_s;
+    Described {
+        what: ZoneMotion::Stopping,
+        before: Some((Source::Plan(p), t_sample, end.max(t_sample))),
+        plan: p,
+        sweep_plan: false,
+        until_rest: (end - now).max(0.0),
+        verified: matches!(ex, Executing::Commanded(_)),
+    }
+}
+
+/// A following robot, or one at rest: the law to `t*` and the shortest
+/// verified stop from there; at rest, a restart within the look-ahead up
+/// to where a stop engages and its stop.
+#[allow(clippy::too_many_arguments)]
+fn following<'a>(
+    model: &RobotModel,
+    cfg: &CheckSettings,
+    ws: &mut CheckWorkspace,
+    msg: &'a PathMessage,
+    mode: RobotMode,
+    t_sample: f64,
+    t_ref: f64,
+    now: f64,
+) -> Described<'a> {
+    let law = &msg.timing;
+    let path = &msg.path;
+    let t_star = now + cfg.reaction_time;
+    let start = law.eval(t_star);
+    let sampled = law.eval(t_sample);
+    // At the end of the path (within rounding) nothing is left to stop:
+    // the law ends there at rest, and the joints move as q′ γ̇ → 0.
+    let at_end = sampled.gamma >= 1.0 - GAMMA_ROUNDING;
+    let moving = !at_end
+        && (sampled.gamma_dot > REST
+            || start.gamma_dot > REST
+            || start.gamma - sampled.gamma > REST);
+    let rest_plan = at_rest(law, t_star, cfg.search.t_min);
+    let resting = Described {
+        what: ZoneMotion::AtRest,
+        before: None,
+        plan: rest_plan,
+        sweep_plan: false,
+        until_rest: cfg.reaction_time + cfg.search.t_min,
+        verified: true,
+    };
+    if !moving {
+        // A law that starts to move soon is a restart: check the motion
+        // it starts, from where the first checks that see it can stop it
+        // (one period after it begins, t_r after that check) on.
+        let Some(t_go) = (!at_end)
+            .then(|| first_motion(law, t_star, cfg.restart_lookahead))
+            .flatten()
+        else {
+            return resting;
+        };
+        let t_eng = t_go + cfg.period;
+        let from = law.eval(t_eng);
+        if !(from.gamma < 1.0 - GAMMA_ROUNDING) {
+            return resting;
+        }
+        let s = search(model, cfg, ws, path, t_eng, &from, t_ref, t_sample, t_eng);
+        return Described {
+            what: ZoneMotion::Restart,
+            before: Some((Source::Law(law), t_sample, t_eng)),
+            plan: s.plan,
+            sweep_plan: true,
+            until_rest: (t_eng - now) + s.plan.t_s,
+            verified: s.verified,
+        };
+    }
+    // A law that has arrived at the end of the path by t* (γ* = 1 within
+    // rounding, where it is at rest) leaves nothing to stop from t* on:
+    // the plan is the standstill there.
+    if start.gamma >= 1.0 - GAMMA_ROUNDING {
+        return Described {
+            what: ZoneMotion::Following,
+            before: Some((Source::Law(law), t_sample, t_star)),
+            until_rest: cfg.reaction_time + cfg.search.t_min,
+            ..resting
+        };
+    }
+    let s = search(
+        model, cfg, ws, path, t_star, &start, t_ref, t_sample, t_star,
+    );
+    let (plan, verified) = if s.verified {
+        (s.plan, true)
+    } else {
+        // None verified: the most recent verified plan the controller can
+        // still take (for this path, t* ahead of the command's arrival),
+        // else the longest plan (flagged).
+        match ws.last_verified {
+            Some((id, p))
+                if id == msg.id
+                    && mode == RobotMode::Following
+                    && p.t_star > now + cfg.controller_dt =>
+            {
+                ws.report.earlier_plan = true;
+                (p, false)
+            }
+            _ => (s.plan, false),
+        }
+    };
+    Described {
+        what: ZoneMotion::Following,
+        before: Some((Source::Law(law), t_sample, plan.t_star)),
+        plan,
+        sweep_plan: true,
+        until_rest: (plan.t_star - now) + plan.t_s,
+        verified,
+    }
+}
+
+/// The stop search from `start` at `t_star`, with the swept distance of
+/// the motion before it (from `t_sample` to `t_before`) reserved in the
+/// work budget.
+#[allow(clippy::too_many_arguments)]
+fn search(
+    model: &RobotModel,
+    cfg: &CheckSettings,
+    ws: &mut CheckWorkspace,
+    path: &JointPath,
+    t_star: f64,
+    start: &TimingPoint,
+    t_ref: f64,
+    t_sample: f64,
+    t_before: f64,
+) -> SearchOutcome {
+    let dt = cfg.controller_dt;
+    let steps = ((t_before - t_sample) / dt).ceil().max(0.0) + 1.0;
+    ws.verify.reserve = (steps as u32).saturating_mul(work::SWEPT);
+    let s = shortest_stop(
+        model,
+        &mut ws.verify,
+        path,
+        t_star,
+        start,
+        ws.t_prev,
+        t_ref,
+        &cfg.verify,
+        &cfg.search,
+    );
+    ws.verify.reserve = 0;
+    ws.report.search = Some(s);
+    ws.t_prev = s.t_s;
+    s
 }

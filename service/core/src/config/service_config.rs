@@ -1,6 +1,7 @@
 //! The service configuration, two-stage.
 
 use crate::stop::{LimitSet, SearchConfig, VerifyConfig};
+use ssm_shm_types::StopLaw;
 use serde::Deserialize;
 
 /// The file as written.
@@ -54,6 +55,10 @@ pub struct RawZones {
     pub human_speed: f64,
     /// Perception and measurement error ξ, m.
     pub perception_error: f64,
+    /// Clearance a restart needs on the zones of the motion it starts, m.
+    pub restart_margin: f64,
+    /// How far after `t*` a law's motion is checked as a restart, s.
+    pub restart_lookahead: f64,
 }
 
 /// `[stop_time]`.
@@ -74,8 +79,9 @@ pub struct RawStopTime {
     pub relative_resolution: f64,
     /// Verifications allowed per check.
     pub max_verifications: u32,
-    /// Robust torque evaluations allowed per check (the work budget).
-    pub max_setpoints: u32,
+    /// Work allowed per check, in robust torque evaluations (the work
+    /// budget; every pass of a verification counts by its cost).
+    pub work_budget: u32,
     /// Utilisation the predictor aims at, in (0, 1].
     pub target_utilization: f64,
     /// `"all"` (position, speed, acceleration, jerk, robust torque) or
@@ -83,6 +89,9 @@ pub struct RawStopTime {
     pub limits: String,
     /// Also verify torque-rate limits.
     pub check_torque_rate: bool,
+    /// The stop law: `"brake"` (jerk-limited) or `"quintic"` (the
+    /// paper's).
+    pub law: String,
 }
 
 /// `[inputs]`.
@@ -192,6 +201,10 @@ pub struct CheckSettings {
     pub human_speed: f64,
     /// ξ, m.
     pub perception_error: f64,
+    /// Clearance a restart needs on its zones, m.
+    pub restart_margin: f64,
+    /// Look-ahead of the restart check, s.
+    pub restart_lookahead: f64,
     /// Stop-time search.
     pub search: SearchConfig,
     /// Verification.
@@ -258,16 +271,19 @@ fn unreachable_shipped() -> ServiceConfig {
             reaction_time: f64::NAN,
             human_speed: f64::NAN,
             perception_error: f64::NAN,
+            restart_margin: f64::NAN,
+            restart_lookahead: f64::NAN,
             search: SearchConfig {
                 w0: 1.0,
                 w1: 0.0,
                 t_min: f64::NAN,
                 t_wc: f64::NAN,
                 max_verifications: 0,
-                max_setpoints: 0,
+                work_budget: 0,
                 resolution: f64::NAN,
                 relative_resolution: f64::NAN,
                 target: f64::NAN,
+                law: StopLaw::Brake,
             },
             verify: VerifyConfig {
                 dt: f64::NAN,
@@ -347,19 +363,43 @@ impl ServiceConfig {
             1.0,
             "must be in 0..=1 s",
         )?;
+        if !(t_r >= 1.0 / rate) {
+            return Err(ConfigError::Invalid {
+                field: "check.reaction_time",
+                value: t_r,
+                why: "must be at least one check period (1 / check.rate_hz): a stop a check \
+                      commands cannot start before the command can reach the controller",
+            });
+        }
         let v_h = range(
             "zones.human_speed",
             r.zones.human_speed,
-            0.0,
+            f64::MIN_POSITIVE,
             10.0,
-            "must be in 0..=10 m/s",
+            "must be in (0, 10] m/s: the zones grow with the human's speed; 0 would \
+             assume a person who never moves",
         )?;
         let xi = range(
             "zones.perception_error",
             r.zones.perception_error,
             0.0,
             2.0,
+            "must be in 0..=2 m: the tracker's and the measurement's error cannot be negative",
+        )?;
+        let restart_margin = range(
+            "zones.restart_margin",
+            r.zones.restart_margin,
+            0.0,
+            2.0,
             "must be in 0..=2 m",
+        )?;
+        let restart_lookahead = range(
+            "zones.restart_lookahead",
+            r.zones.restart_lookahead,
+            1.0 / rate,
+            10.0,
+            "must be at least one check period (1 / check.rate_hz) and at most 10 s: every \
+             restart must be checked by some check before its motion begins",
         )?;
         let st = &r.stop_time;
         let w0 = range("stop_time.w0", st.w0, f64::MIN_POSITIVE, 1e6, "must be > 0")?;
@@ -399,13 +439,18 @@ impl ServiceConfig {
                 why: "must be in 1..=64",
             });
         }
-        if !(16..=100_000).contains(&st.max_setpoints) {
+        if !(16..=100_000).contains(&st.work_budget) {
             return Err(ConfigError::Invalid {
-                field: "stop_time.max_setpoints",
-                value: f64::from(st.max_setpoints),
+                field: "stop_time.work_budget",
+                value: f64::from(st.work_budget),
                 why: "must be in 16..=100000",
             });
         }
+        let law = StopLaw::parse(&st.law).ok_or_else(|| ConfigError::Choice {
+            field: "stop_time.law",
+            value: st.law.clone(),
+            allowed: "\"brake\" or \"quintic\"",
+        })?;
         let target = range(
             "stop_time.target_utilization",
             st.target_utilization,
@@ -429,16 +474,19 @@ impl ServiceConfig {
                 reaction_time: t_r,
                 human_speed: v_h,
                 perception_error: xi,
+                restart_margin,
+                restart_lookahead,
                 search: SearchConfig {
                     w0,
                     w1,
                     t_min,
                     t_wc,
                     max_verifications: st.max_verifications,
-                    max_setpoints: st.max_setpoints,
+                    work_budget: st.work_budget,
                     resolution: res,
                     relative_resolution: rel_res,
                     target,
+                    law,
                 },
                 verify: VerifyConfig {
                     dt,

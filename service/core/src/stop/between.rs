@@ -204,9 +204,28 @@ fn sups(
     (kin, tq)
 }
 
-/// `Γ_n = sup |γ⁽ⁿ⁾|` over the stop, `n = 0..=5` (index 0 unused).
+/// `Γ_n = sup |γ⁽ⁿ⁾|` over the stop, `n = 0..=5` (index 0 unused). For
+/// the brake, over each phase on its own (two pieces each): within a
+/// phase `γ⁗ = γ⁽⁵⁾ = 0`, and every interval the verification bounds lies
+/// within one phase (its points cut at the switches).
 fn timing_sups(plan: &StopPlan) -> [f64; 6] {
     let mut g = [0.0f64; 6];
+    if plan.law() == Some(ssm_shm_types::StopLaw::Brake) {
+        let mut c0 = plan.t_star;
+        for d in plan.phase {
+            if d > 0.0 {
+                let c1 = c0 + d;
+                for (a, b) in [(c0, c0 + 0.5 * d), (c0 + 0.5 * d, c1)] {
+                    let bx = timing_box(plan, a, b);
+                    for n in 1..6 {
+                        g[n] = g[n].max(bx[n].mag());
+                    }
+                }
+                c0 = c1;
+            }
+        }
+        return g;
+    }
     for p in 0..TIMING_PIECES {
         let ta = plan.t_star + plan.t_s * p as f64 / TIMING_PIECES as f64;
         let tb = plan.t_star + plan.t_s * (p + 1) as f64 / TIMING_PIECES as f64;
@@ -260,6 +279,31 @@ fn geometry(model: &RobotModel, ws: &mut BetweenWorkspace, lo: f64, hi: f64) -> 
     out
 }
 
+impl BetweenWorkspace {
+    /// How many stretches of `γ` a [`curvature`] of `plan` on `path` would
+    /// have to bound first (not cached: each costs
+    /// [`crate::stop::work::GEOMETRY`]).
+    pub fn missing_chunks(&self, path: &JointPath, plan: &StopPlan) -> u32 {
+        let (c0, c1) = chunk_range(plan);
+        if self.path != *path {
+            return (c1 - c0 + 1) as u32;
+        }
+        (c0..=c1).filter(|c| self.geometry[*c].is_none()).count() as u32
+    }
+}
+
+/// The stretches of `γ` the stop meets.
+fn chunk_range(plan: &StopPlan) -> (usize, usize) {
+    let (g_lo, g_hi) = (
+        plan.gamma.clamp(0.0, 1.0),
+        plan.eval(plan.t_star + plan.t_s).gamma.clamp(0.0, 1.0),
+    );
+    let (g_lo, g_hi) = (g_lo.min(g_hi), g_lo.max(g_hi));
+    let c0 = ((g_lo * GEOMETRY_CHUNKS as f64).floor() as usize).min(GEOMETRY_CHUNKS - 1);
+    let c1 = ((g_hi * GEOMETRY_CHUNKS as f64).floor() as usize).min(GEOMETRY_CHUNKS - 1);
+    (c0, c1)
+}
+
 /// The second derivatives' bounds of `plan` on `path` (geometric bounds
 /// reused while the path stays the same).
 pub fn curvature(
@@ -289,8 +333,7 @@ pub fn curvature(
         }
     }
     // Geometric bounds over the chunks the stop's γ meets.
-    let c0 = ((g_lo * GEOMETRY_CHUNKS as f64).floor() as usize).min(GEOMETRY_CHUNKS - 1);
-    let c1 = ((g_hi * GEOMETRY_CHUNKS as f64).floor() as usize).min(GEOMETRY_CHUNKS - 1);
+    let (c0, c1) = chunk_range(plan);
     for c in c0..=c1 {
         let gc = match ws.geometry[c] {
             Some(gc) => gc,

@@ -4,12 +4,40 @@
 //! robust time-optimal reference are offline tools in `ssm_lab`.
 
 mod between;
+mod brake_search;
 mod bracket;
 mod joint_state;
 mod search;
 mod state_box;
 mod verify;
+pub mod work;
+pub use brake_search::{
+    BACK_OFF, BrakeCapacity, CAPACITY_EVALUATIONS, MAX_BRAKE_VERIFICATIONS, brake_capacity,
+    min_brake,
+};
 pub use search::{SearchConfig, SearchOutcome, StopTimeError, min_stop_time};
+
+/// The stop of `law` with the shortest verified stop time from `start` at
+/// `t_star`: [`min_brake`] or the quintic's [`min_stop_time`].
+#[allow(clippy::too_many_arguments)]
+pub fn shortest_stop(
+    model: &crate::model::RobotModel,
+    ws: &mut VerifyWorkspace,
+    path: &ssm_shm_types::JointPath,
+    t_star: f64,
+    start: &ssm_shm_types::TimingPoint,
+    t_prev: f64,
+    t_ref: f64,
+    vcfg: &VerifyConfig,
+    cfg: &SearchConfig,
+) -> SearchOutcome {
+    match cfg.law {
+        ssm_shm_types::StopLaw::Brake => min_brake(model, ws, path, t_star, start, t_ref, vcfg, cfg),
+        ssm_shm_types::StopLaw::Quintic => {
+            min_stop_time(model, ws, path, t_star, start, t_prev, t_ref, vcfg, cfg)
+        }
+    }
+}
 
 pub use between::{BetweenWorkspace, Curvature, GEOMETRY_CHUNKS, Margins, curvature};
 pub use bracket::jerk_lower_bound;

@@ -18,11 +18,12 @@
 //! configured worst case `t_wc` is returned with the reason.
 
 use super::bracket::{jerk_lower_bound, kinematic_lower_bound};
+use super::work;
 use super::verify::{
     Limit, LimitSet, VerifyConfig, VerifyWorkspace, torque_utilization, verify_stop,
 };
 use crate::model::RobotModel;
-use ssm_shm_types::{JointPath, MAX_DOF, StopPlan, TimingPoint};
+use ssm_shm_types::{JointPath, MAX_DOF, StopLaw, StopPlan, TimingPoint};
 
 /// Search settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -37,17 +38,22 @@ pub struct SearchConfig {
     pub t_wc: f64,
     /// Verifications allowed per search.
     pub max_verifications: u32,
-    /// Robust torque evaluations allowed per search (the work budget that
-    /// bounds a check's time): when they run out, the best plan verified
-    /// so far is the answer, else the fallback ([`StopTimeError::Budget`]).
-    pub max_setpoints: u32,
+    /// Work allowed per search, in robust torque evaluations (the work
+    /// budget that bounds a check's time; the other passes of a
+    /// verification count by their cost, [`crate::stop::work`]): when it
+    /// runs out, the best plan verified so far is the answer, else none
+    /// ([`StopTimeError::Budget`]).
+    pub work_budget: u32,
     /// Grid of candidate stop times, s (at least).
     pub resolution: f64,
     /// Grid relative to the previous stop time: the grid step is
     /// `max(resolution, relative_resolution · T_prev)`.
     pub relative_resolution: f64,
-    /// Utilisation the predictor aims at (just below 1).
+    /// Utilisation the predictor aims at (just below 1); for the brake,
+    /// the share of each limit its closed-form capacity uses.
     pub target: f64,
+    /// The stop law.
+    pub law: StopLaw,
 }
 
 /// Why no verified stop time was returned.
@@ -63,7 +69,7 @@ pub enum StopTimeError {
     ReversalBound,
     /// The robot is at the end of the path.
     PathEnd,
-    /// The work budget (`max_setpoints`) ran out before any candidate
+    /// The work budget (`work_budget`) ran out before any candidate
     /// verified.
     Budget,
 }
@@ -73,14 +79,20 @@ pub enum StopTimeError {
 pub struct SearchOutcome {
     /// The stop time to command, s.
     pub t_s: f64,
+    /// The plan: verified if [`Self::verified`], else the longest quintic
+    /// that neither reverses nor leaves the path (with `t_wc`).
+    pub plan: StopPlan,
     /// `t_s` passed verification.
     pub verified: bool,
     /// Why the fallback was used.
     pub fallback: Option<StopTimeError>,
     /// Verifications run.
     pub verifications: u32,
-    /// Setpoints evaluated in all.
+    /// Robust torque evaluations made in all.
     pub setpoints: u32,
+    /// Work done in all (every pass), in sub-units of
+    /// [`crate::stop::work`].
+    pub work: u32,
     /// Utilisation of the returned plan (if verified).
     pub utilization: f64,
     /// The closed-form lower bound from the jerk limits, s (0 if none or
@@ -151,15 +163,18 @@ pub fn min_stop_time(
     let t_up = cfg.t_wc.min(t_rev).min(t_path);
     let mut out = SearchOutcome {
         t_s: t_up,
+        plan: plan(t_up),
         verified: false,
         fallback: Some(StopTimeError::NoneVerified),
         verifications: 0,
-        setpoints: 0,
+        setpoints: 1,
+        work: work::TORQUE,
         utilization: f64::NAN,
         jerk_bound: 0.0,
     };
     if !(t_up > 0.0) {
         out.t_s = cfg.t_min;
+        out.plan = plan(cfg.t_min);
         out.fallback = Some(if t_rev <= t_path {
             StopTimeError::ReversalBound
         } else {
@@ -221,11 +236,17 @@ pub fn min_stop_time(
         }
     }
     while out.verifications < cfg.max_verifications {
-        ws.budget = cfg.max_setpoints.saturating_sub(out.setpoints);
+        // What is left, less the reserve and the candidate's own swept
+        // distance (computed if it is the answer).
+        ws.budget = work::from_units(cfg.work_budget)
+            .saturating_sub(out.work)
+            .saturating_sub(ws.reserve)
+            .saturating_sub(work::swept(t, vcfg.dt));
         let v = verify_stop(model, ws, path, &plan(t), t_ref, vcfg, true);
         ws.budget = u32::MAX;
         out.verifications += 1;
         out.setpoints += v.setpoints;
+        out.work += v.work;
         if v.violation.is_some_and(|x| x.limit == Limit::Budget) {
             // Out of work: the best verified so far, or the fallback.
             out.fallback = Some(StopTimeError::Budget);
@@ -307,6 +328,7 @@ pub fn min_stop_time(
     }
     if let Some(h) = hi {
         out.t_s = h;
+        out.plan = plan(h);
         out.verified = true;
         out.fallback = None;
         out.utilization = hi_util;
@@ -335,10 +357,11 @@ mod tests {
         t_min: 0.002,
         t_wc: 0.5,
         max_verifications: 12,
-        max_setpoints: 100_000,
+        work_budget: 100_000,
         resolution: 0.0005,
         relative_resolution: 0.0,
         target: 0.98,
+        law: StopLaw::Quintic,
     };
 
     /// Brute force: the smallest grid T that verifies.
@@ -390,13 +413,14 @@ mod tests {
         for t_star in [0.3, 0.7, 0.9, 1.2, 1.6] {
             let s = law.eval(t_star);
             let full = min_stop_time(&model, &mut ws, &path, t_star, &s, 0.05, 0.0, &VCFG, &SCFG);
-            for budget in [2, 4, 8, 16, 40, full.setpoints] {
+            let full_units = full.work.div_ceil(work::SCALE);
+            for budget in [2, 4, 8, 16, 40, full_units] {
                 let cfg = SearchConfig {
-                    max_setpoints: budget,
+                    work_budget: budget,
                     ..SCFG
                 };
                 let sut = min_stop_time(&model, &mut ws, &path, t_star, &s, 0.05, 0.0, &VCFG, &cfg);
-                assert!(sut.setpoints <= budget, "{} > {budget}", sut.setpoints);
+                assert!(sut.work <= work::from_units(budget), "{} > {budget}", sut.work);
                 assert_eq!(ws.budget, u32::MAX, "the budget is the search's only");
                 if sut.verified {
                     verified += 1;
@@ -410,7 +434,7 @@ mod tests {
                     assert_eq!(sut.fallback, Some(StopTimeError::Budget));
                     assert_eq!(sut.t_s, SCFG.t_wc);
                 }
-                if budget == full.setpoints {
+                if budget == full_units {
                     assert_eq!((sut.t_s, sut.verified), (full.t_s, full.verified));
                 }
             }

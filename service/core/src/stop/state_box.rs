@@ -77,9 +77,90 @@ fn stop_law(plan: &StopPlan, u: MidRad) -> [MidRad; 7] {
     ]
 }
 
+/// The brake's `γ` and first five time derivatives over `t ∈ [ta, tb]`:
+/// per phase the cubic `advance(s_k, j_k, u)` over the ball of its local
+/// time `u` (mean-value form where narrower), joined over the phases the
+/// stretch meets. Within one phase `γ⁗ = γ⁽⁵⁾ = 0`; a stretch with a
+/// switch strictly inside (beyond `StopPlan::switch_tolerance`) has an unbounded
+/// `γ⁗` (the jerk jumps there), so its fourth and fifth derivatives are
+/// returned unbounded: the between-point margins of such a stretch are
+/// infinite, and the verification's points cut at every switch.
+fn brake_box(plan: &StopPlan, ta: f64, tb: f64) -> [MidRad; 6] {
+    let big_t = plan.t_s;
+    let s = ssm_shm_types::brake::phase_states(
+        plan.gamma,
+        plan.gamma_dot,
+        plan.gamma_ddot,
+        &plan.phase,
+        &plan.jerk,
+    );
+    let c = [0.0, plan.phase[0], plan.phase[0] + plan.phase[1], big_t];
+    let snap = |tau: f64| {
+        if tau >= big_t - plan.switch_tolerance() {
+            big_t
+        } else {
+            tau.max(0.0)
+        }
+    };
+    let (ua, ub) = (snap(ta - plan.t_star), snap(tb - plan.t_star));
+    let (ua, ub) = (ua.min(ub), ua.max(ub));
+    let tol = plan.switch_tolerance();
+    let mut out: Option<[MidRad; 6]> = None;
+    let mut spans = false;
+    for k in 0..3 {
+        let (lo, hi) = (c[k], c[k + 1]);
+        if plan.phase[k] <= 0.0 || ub < lo - tol || ua > hi + tol {
+            continue;
+        }
+        if k > 0 && ua < lo - tol && ub > lo + tol {
+            spans = true;
+        }
+        let u = MidRad::hull(
+            (ua.max(lo) - lo).clamp(0.0, plan.phase[k]),
+            (ub.min(hi) - lo).clamp(0.0, plan.phase[k]),
+        );
+        let (g, v, a, j) = (s[k].0, s[k].1, s[k].2, plan.jerk[k]);
+        // γ, γ̇, γ̈ of the cubic at a ball of u, γ⃛ = j.
+        let at = |x: MidRad| -> [MidRad; 4] {
+            let jj = MidRad::from_f64(j);
+            let p = x * (x * (x * (j / 6.0) + a * 0.5) + v) + g;
+            let d1 = x * (x * (j * 0.5) + a) + v;
+            let d2 = x * j + a;
+            [p, d1, d2, jj]
+        };
+        let mid = at(MidRad::from_f64(u.mid));
+        let over = at(u);
+        let d = |n: usize| -> MidRad {
+            if n < 3 {
+                let mv = mean_value(mid[n], over[n + 1], u.rad);
+                if mv.rad < over[n].rad { mv } else { over[n] }
+            } else {
+                over[3]
+            }
+        };
+        let zero = MidRad::from_f64(0.0);
+        let piece = [d(0), d(1), d(2), d(3), zero, zero];
+        out = Some(match out {
+            None => piece,
+            Some(prev) => core::array::from_fn(|n| prev[n].join(&piece[n])),
+        });
+    }
+    // Nothing met (a plan at rest): γ* with zero derivatives.
+    let zero = MidRad::from_f64(0.0);
+    let mut b = out.unwrap_or([MidRad::from_f64(plan.gamma), zero, zero, zero, zero, zero]);
+    if spans {
+        b[4] = MidRad::new(0.0, f64::INFINITY);
+        b[5] = MidRad::new(0.0, f64::INFINITY);
+    }
+    b
+}
+
 /// `γ` and its first five time derivatives of `plan` over `t ∈ [ta, tb]`
 /// (clipped to the stop).
 pub fn timing_box(plan: &StopPlan, ta: f64, tb: f64) -> [MidRad; 6] {
+    if plan.law() == Some(ssm_shm_types::StopLaw::Brake) {
+        return brake_box(plan, ta, tb);
+    }
     let big_t = plan.t_s;
     // `StopPlan::eval` is at rest from `u ≥ 1 − 1e-12` on (the end time
     // `t* + T` rounds): so is the box.

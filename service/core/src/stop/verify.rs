@@ -34,6 +34,7 @@
 //! candidate peaked, so that an infeasible candidate fails fast.
 
 use super::between::{BetweenWorkspace, Margins, curvature};
+use super::work;
 use super::joint_state::joint_state;
 use crate::dynamics::{DynamicsWorkspace, Regressor, body_motion, regressor, robust_torque_bounds};
 use crate::model::{NUM_BARY, RobotModel};
@@ -48,6 +49,10 @@ pub const MARGIN_SHARE: f64 = 0.01;
 
 /// Points per stretch of the coarse torque pass (a power of two).
 const COARSE: usize = 64;
+
+/// Most coarse blocks of a stop (a stop of `t_wc` ≤ 1 s at 1 kHz has at
+/// most 16 of `COARSE` setpoint intervals, plus one per switch).
+const MAX_BLOCKS: usize = 64;
 
 /// Work list of the coarse-to-fine pass (each halving adds one entry).
 const STACK: usize = 2 * (COARSE.trailing_zeros() as usize + MAX_LEVEL as usize) + 4;
@@ -163,6 +168,8 @@ pub struct Verification {
     pub intervals: u32,
     /// Points whose robust torque was evaluated.
     pub setpoints: u32,
+    /// Work done, in sub-units of [`crate::stop::work`] (every pass).
+    pub work: u32,
     /// Refinement level, the larger of the kinematic and the torque
     /// passes' (each refines by its own margins): points `dt / 2^level` apart.
     pub level: u32,
@@ -184,10 +191,15 @@ pub struct VerifyWorkspace {
     /// Where in the stop (`u = (t − t*)/t_s`) the last verification found
     /// its largest torque utilisation: the next one looks there first.
     pub hot_u: f64,
-    /// Robust torque evaluations the next verification may make: beyond
-    /// them it stops, not verified ([`Limit::Budget`]). Set by the search
-    /// from its work budget; unlimited for a fresh workspace.
+    /// Work the next verification may do, in sub-units of
+    /// [`crate::stop::work`] (every pass counts): beyond it it stops, not
+    /// verified ([`Limit::Budget`]). Set by the search from its work
+    /// budget; unlimited for a fresh workspace.
     pub budget: u32,
+    /// Work the search must leave for what follows it in the check (the
+    /// swept distance of the motion before the stop), in sub-units; the
+    /// check sets it, 0 otherwise.
+    pub reserve: u32,
 }
 
 impl Default for VerifyWorkspace {
@@ -199,6 +211,7 @@ impl Default for VerifyWorkspace {
             prev_qd: [0.0; MAX_DOF],
             hot_u: f64::NAN,
             budget: u32::MAX,
+            reserve: 0,
         }
     }
 }
@@ -254,9 +267,11 @@ fn rate_bound(
 }
 
 /// Points of a stop at refinement `level`: index 0 is `t*`, then each
-/// interval (from `t*` to the first grid time inside the stop, between
-/// grid times, from the last one to the end) cut into `2^level` equal
-/// parts; the last index is the end.
+/// interval (from `t*` to the first cut inside the stop, between cuts,
+/// from the last one to the end) cut into `2^level` equal parts; the last
+/// index is the end. The cuts are the controller's grid times inside the
+/// stop and, for a brake, its switch times (where the jerk changes), so
+/// that every interval lies within one phase of the stop law.
 #[derive(Clone, Copy)]
 struct Points {
     t0: f64,
@@ -265,6 +280,10 @@ struct Points {
     dt: f64,
     m: usize,
     parts: usize,
+    /// Switch times inside the stop, ascending, and their setpoint indices.
+    n_sw: usize,
+    sw: [f64; 2],
+    sw_idx: [usize; 2],
 }
 
 impl Points {
@@ -284,28 +303,64 @@ impl Points {
         } else {
             m
         };
-        Self {
+        let mut p = Self {
             t0,
             t_end,
             first_grid,
             dt,
             m,
             parts: 1 << level,
+            n_sw: 0,
+            sw: [0.0; 2],
+            sw_idx: [0; 2],
+        };
+        let (n, sw) = plan.switch_times();
+        for &s in &sw[..n] {
+            if !(s > t0 && s < t_end) {
+                continue;
+            }
+            // Grid times before the switch.
+            let grid = |i: usize| first_grid + (i - 1) as f64 * dt;
+            let mut c = (((s - first_grid) / dt).ceil().max(0.0) as usize).min(m);
+            while c > 0 && grid(c) >= s {
+                c -= 1;
+            }
+            while c < m && grid(c + 1) < s {
+                c += 1;
+            }
+            p.sw[p.n_sw] = s;
+            p.sw_idx[p.n_sw] = c + p.n_sw + 1;
+            p.n_sw += 1;
         }
+        p
     }
-    /// Intervals between setpoints (`t*`, the grid times inside, the end).
+    /// Intervals between setpoints (`t*`, the cuts inside, the end).
     fn intervals(&self) -> usize {
-        self.m + 1
+        self.m + self.n_sw + 1
     }
-    /// Setpoint `k` of `0..=m + 1`.
+    /// Setpoint `k` of `0..=intervals()`.
     fn setpoint(&self, k: usize) -> f64 {
         if k == 0 {
-            self.t0
-        } else if k > self.m {
-            self.t_end
-        } else {
-            self.first_grid + (k - 1) as f64 * self.dt
+            return self.t0;
         }
+        if k >= self.intervals() {
+            return self.t_end;
+        }
+        let mut before = 0;
+        for j in 0..self.n_sw {
+            if self.sw_idx[j] == k {
+                return self.sw[j];
+            }
+            if self.sw_idx[j] < k {
+                before += 1;
+            }
+        }
+        self.first_grid + (k - 1 - before) as f64 * self.dt
+    }
+    /// Whether setpoint `k` is a switch or the end (where a brake's jerk
+    /// jumps: both sides are checked).
+    fn is_jerk_cut(&self, k: usize) -> bool {
+        k >= self.intervals() || self.sw_idx[..self.n_sw].contains(&k)
     }
     fn count(&self) -> usize {
         self.intervals() * self.parts + 1
@@ -321,6 +376,18 @@ impl Points {
         } else {
             a + (b - a) * p as f64 / self.parts as f64
         }
+    }
+    /// The point indices where a coarse stretch must end (`t*`, the
+    /// switches, the end): a stretch across a switch has no finite margin.
+    fn hard(&self) -> ([usize; 4], usize) {
+        let mut h = [0; 4];
+        let mut n = 1;
+        for j in 0..self.n_sw {
+            h[n] = self.sw_idx[j] * self.parts;
+            n += 1;
+        }
+        h[n] = self.count() - 1;
+        (h, n + 1)
     }
 }
 
@@ -435,6 +502,7 @@ pub fn verify_stop(
         utilization: 0.0,
         intervals: 0,
         setpoints: 0,
+        work: 0,
         level: 0,
         margin_share: 0.0,
         violation: None,
@@ -462,9 +530,32 @@ pub fn verify_stop(
         note(&mut out, f64::INFINITY, 0, Limit::PathEnd, plan.t_star);
         return out;
     }
+    // The work budget: a pass that would exceed what is left is not run,
+    // and the plan is then not verified.
+    let budget = ws.budget;
+    let charge = |out: &mut Verification, w: u32, t: f64| -> bool {
+        if out.work.saturating_add(w) <= budget {
+            out.work += w;
+            return true;
+        }
+        out.feasible = false;
+        if out.violation.is_none() {
+            out.violation = Some(Violation {
+                t,
+                joint: 0,
+                limit: Limit::Budget,
+                ratio: f64::INFINITY,
+            });
+        }
+        false
+    };
     // Margins between points, and the refinement that keeps them small.
     // The kinematic and the torque points are refined each by their own
     // margins.
+    let geometry = ws.between.missing_chunks(path, plan);
+    if !charge(&mut out, geometry.saturating_mul(work::GEOMETRY), plan.t_star) {
+        return out;
+    }
     let curv = curvature(model, &mut ws.between, path, plan);
     let (level, margins, share) = refine(&curv, dt, |m| torque_share(model, m));
     out.level = level;
@@ -479,9 +570,18 @@ pub fn verify_stop(
         out.level = out.level.max(k_level);
         out.margin_share = out.margin_share.max(k_share);
         let k_pts = Points::new(plan, t_ref, dt, k_level);
+        let cuts = (k_pts.n_sw + 1) as u32;
+        if !charge(
+            &mut out,
+            (k_pts.count() as u32 + cuts).saturating_mul(work::KINEMATIC),
+            plan.t_star,
+        ) {
+            return out;
+        }
         for k in 0..k_pts.count() {
             let t = k_pts.time(k);
-            let s = joint_state(path, &plan.eval(t));
+            let tp = plan.eval(t);
+            let s = joint_state(path, &tp);
             let (r, joint, lim, scaling) =
                 kinematic_ratio(model, &s.q, &s.qd, &s.qdd, &s.qddd, &k_margins);
             for i in 0..model.dof {
@@ -489,6 +589,26 @@ pub fn verify_stop(
             }
             if !note(&mut out, r, joint, lim, t) && early_exit {
                 return out;
+            }
+            // Where the jerk jumps (a brake's switches and its end), the
+            // interval before ends on the other side: check that one too.
+            if k % k_pts.parts == 0 && k > 0 && k_pts.is_jerk_cut(k / k_pts.parts) {
+                let (left, right) = plan.jerk_sides(t);
+                if left != right {
+                    // γ̇ and γ̈ are continuous there (at the end both 0).
+                    let sb = joint_state(
+                        path,
+                        &TimingPoint {
+                            gamma_dddot: left,
+                            ..tp
+                        },
+                    );
+                    let (r, joint, lim, _) =
+                        kinematic_ratio(model, &sb.q, &sb.qd, &sb.qdd, &sb.qddd, &k_margins);
+                    if !note(&mut out, r, joint, lim, t) && early_exit {
+                        return out;
+                    }
+                }
             }
         }
     }
@@ -500,24 +620,8 @@ pub fn verify_stop(
     //    visited from where the previous candidate peaked, so that an
     //    infeasible candidate fails fast.
     let tau_max = &model.limits.tau_max;
-    // The work budget: an evaluation beyond it is not made, and the plan
-    // is then not verified.
-    let budget = ws.budget;
-    let out_of_budget = |out: &mut Verification, more: u32, t: f64| -> bool {
-        if out.setpoints.saturating_add(more) <= budget {
-            return false;
-        }
-        out.feasible = false;
-        if out.violation.is_none() {
-            out.violation = Some(Violation {
-                t,
-                joint: 0,
-                limit: Limit::Budget,
-                ratio: f64::INFINITY,
-            });
-        }
-        true
-    };
+    let out_of_budget =
+        |out: &mut Verification, more: u32, t: f64| !charge(out, more * work::TORQUE, t);
     let mut eval = |k: usize, out: &mut Verification| -> [f64; MAX_DOF] {
         let t = pts.time(k);
         let s = joint_state(path, &plan.eval(t));
@@ -538,9 +642,30 @@ pub fn verify_stop(
         }
         m
     };
-    // Blocks of COARSE setpoint intervals whatever the refinement level.
-    let block = (COARSE << level).min(n - 1).max(1);
-    let blocks = (n - 1).div_ceil(block);
+    // Blocks of COARSE setpoint intervals whatever the refinement level,
+    // each within one phase of the law (they end at the switches).
+    let block = (COARSE << level)
+        .max((n - 1).div_ceil(MAX_BLOCKS - 4))
+        .min(n - 1)
+        .max(1);
+    let (hard, n_hard) = pts.hard();
+    let mut bounds = [(0usize, 0usize); MAX_BLOCKS];
+    let mut blocks = 0;
+    for h in 0..n_hard - 1 {
+        let (a, b) = (hard[h], hard[h + 1]);
+        let mut i = a;
+        while i < b && blocks < MAX_BLOCKS {
+            // (Never full: at most MAX_BLOCKS − 4 blocks plus one per hard end.)
+            let j = (i + block).min(b);
+            bounds[blocks] = (i, j);
+            blocks += 1;
+            i = j;
+        }
+    }
+    if blocks == 0 {
+        bounds[0] = (0, n - 1);
+        blocks = 1;
+    }
     let hot = if early_exit && ws.hot_u.is_finite() {
         ((ws.hot_u.clamp(0.0, 1.0) * blocks as f64) as usize).min(blocks - 1)
     } else {
@@ -555,7 +680,7 @@ pub fn verify_stop(
         } else {
             blocks - 1 - m
         };
-        let (i0, i1) = (bi * block, ((bi + 1) * block).min(n - 1));
+        let (i0, i1) = bounds[bi];
         if out_of_budget(&mut out, 2, pts.time(i0)) {
             break 'blocks;
         }
@@ -605,7 +730,13 @@ pub fn verify_stop(
     }
 
     // 3. Torque rate between consecutive setpoints (option).
-    if cfg.check_torque_rate {
+    if cfg.check_torque_rate
+        && charge(
+            &mut out,
+            (pts.intervals() as u32 + 1).saturating_mul(work::RATE),
+            plan.t_star,
+        )
+    {
         for k in 0..=pts.intervals() {
             let t = pts.setpoint(k);
             let s = joint_state(path, &plan.eval(t));

@@ -190,7 +190,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 Some(OwnStop::Watchdog) => "no command by the last plan's t* (watchdog)".to_owned(),
                 Some(OwnStop::NoPlan(r)) => format!(
                     "stop command without a plan (reason {})",
-                    Reason::ALL.get(r as usize).map_or("?", |r| r.name())
+                    Reason::from_u32(r).map_or("?", |r| r.name())
                 ),
                 Some(OwnStop::OtherPath) => "stop plan for another path id".to_owned(),
                 Some(OwnStop::Late) => "stop plan arrived after its t*".to_owned(),

@@ -29,9 +29,7 @@ fn plot_err(path: &Path) -> impl FnOnce(ssm_lab::report::PlotError) -> WhatIfErr
 
 /// The name of a command's reason.
 pub fn reason_name(c: &SafetyCommand) -> &'static str {
-    Reason::ALL
-        .get(c.reason as usize)
-        .map_or("unknown", |r| r.name())
+    Reason::from_u32(c.reason).map_or("unknown", |r| r.name())
 }
 
 /// `stop` or `continue`.

@@ -15,7 +15,7 @@
 //!   episode that shares no check with a recorded one is **added**; a
 //!   recorded episode that shares none with a what-if one is **removed**.
 //! * **Moving check**: a check whose command says the robot moves (reason
-//!   `clear`, `danger` or `verification_fallback`); the radii, `t_s` and
+//!   `clear`, `danger`, `no_verified_stop` or `robot_stopping`); the radii, `t_s` and
 //!   clearance distributions are over these, per setting.
 //!
 //! **Task time (an estimate).** The robot's motion after a changed
@@ -118,11 +118,12 @@ pub struct WhatIfRun {
     pub period: f64,
 }
 
-/// Whether a command says the robot moves.
+/// Whether a command says the robot moves (following, or stopping).
 pub fn is_moving(c: &SafetyCommand) -> bool {
     c.reason == Reason::Clear as u32
         || c.reason == Reason::Danger as u32
-        || c.reason == Reason::VerificationFallback as u32
+        || c.reason == Reason::NoVerifiedStop as u32
+        || c.reason == Reason::RobotStopping as u32
 }
 
 /// Whether a command is a stop.
@@ -472,7 +473,7 @@ pub fn whatif_report(
             "episode": "a maximal run of consecutive stop checks",
             "added": "a what-if episode sharing no check with a recorded episode",
             "removed": "a recorded episode sharing no check with a what-if episode",
-            "moving_check": "a check whose command says the robot moves (reason clear, danger or verification_fallback): the distributions are over these",
+            "moving_check": "a check whose command says the robot moves (reason clear, danger, no_verified_stop or robot_stopping): the distributions are over these",
             "open_loop": "the recorded inputs are replayed as they were; the robot's motion after a changed decision is not simulated",
         }),
         replay: ReplayCounts {

@@ -83,8 +83,12 @@ const CHECK_SCHEMA: &str = r#"{
 pub enum ZoneState {
     /// Continue: clear, or the robot at rest (green).
     Continue,
-    /// Continue on the unverified fallback stop time `t_wc` (orange).
+    /// Stop: no stop verified in this check, or a restart refused
+    /// without a verified stop (orange).
     Fallback,
+    /// Stop: the robot executes a stop, or stays at rest because its
+    /// restart would enter an occupied zone (yellow).
+    Stopping,
     /// Stop: a human inside a zone while the robot moves (red).
     Danger,
     /// Stop: the inputs were stale, invalid, out of order, of another
@@ -95,18 +99,18 @@ pub enum ZoneState {
 impl ZoneState {
     /// The state of command `c`.
     pub fn of(c: &SafetyCommand) -> Self {
-        if c.reason == Reason::Danger as u32 {
-            Self::Danger
-        } else if c.reason == Reason::VerificationFallback as u32 {
-            Self::Fallback
-        } else if c.reason == Reason::Clear as u32 || c.reason == Reason::RobotAtRest as u32 {
-            if c.flags & FLAG_FALLBACK != 0 {
-                Self::Fallback
-            } else {
-                Self::Continue
+        match Reason::from_u32(c.reason) {
+            Some(Reason::Danger) => Self::Danger,
+            Some(Reason::NoVerifiedStop) => Self::Fallback,
+            Some(Reason::RobotStopping | Reason::DangerAtRest) => Self::Stopping,
+            Some(Reason::Clear | Reason::RobotAtRest) => {
+                if c.flags & FLAG_FALLBACK != 0 {
+                    Self::Fallback
+                } else {
+                    Self::Continue
+                }
             }
-        } else {
-            Self::Rejected
+            _ => Self::Rejected,
         }
     }
 
@@ -115,6 +119,7 @@ impl ZoneState {
         match self {
             Self::Continue => "continue",
             Self::Fallback => "fallback",
+            Self::Stopping => "stopping",
             Self::Danger => "danger",
             Self::Rejected => "rejected",
         }
@@ -125,6 +130,7 @@ impl ZoneState {
         match self {
             Self::Continue => [0.20, 0.75, 0.30, 1.0],
             Self::Fallback => [1.00, 0.60, 0.10, 1.0],
+            Self::Stopping => [0.95, 0.85, 0.15, 1.0],
             Self::Danger => [0.90, 0.15, 0.15, 1.0],
             Self::Rejected => [0.55, 0.55, 0.55, 1.0],
         }
@@ -385,9 +391,7 @@ fn timestamp(ns: u64) -> Option<Timestamp> {
 }
 
 fn reason_name(c: &SafetyCommand) -> &'static str {
-    Reason::ALL
-        .get(c.reason as usize)
-        .map_or("unknown", |r| r.name())
+    Reason::from_u32(c.reason).map_or("unknown", |r| r.name())
 }
 
 fn is_stop(c: &SafetyCommand) -> bool {
@@ -844,8 +848,16 @@ mod tests {
             ZoneState::Fallback
         );
         assert_eq!(
-            ZoneState::of(&c(Reason::VerificationFallback, FLAG_FALLBACK)),
+            ZoneState::of(&c(Reason::NoVerifiedStop, FLAG_FALLBACK)),
             ZoneState::Fallback
+        );
+        assert_eq!(
+            ZoneState::of(&c(Reason::RobotStopping, 0)),
+            ZoneState::Stopping
+        );
+        assert_eq!(
+            ZoneState::of(&c(Reason::DangerAtRest, 0)),
+            ZoneState::Stopping
         );
         assert_eq!(ZoneState::of(&c(Reason::Danger, 0)), ZoneState::Danger);
         for r in [
