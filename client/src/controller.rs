@@ -94,12 +94,17 @@ pub enum OwnStop {
     OtherPath,
     /// A stop plan whose `t*` had passed on arrival.
     Late,
+    /// A stop plan that cannot be executed (`StopPlan::validate`: an
+    /// unknown law, a NaN, phases that do not add up).
+    BadPlan,
 }
 
 impl ControllerCore {
     /// Start following `law` (published with `id`) at time `t`; stop on
     /// one's own with `t_wc` if no command arrives by the last plan's `t*`
-    /// (or for `watchdog_timeout` s after a command without a plan).
+    /// (or for `watchdog_timeout` s after a command without a plan). From
+    /// the first command on, `t_wc` is the service's (every command carries
+    /// it): the own stop is the one the service recognises.
     pub fn new(law: TimingLaw, id: u64, t: f64, t_wc: f64, watchdog_timeout: f64) -> Self {
         Self {
             phase: Phase::Following,
@@ -133,6 +138,12 @@ impl ControllerCore {
     /// restart on has been published since the robot came to rest).
     pub fn holding(&self) -> bool {
         self.published_hold
+    }
+
+    /// The `t_wc` of the own stop: the last command's (the constructor's
+    /// before any command).
+    pub fn t_wc(&self) -> f64 {
+        self.t_wc
     }
 
     /// γ at rest (meaningful in [`Phase::Stopped`]).
@@ -234,6 +245,10 @@ impl ControllerCore {
 
     /// Handle a command received at time `t`.
     pub fn on_command(&mut self, cmd: &SafetyCommand, t: f64) {
+        // The own stop is the service's: its t_wc (contract §9).
+        if cmd.t_wc.is_finite() && cmd.t_wc > 0.0 {
+            self.t_wc = cmd.t_wc;
+        }
         if cmd.plan_valid != 1 {
             self.deadline = t + self.watchdog_timeout;
         } else if cmd.path_id == self.published_id && cmd.plan.t_star.is_finite() {
@@ -247,6 +262,8 @@ impl ControllerCore {
             Phase::Following | Phase::Restarting if stop && self.pending.is_none() => {
                 let why = if cmd.plan_valid != 1 {
                     Some(OwnStop::NoPlan(cmd.reason))
+                } else if cmd.plan.validate().is_err() {
+                    Some(OwnStop::BadPlan)
                 } else if cmd.path_id != self.published_id {
                     Some(OwnStop::OtherPath)
                 } else if cmd.plan.t_star < t - 1e-9 {

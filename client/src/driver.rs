@@ -102,7 +102,9 @@ pub fn task_path_and_law<W: AsRef<[f64]>>(
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct DriverConfig {
     /// `t_wc`: the own stop's duration (shorter where it would reverse or
-    /// leave the path); the service's `stop_time.worst_case`, 0.5.
+    /// leave the path). 0 (the default): the service's, from its commands.
+    /// A value > 0 is what the integrator expects: the driver does not
+    /// start when the service's differs ([`DriverError::WorstCase`]).
     pub t_wc: f64,
     /// The service's check period, `1 / check.rate_hz`: 0.005.
     pub check_period: f64,
@@ -130,7 +132,7 @@ pub struct DriverConfig {
 impl Default for DriverConfig {
     fn default() -> Self {
         Self {
-            t_wc: 0.5,
+            t_wc: 0.0,
             check_period: 0.005,
             reaction_time: 0.010,
             watchdog_timeout: 0.02,
@@ -144,10 +146,15 @@ impl Default for DriverConfig {
 }
 
 impl DriverConfig {
-    /// Every field finite and positive (the path period at least 1 ms).
+    /// Every field finite and positive (`t_wc` may be 0: the service's).
     pub fn validate(&self) -> Result<(), DriverError> {
+        if !(self.t_wc == 0.0 || (self.t_wc > 0.0 && self.t_wc < 1e6)) {
+            return Err(DriverError::Config {
+                field: "t_wc",
+                value: self.t_wc,
+            });
+        }
         let fields = [
-            ("t_wc", self.t_wc),
             ("check_period", self.check_period),
             ("reaction_time", self.reaction_time),
             ("watchdog_timeout", self.watchdog_timeout),
@@ -171,8 +178,8 @@ impl DriverConfig {
 /// driver did not advance and published nothing.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum DriverError {
-    /// A setting is not finite and positive.
-    #[error("setting `{field}` = {value}: must be finite and > 0")]
+    /// A setting is not finite and positive (`t_wc`: not 0 or positive).
+    #[error("setting `{field}` = {value}: must be finite and > 0 (t_wc: 0 takes the service's)")]
     Config {
         /// The field.
         field: &'static str,
@@ -251,6 +258,21 @@ pub enum DriverError {
         now_ns: u64,
         /// `CLOCK_MONOTONIC` at the call, ns.
         monotonic_ns: u64,
+    },
+    /// The service's `t_wc` (in its first answer) is not the one the
+    /// settings give: the controller does not start. Its own stop would
+    /// not be the one the service recognises (every one would be refused,
+    /// `not_on_stop_plan`).
+    #[error(
+        "t_wc: the controller's settings say {ours} s but the service's commands carry {service} \
+         s (stop_time.worst_case): the controller does not start; set t_wc to 0 to take the \
+         service's, or make them equal"
+    )]
+    WorstCase {
+        /// The driver's setting, s.
+        ours: f64,
+        /// The service's, s.
+        service: f64,
     },
     /// A measured joint position or speed is NaN or infinite, or the
     /// measurement has another joint count than the task.
@@ -438,6 +460,8 @@ pub struct Driver {
     law_start: f64,
     last_setpoint: Option<Setpoint>,
     finished: bool,
+    /// The service's `t_wc` (from its first answer; NaN before).
+    t_wc: f64,
     own_stops_done: (u32, u32),
     stats: DriverStats,
 }
@@ -485,6 +509,7 @@ impl Driver {
             law_start: f64::NAN,
             last_setpoint: None,
             finished: false,
+            t_wc: f64::NAN,
             own_stops_done: (0, 0),
             stats: DriverStats {
                 ticks: 0,
@@ -507,6 +532,15 @@ impl Driver {
     /// The settings.
     pub fn config(&self) -> &DriverConfig {
         &self.cfg
+    }
+
+    /// The `t_wc` of the own stop: the service's, from its first answer
+    /// (NaN before).
+    pub fn t_wc(&self) -> f64 {
+        match &self.stage {
+            Stage::Running(core) => core.t_wc(),
+            _ => self.t_wc,
+        }
     }
 
     /// Joints of the task (0 before the first).
@@ -677,15 +711,25 @@ impl Driver {
                     measured_qd,
                 ));
             }
-            // The service answers: the task's law starts soon, under the
-            // next id.
+            // The service answers: one t_wc (its own), then the task's law
+            // starts soon, under the next id.
+            let service = fresh.map_or(f64::NAN, |c| c.t_wc);
+            if !(service.is_finite() && service > 0.0)
+                || (self.cfg.t_wc > 0.0 && (service - self.cfg.t_wc).abs() > 1e-12)
+            {
+                return Err(DriverError::WorstCase {
+                    ours: self.cfg.t_wc,
+                    service,
+                });
+            }
+            self.t_wc = service;
             let start = t + self.cfg.start_delay;
             let nominal = task.law(start, self.cfg.brake).map_err(DriverError::Path)?;
             self.stage = Stage::Running(ControllerCore::new(
                 nominal,
                 id + 1,
                 t,
-                self.cfg.t_wc,
+                service,
                 self.cfg.watchdog_timeout,
             ));
             self.law_start = start;
@@ -781,7 +825,7 @@ impl Driver {
                     law,
                     id,
                     t,
-                    self.cfg.t_wc,
+                    core.t_wc(),
                     self.cfg.watchdog_timeout,
                 ));
                 self.next_id = id + 1;

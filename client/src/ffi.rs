@@ -85,6 +85,9 @@ pub enum SsmStatus {
     Measurement = 14,
     /// A panic was caught; the handle is unusable (close it).
     Panic = 15,
+    /// `SsmConfig::t_wc` is set and is not the service's `t_wc`: the
+    /// controller does not start (0 takes the service's).
+    WorstCase = 16,
 }
 
 /// What the controller is doing (`SsmSetpoint::phase`).
@@ -119,6 +122,9 @@ pub enum SsmOwnStop {
     OtherPath = 3,
     /// A stop plan that arrived after its `t*`.
     Late = 4,
+    /// A stop plan that cannot be executed (unknown law, NaN, phases that
+    /// do not add up).
+    BadPlan = 5,
 }
 
 /// The controller's settings (s). `ssm_config_default` fills the values of
@@ -126,7 +132,10 @@ pub enum SsmOwnStop {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SsmConfig {
-    /// Own stop duration `t_wc` (the service's `stop_time.worst_case`): 0.5.
+    /// Own stop duration `t_wc`: 0 (the default) takes the service's from
+    /// its commands; a value > 0 must be the service's
+    /// `stop_time.worst_case`, else the controller does not start
+    /// (`SSM_STATUS_WORST_CASE`).
     pub t_wc: f64,
     /// The service's check period: 0.005.
     pub check_period: f64,
@@ -308,6 +317,7 @@ fn status_of(e: &DriverError) -> SsmStatus {
         DriverError::Path(_) => SsmStatus::Path,
         DriverError::ClockBack { .. } | DriverError::Clock { .. } => SsmStatus::Clock,
         DriverError::Measurement { .. } => SsmStatus::Measurement,
+        DriverError::WorstCase { .. } => SsmStatus::WorstCase,
     }
 }
 
@@ -393,6 +403,9 @@ fn message(status: SsmStatus) -> &'static core::ffi::CStr {
         SsmStatus::Clock => c"now_ns went back or is not CLOCK_MONOTONIC in ns",
         SsmStatus::Measurement => c"a measured joint value is NaN or infinite",
         SsmStatus::Panic => c"a panic was caught; close the handle",
+        SsmStatus::WorstCase => {
+            c"SsmConfig.t_wc is not the service's t_wc: set it to 0 (take the service's) or to the service's stop_time.worst_case"
+        }
     }
 }
 
@@ -400,7 +413,7 @@ fn message(status: SsmStatus) -> &'static core::ffi::CStr {
 /// value that is none).
 #[unsafe(no_mangle)]
 pub extern "C" fn ssm_error_message(code: c_int) -> *const c_char {
-    const ALL: [SsmStatus; 16] = [
+    const ALL: [SsmStatus; 17] = [
         SsmStatus::Ok,
         SsmStatus::NullPointer,
         SsmStatus::InvalidArgument,
@@ -417,6 +430,7 @@ pub extern "C" fn ssm_error_message(code: c_int) -> *const c_char {
         SsmStatus::Clock,
         SsmStatus::Measurement,
         SsmStatus::Panic,
+        SsmStatus::WorstCase,
     ];
     usize::try_from(code)
         .ok()
@@ -638,6 +652,7 @@ pub unsafe extern "C" fn ssm_controller_tick(
                 Some(OwnStop::NoPlan(_)) => SsmOwnStop::NoPlan,
                 Some(OwnStop::OtherPath) => SsmOwnStop::OtherPath,
                 Some(OwnStop::Late) => SsmOwnStop::Late,
+                Some(OwnStop::BadPlan) => SsmOwnStop::BadPlan,
             },
             stop_engaged: sp.stop_engaged,
             finished: sp.finished,

@@ -19,7 +19,7 @@ use ssm_shm_types::{Action, FLAG_FALLBACK, MAX_SSL, Reason, SafetyCommand};
 #[pyclass(frozen, get_all, module = "ssm_client._native")]
 #[derive(Clone)]
 pub struct Command {
-    /// Contract version (2).
+    /// Contract version (3).
     version: u32,
     /// Command count, +1 per check.
     seq: u64,
@@ -51,7 +51,8 @@ pub struct Command {
     num_radii: u32,
     /// Smallest clearance, m (negative: inside a zone).
     min_clearance: f64,
-    /// Flags (bit 0: fallback stop time).
+    /// Flags (bit 0: the plan is not verified; bit 1: an earlier check's
+    /// verified plan).
     flags: u32,
     /// `flags & FLAG_FALLBACK`.
     fallback: bool,

@@ -26,6 +26,7 @@ fn own_stop_name(o: Option<OwnStop>) -> Option<&'static str> {
         OwnStop::NoPlan(_) => "no_plan",
         OwnStop::OtherPath => "other_path",
         OwnStop::Late => "late",
+        OwnStop::BadPlan => "bad_plan",
     })
 }
 
@@ -51,8 +52,10 @@ fn setpoint_dict<'py>(py: Python<'py>, sp: &Setpoint) -> PyResult<Bound<'py, PyD
 
 /// A controller's connection to the safety service with the contract's
 /// state machine (docs/contract.md §9): `Controller(prefix="",
-/// restart_ramp=1.0, t_wc=0.5, check_period=0.005, reaction_time=0.010,
-/// watchdog_timeout=0.02)`. `set_task(waypoints, leg_duration)` (rows of
+/// restart_ramp=1.0, t_wc=0.0, check_period=0.005, reaction_time=0.010,
+/// watchdog_timeout=0.02)`; `t_wc=0.0` takes the service's from its
+/// commands, a value > 0 must be the service's or `tick` refuses to start
+/// (`ValueError` naming both). `set_task(waypoints, leg_duration)` (rows of
 /// joint positions, rad, the start pose first), then `tick()` once per
 /// controller period: reads the newest command, follows the law, executes
 /// commanded stops exactly, rests, restarts, stops on its own when
@@ -69,7 +72,7 @@ pub struct Controller {
 impl Controller {
     /// Open the controller's ports under `prefix`.
     #[new]
-    #[pyo3(signature = (prefix = "", restart_ramp = 1.0, t_wc = 0.5, check_period = 0.005,
+    #[pyo3(signature = (prefix = "", restart_ramp = 1.0, t_wc = 0.0, check_period = 0.005,
                         reaction_time = 0.010, watchdog_timeout = 0.02))]
     fn new(
         prefix: &str,

@@ -17,7 +17,10 @@ fn point(p: TimingPoint) -> (f64, f64, f64) {
 }
 
 /// A stop plan: from `t_star` (s of `CLOCK_MONOTONIC`) at
-/// `(gamma, gamma_dot, gamma_ddot)`, to rest in `t_s` s.
+/// `(gamma, gamma_dot, gamma_ddot)`, to rest in `t_s` s, with the law
+/// `kind` names (`"brake"`: three phases of constant jerk, `phase` and
+/// `jerk`; `"quintic"`: `t_s` alone). `StopPlan(...)` is a quintic,
+/// `StopPlan.brake(...)` a jerk-limited brake (contract §6).
 #[pyclass(name = "StopPlan", frozen, module = "ssm_client._native")]
 #[derive(Clone)]
 pub struct PyStopPlan(pub StopPlan);
@@ -30,6 +33,9 @@ impl PyStopPlan {
         d.set_item("gamma_dot", self.0.gamma_dot)?;
         d.set_item("gamma_ddot", self.0.gamma_ddot)?;
         d.set_item("t_s", self.0.t_s)?;
+        d.set_item("kind", self.kind())?;
+        d.set_item("phase", self.0.phase.to_vec())?;
+        d.set_item("jerk", self.0.jerk.to_vec())?;
         Ok(d)
     }
 }
@@ -39,6 +45,41 @@ impl PyStopPlan {
     #[new]
     fn new(t_star: f64, gamma: f64, gamma_dot: f64, gamma_ddot: f64, t_s: f64) -> Self {
         Self(StopPlan::new(t_star, gamma, gamma_dot, gamma_ddot, t_s))
+    }
+    /// The shortest jerk-limited brake from `(gamma, gamma_dot,
+    /// gamma_ddot)` at `t_star` with peak deceleration `decel` (1/s²) and
+    /// ramp jerk `jerk` (1/s³).
+    #[staticmethod]
+    fn brake(
+        t_star: f64,
+        gamma: f64,
+        gamma_dot: f64,
+        gamma_ddot: f64,
+        decel: f64,
+        jerk: f64,
+    ) -> PyResult<Self> {
+        StopPlan::brake(t_star, gamma, gamma_dot, gamma_ddot, decel, jerk)
+            .map(Self)
+            .ok_or_else(|| {
+                pyo3::exceptions::PyValueError::new_err(
+                    "brake: gamma_dot >= 0, decel > 0 and jerk > 0, all finite",
+                )
+            })
+    }
+    /// The law: `"brake"`, `"quintic"` or `"unknown"`.
+    #[getter]
+    fn kind(&self) -> &'static str {
+        self.0.law().map_or("unknown", |l| l.name())
+    }
+    /// A brake's phase durations (ramp in, hold, ramp out), s.
+    #[getter]
+    fn phase(&self) -> [f64; 3] {
+        self.0.phase
+    }
+    /// A brake's jerk in each phase, 1/s³.
+    #[getter]
+    fn jerk(&self) -> [f64; 3] {
+        self.0.jerk
     }
     /// Start of the stop, s of `CLOCK_MONOTONIC`.
     #[getter]
@@ -88,8 +129,15 @@ impl PyStopPlan {
     fn __repr__(&self) -> String {
         let p = &self.0;
         format!(
-            "StopPlan(t_star={}, gamma={}, gamma_dot={}, gamma_ddot={}, t_s={})",
-            p.t_star, p.gamma, p.gamma_dot, p.gamma_ddot, p.t_s
+            "StopPlan(kind={:?}, t_star={}, gamma={}, gamma_dot={}, gamma_ddot={}, t_s={}, phase={:?}, jerk={:?})",
+            self.kind(),
+            p.t_star,
+            p.gamma,
+            p.gamma_dot,
+            p.gamma_ddot,
+            p.t_s,
+            p.phase,
+            p.jerk
         )
     }
 }

@@ -194,6 +194,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 ),
                 Some(OwnStop::OtherPath) => "stop plan for another path id".to_owned(),
                 Some(OwnStop::Late) => "stop plan arrived after its t*".to_owned(),
+                Some(OwnStop::BadPlan) => "stop plan that cannot be executed".to_owned(),
                 None => "?".to_owned(),
             };
             tracing::warn!(gamma = tk.point.gamma, "own stop with t_wc: {why}");
