@@ -64,6 +64,9 @@ typedef enum SsmStatus {
   SSM_STATUS_MEASUREMENT = 14,
   // A panic was caught; the handle is unusable (close it).
   SSM_STATUS_PANIC = 15,
+  // `SsmConfig::t_wc` is set and is not the service's `t_wc`: the
+  // controller does not start (0 takes the service's).
+  SSM_STATUS_WORST_CASE = 16,
 } SsmStatus;
 
 // What the controller is doing (`SsmSetpoint::phase`).
@@ -94,6 +97,9 @@ typedef enum SsmOwnStop {
   SSM_OWN_STOP_OTHER_PATH = 3,
   // A stop plan that arrived after its `t*`.
   SSM_OWN_STOP_LATE = 4,
+  // A stop plan that cannot be executed (unknown law, NaN, phases that
+  // do not add up).
+  SSM_OWN_STOP_BAD_PLAN = 5,
 } SsmOwnStop;
 
 // A controller handle (opaque to C).
@@ -102,7 +108,10 @@ typedef struct SsmController SsmController;
 // The controller's settings (s). `ssm_config_default` fills the values of
 // `config/service.toml`; NULL to `ssm_controller_open` means those.
 typedef struct SsmConfig {
-  // Own stop duration `t_wc` (the service's `stop_time.worst_case`): 0.5.
+  // Own stop duration `t_wc`: 0 (the default) takes the service's from
+  // its commands; a value > 0 must be the service's
+  // `stop_time.worst_case`, else the controller does not start
+  // (`SSM_STATUS_WORST_CASE`).
   double t_wc;
   // The service's check period: 0.005.
   double check_period;

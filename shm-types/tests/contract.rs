@@ -145,7 +145,7 @@ fn the_documented_layouts_are_the_structs() {
         type_name::<StopPlan>(),
         size_of::<StopPlan>(),
         align_of::<StopPlan>(),
-        layout!(StopPlan; t_star, gamma, gamma_dot, gamma_ddot, t_s),
+        layout!(StopPlan; kind, reserved, t_star, gamma, gamma_dot, gamma_ddot, t_s, phase, jerk),
     );
     // The nested offsets stated in prose.
     let p = offset_of!(PathMessage, path);
@@ -306,6 +306,44 @@ fn the_worked_example_holds() {
     let s = law.eval(t_star);
     near(s.gamma, 0.552);
     near(s.gamma_dot, 0.2);
+
+    // The brake with D = 8, J = 800.
+    let brake = StopPlan::brake(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, 8.0, 800.0).unwrap();
+    assert_eq!(brake.kind, 1);
+    assert_eq!(brake.validate(), Ok(()));
+    for k in 0..3 {
+        near(brake.phase[k], [0.01, 0.015, 0.01][k]);
+        near(brake.jerk[k], [-800.0, 0.0, 800.0][k]);
+    }
+    near(brake.t_s, 0.035);
+    let st = ssm_shm_types::brake::phase_states(
+        brake.gamma,
+        brake.gamma_dot,
+        brake.gamma_ddot,
+        &brake.phase,
+        &brake.jerk,
+    );
+    for (got, want) in st[1..].iter().zip([
+        (0.5538666667, 0.16, -8.0),
+        (0.5553666667, 0.04, -8.0),
+        (0.5555, 0.0, 0.0),
+    ]) {
+        assert!((got.0 - want.0).abs() < 1e-10, "{got:?}");
+        near(got.1, want.1);
+        assert!((got.2 - want.2).abs() < 1e-9, "{got:?}");
+    }
+    let hold = brake.eval(102.7775);
+    assert!((hold.gamma - 0.5548416667).abs() < 1e-10, "{hold:?}");
+    assert!((hold.gamma_dot - 0.1).abs() < 1e-9);
+    assert!((hold.gamma_ddot + 8.0).abs() < 1e-9);
+    assert_eq!(hold.gamma_dddot, 0.0);
+    let rest = brake.eval(102.795);
+    assert!((rest.gamma - 0.5555).abs() < 1e-12);
+    assert_eq!((rest.gamma_dot, rest.gamma_ddot), (0.0, 0.0));
+    // The quintic with the same peak deceleration 1.875 v₀/T = 8.
+    let t_q: f64 = 1.875 * 0.2 / 8.0;
+    assert!((t_q - 0.0469).abs() < 1e-4 && brake.t_s / t_q < 0.75 + 1e-3);
+
     let plan = StopPlan::new(t_star, s.gamma, s.gamma_dot, s.gamma_ddot, 0.05);
     let mid = plan.eval(t_star + 0.025);
     assert!((mid.gamma_dot - 0.0625).abs() < 1e-9);
