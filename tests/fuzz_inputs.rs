@@ -55,7 +55,7 @@ use ssm_client::controller::ControllerCore;
 use ssm_core::RobotModel;
 use ssm_core::check::{
     Check, CheckInputs, CheckReport, CheckWorkspace, CommandedStops, InputError, check, ns_to_s,
-    validate_inputs,
+    path_limit_violation, validate_inputs,
 };
 use ssm_core::config::ServiceConfig;
 use ssm_lab::scenario::{HumanModel, Task};
@@ -255,10 +255,18 @@ static FIXTURE: LazyLock<Fixture> = LazyLock::new(|| {
             let now_ns = s_to_ns(t0);
             let cmd = run_fresh(&model, &cfg, &inputs, now_ns, &stops);
             // The unmutated baselines must pass: else the properties
-            // below would test nothing.
+            // below would test nothing. A stopping robot is answered with
+            // the stop it executes (contract v3), the others continue.
+            let want = match kind {
+                OwnStop(_) | Commanded(..) => (Action::Stop, Reason::RobotStopping),
+                Law(_) => (Action::Continue, Reason::Clear),
+            };
             assert_eq!(
-                cmd.action,
-                Action::Continue as u32,
+                cmd.action, want.0 as u32,
+                "baseline task {task} t0 {t0}: {cmd:?}"
+            );
+            assert!(
+                cmd.reason == want.1 as u32 || cmd.reason == Reason::RobotAtRest as u32,
                 "baseline task {task} t0 {t0}: {cmd:?}"
             );
             Baseline {
@@ -439,7 +447,14 @@ fn run_checked(
     inp: &CheckInputs<'_>,
 ) -> Result<(SafetyCommand, CheckReport), TestCaseError> {
     let before = ws.clone();
-    let validated = validate_inputs(&fx.model, &fx.cfg, inp, &ws.history());
+    // The check refuses, besides, a path message whose motion leaves the
+    // joint range or speed limits (contract §10, rule 10b).
+    let validated = validate_inputs(&fx.model, &fx.cfg, inp, &ws.history()).and_then(|v| {
+        match path_limit_violation(&fx.model, &v.path.path, &v.path.timing) {
+            Some(e) => Err(InputError::BeyondLimit(e)),
+            None => Ok(v),
+        }
+    });
     let cmd = check(&fx.model, &fx.cfg, ws, inp);
     let report = ws.report;
     let outcome = match &validated {
@@ -740,7 +755,9 @@ fn baselines_continue_and_are_deterministic() {
     let fx = &*FIXTURE;
     assert!(fx.baselines.len() >= 10);
     for b in &fx.baselines {
-        assert_eq!(b.cmd.action, Action::Continue as u32);
+        assert!(
+            b.cmd.action == Action::Continue as u32 || b.cmd.reason == Reason::RobotStopping as u32
+        );
         assert_eq!(
             run_fresh(&fx.model, &fx.cfg, &b.inputs, b.now_ns, &b.stops),
             b.cmd

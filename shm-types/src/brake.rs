@@ -26,12 +26,30 @@
 /// arguments. A state at rest (`v0 = 0`, `a0 ≤ 0`) gives three empty
 /// phases.
 pub fn brake_phases(v0: f64, a0: f64, decel: f64, jerk: f64) -> Option<([f64; 3], [f64; 3])> {
-    if !(v0.is_finite() && a0.is_finite() && v0 >= 0.0 && decel > 0.0 && jerk > 0.0)
-        || !(decel.is_finite() && jerk.is_finite())
-    {
+    sloped_brake_phases(v0, a0, decel, decel, jerk)
+}
+
+/// The brake whose deceleration runs from `decel_in` at the end of the
+/// ramp in to `decel_out` at the start of the ramp out, linearly in time
+/// (the middle phase's jerk `(decel_in − decel_out)/d₁`: a deceleration
+/// that follows what the limits allow as the robot slows down), with ramp
+/// jerks `±jerk`. Where the rate is too small for a middle phase, the
+/// symmetric brake of the smaller deceleration; where even ramping out at
+/// once would reverse, one ramp-out to rest (module documentation).
+pub fn sloped_brake_phases(
+    v0: f64,
+    a0: f64,
+    decel_in: f64,
+    decel_out: f64,
+    jerk: f64,
+) -> Option<([f64; 3], [f64; 3])> {
+    let finite = [v0, a0, decel_in, decel_out, jerk]
+        .iter()
+        .all(|x| x.is_finite());
+    if !(finite && v0 >= 0.0 && decel_in > 0.0 && decel_out > 0.0 && jerk > 0.0) {
         return None;
     }
-    let (d, j) = (decel, jerk);
+    let (d1, d2, j) = (decel_in, decel_out, jerk);
     if v0 == 0.0 && a0 <= 0.0 {
         return Some(([0.0; 3], [0.0; 3]));
     }
@@ -42,26 +60,33 @@ pub fn brake_phases(v0: f64, a0: f64, decel: f64, jerk: f64) -> Option<([f64; 3]
         let jj = a0 * a0 / (2.0 * v0);
         Some(([0.0, 0.0, u], [0.0, 0.0, jj]))
     };
-    if a0 >= -d {
-        // Ramp in with −J from a₀ to −D, hold, ramp out with +J.
-        let v_left = v0 + a0 * a0 / (2.0 * j) - d * d / j;
-        if v_left >= 0.0 {
-            return Some(([(a0 + d) / j, v_left / d, d / j], [-j, 0.0, j]));
-        }
+    // Ramp in from a₀ to −D₁ (with −J, or +J when braking harder already).
+    let (j0, dv0) = if a0 >= -d1 {
+        (-j, (a0 * a0 - d1 * d1) / (2.0 * j))
+    } else {
+        (j, (d1 * d1 - a0 * a0) / (2.0 * j))
+    };
+    let v_left = v0 + dv0 - d2 * d2 / (2.0 * j);
+    if v_left >= 0.0 {
+        // The middle phase from −D₁ to −D₂ takes the rest of the rate:
+        // (D₁ + D₂)/2 · d₁ = v_left.
+        let t1 = 2.0 * v_left / (d1 + d2);
+        let j1 = if t1 > 0.0 { (d1 - d2) / t1 } else { 0.0 };
+        return Some(([(a0 + d1).abs() / j, t1, d2 / j], [j0, j1, j]));
+    }
+    if d1 != d2 {
+        // Too slow for a middle phase: the symmetric brake of the smaller.
+        let d = d1.min(d2);
+        return sloped_brake_phases(v0, a0, d, d, j);
+    }
+    if a0 >= -d1 {
         // Triangular: the peak deceleration D' with v₀ + (a₀² − D'²)/2J = D'²/2J.
         let peak = libm::sqrt(j * v0 + 0.5 * a0 * a0);
         if peak >= -a0 {
             return Some(([(a0 + peak) / j, 0.0, peak / j], [-j, 0.0, j]));
         }
-        ramp_out_only()
-    } else {
-        // Already braking harder than D: ramp to −D with +J, hold, ramp out.
-        let v_left = v0 - a0 * a0 / (2.0 * j);
-        if v_left >= 0.0 {
-            return Some(([(-d - a0) / j, v_left / d, d / j], [j, 0.0, j]));
-        }
-        ramp_out_only()
     }
+    ramp_out_only()
 }
 
 /// `(γ, γ̇, γ̈)` after `u` s of constant jerk `j` from `(g, v, a)` (the
@@ -139,11 +164,17 @@ mod tests {
             let p = brake_phases(v0, a0, d, j).unwrap();
             let (_, v, a) = end(v0, a0, &p);
             let scale = 1.0 + v0 + a0.abs();
-            assert!(v.abs() < 1e-12 * scale && a.abs() < 1e-9 * scale, "{v0} {a0}: {v} {a}");
+            assert!(
+                v.abs() < 1e-12 * scale && a.abs() < 1e-9 * scale,
+                "{v0} {a0}: {v} {a}"
+            );
             let s = phase_states(0.0, v0, a0, &p.0, &p.1);
             for k in 0..3 {
                 assert!(p.0[k] >= 0.0, "{v0} {a0}: {p:?}");
-                assert!(min_rate(s[k].1, s[k].2, p.1[k], p.0[k]) > -1e-12, "{v0} {a0}");
+                assert!(
+                    min_rate(s[k].1, s[k].2, p.1[k], p.0[k]) > -1e-12,
+                    "{v0} {a0}"
+                );
                 assert!(s[k].2 >= -d * (1.0 + 1e-12) || k == 0, "{v0} {a0}: {s:?}");
             }
             let ramp_only = p.0[0] == 0.0 && p.0[1] == 0.0;
@@ -174,6 +205,26 @@ mod tests {
             let dp = d * k as f64 / 100.0;
             assert!(v0 / dp + dp / j >= t - 1e-12);
         }
+    }
+
+    /// A sloped middle phase: the deceleration runs linearly from D₁ to
+    /// D₂, γ̈ stays continuous, and the brake ends at rest.
+    #[test]
+    fn a_sloped_brake_follows_its_two_decelerations_to_rest() {
+        let (v0, j) = (0.1, 1000.0);
+        for (d1, d2) in [(1.0, 2.0), (2.0, 1.0), (1.5, 1.5)] {
+            let p = sloped_brake_phases(v0, 0.0, d1, d2, j).unwrap();
+            let s = phase_states(0.0, v0, 0.0, &p.0, &p.1);
+            assert!((s[1].2 + d1).abs() < 1e-12, "{s:?}");
+            assert!((s[2].2 + d2).abs() < 1e-9, "{s:?}");
+            assert!(s[3].1.abs() < 1e-12 && s[3].2.abs() < 1e-9, "{s:?}");
+            assert!(p.1[1].abs() < j, "{p:?}");
+        }
+        // Rising deceleration is shorter than holding the lower one.
+        let t = |p: ([f64; 3], [f64; 3])| p.0.iter().sum::<f64>();
+        let rising = t(sloped_brake_phases(v0, 0.0, 1.0, 2.0, j).unwrap());
+        let flat = t(brake_phases(v0, 0.0, 1.0, j).unwrap());
+        assert!(rising < 0.75 * flat, "{rising} {flat}");
     }
 
     #[test]

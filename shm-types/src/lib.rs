@@ -42,8 +42,8 @@ mod stop;
 mod timing;
 
 pub use messages::{
-    Action, CONTRACT_VERSION, Capsule, FLAG_EARLIER_PLAN, FLAG_FALLBACK, HumanState, MAX_HUMAN_CAPSULES, PathMessage,
-    Reason, RobotMode, RobotState, SafetyCommand,
+    Action, CONTRACT_VERSION, Capsule, FLAG_EARLIER_PLAN, FLAG_FALLBACK, HumanState,
+    MAX_HUMAN_CAPSULES, PathMessage, Reason, RobotMode, RobotState, SafetyCommand,
 };
 pub use own_stop::{own_stop_plan, stop_point};
 pub use path::{JointPath, MAX_PATH_SEGMENTS, MAX_TERM, MIN_SEGMENT, PathError, PathPoint};

@@ -19,7 +19,7 @@
 //! reversed iff `v₀ ≥ 0` and `4v₀ + a₀T ≥ 0`. The controller's own stop
 //! ([`crate::own_stop_plan`]) is a quintic.
 
-use crate::brake::{brake_phases, min_rate, phase_states};
+use crate::brake::{min_rate, phase_states, sloped_brake_phases};
 use crate::timing::TimingPoint;
 use iceoryx2::prelude::ZeroCopySend;
 
@@ -172,7 +172,22 @@ impl StopPlan {
         decel: f64,
         jerk: f64,
     ) -> Option<Self> {
-        let (phase, jerks) = brake_phases(gamma_dot, gamma_ddot, decel, jerk)?;
+        Self::sloped_brake(t_star, gamma, gamma_dot, gamma_ddot, decel, decel, jerk)
+    }
+
+    /// The jerk-limited brake whose deceleration runs linearly from
+    /// `decel_in` to `decel_out` between its ramps
+    /// ([`crate::brake::sloped_brake_phases`]); `None` for bad arguments.
+    pub fn sloped_brake(
+        t_star: f64,
+        gamma: f64,
+        gamma_dot: f64,
+        gamma_ddot: f64,
+        decel_in: f64,
+        decel_out: f64,
+        jerk: f64,
+    ) -> Option<Self> {
+        let (phase, jerks) = sloped_brake_phases(gamma_dot, gamma_ddot, decel_in, decel_out, jerk)?;
         Some(Self::brake_from_phases(
             t_star, gamma, gamma_dot, gamma_ddot, phase, jerks,
         ))
@@ -249,7 +264,7 @@ impl StopPlan {
             &self.phase,
             &self.jerk,
         )[3]
-            .0
+        .0
     }
 
     /// Whether the stop would run backwards along the path at some time
@@ -518,7 +533,6 @@ mod tests {
         ]
     }
 
-
     fn brakes() -> [StopPlan; 5] {
         [
             StopPlan::brake(3.0, 0.4, 0.8, 0.0, 4.0, 2000.0).unwrap(),
@@ -541,9 +555,15 @@ mod tests {
             assert!((s.gamma_dot - p.gamma_dot).abs() < 1e-9);
             assert!((s.gamma_ddot - p.gamma_ddot).abs() < 1e-6);
             let e = p.eval(p.t_star + p.t_s * (1.0 - 1e-9));
-            assert!(e.gamma_dot.abs() < 1e-9 && e.gamma_ddot.abs() < 1e-5, "{e:?}");
+            assert!(
+                e.gamma_dot.abs() < 1e-9 && e.gamma_ddot.abs() < 1e-5,
+                "{e:?}"
+            );
             let end = p.eval(p.t_star + p.t_s);
-            assert_eq!((end.gamma_dot, end.gamma_ddot, end.gamma_dddot), (0.0, 0.0, 0.0));
+            assert_eq!(
+                (end.gamma_dot, end.gamma_ddot, end.gamma_dddot),
+                (0.0, 0.0, 0.0)
+            );
             assert!((end.gamma - p.gamma - p.distance()).abs() < 1e-15);
             // γ̈ continuous across the switches; the jerk jumps there.
             let (n, sw) = p.switch_times();
@@ -594,7 +614,10 @@ mod tests {
         q.jerk[0] = 1.0;
         assert_eq!(q.validate(), Err(PlanError::Reserved));
         assert_eq!(StopLaw::parse("brake"), Some(StopLaw::Brake));
-        assert_eq!(StopLaw::parse("quintic").map(StopLaw::name), Some("quintic"));
+        assert_eq!(
+            StopLaw::parse("quintic").map(StopLaw::name),
+            Some("quintic")
+        );
         assert_eq!(StopLaw::parse("cubic"), None);
     }
 

@@ -284,15 +284,25 @@ fn a_stop_plan_commanded_is_the_shared_stop_law_from_the_predicted_state() {
     let s = scenario_inputs(&task, &far_human(), t0, 1, 1);
     let cmd = run(&model, &cfg, &mut ws, &s, t0);
     let start = task.timing.eval(cmd.plan.t_star);
-    let expected = StopPlan::new(
-        cmd.plan.t_star,
+    // The settings' law (the brake), from the law's state at t*: what the
+    // controller executes is the shared law's evaluation of these fields.
+    let p = cmd.plan;
+    assert_eq!(p.law(), Some(cfg.search.law));
+    assert_eq!(
+        (p.gamma, p.gamma_dot, p.gamma_ddot),
+        (start.gamma, start.gamma_dot, start.gamma_ddot)
+    );
+    assert_eq!(p.validate(), Ok(()));
+    let rebuilt = StopPlan::brake_from_phases(
+        p.t_star,
         start.gamma,
         start.gamma_dot,
         start.gamma_ddot,
-        cmd.plan.t_s,
+        p.phase,
+        p.jerk,
     );
-    assert_eq!(cmd.plan, expected);
-    assert!(!cmd.plan.reverses());
+    assert_eq!(p, rebuilt);
+    assert!(!p.reverses());
 }
 
 // ---------------------------------------------------------------------------

@@ -12,9 +12,9 @@ use crate::scalar::V3;
 use crate::stop::{SearchOutcome, VerifyWorkspace, shortest_stop, work};
 use crate::zones::{KinematicsWorkspace, closest_human, swept_distance};
 use ssm_shm_types::{
-    Action, CONTRACT_VERSION, FLAG_EARLIER_PLAN, FLAG_FALLBACK, GAMMA_ROUNDING, JointPath,
-    MAX_DOF, MAX_SSL, MAX_TIMING_SEGMENTS, PathMessage, Reason, RobotMode, SafetyCommand,
-    StopPlan, TimingLaw, TimingPoint, stop_point,
+    Action, CONTRACT_VERSION, FLAG_EARLIER_PLAN, FLAG_FALLBACK, GAMMA_ROUNDING, JointPath, MAX_DOF,
+    MAX_SSL, MAX_TIMING_SEGMENTS, PathMessage, Reason, RobotMode, SafetyCommand, StopPlan,
+    TimingLaw, TimingPoint, stop_point,
 };
 
 /// What the zones of a check describe: the motion the robot will make.
@@ -210,6 +210,25 @@ fn first_motion(law: &TimingLaw, t: f64, horizon: f64) -> Option<f64> {
     None
 }
 
+/// How far (rad) a joint may move over the rest of a law and still count
+/// as standing: a robot whose joints the law no longer moves (a law that
+/// brakes `γ` over a path segment that holds the last waypoint) is at
+/// rest, whatever its `γ̇`. One microradian: a micrometre at a metre.
+pub const JOINTS_STILL: f64 = 1e-6;
+
+/// Whether `path` moves no joint by more than [`JOINTS_STILL`] between
+/// `γ_a` and `γ_b` (mean-value bound: `sup |q′| · |γ_b − γ_a|`).
+fn joints_still(model: &RobotModel, path: &JointPath, g_a: f64, g_b: f64) -> bool {
+    // Cheap first: a joint displaced between the ends moves.
+    let (qa, qb) = (path.eval(g_a).q, path.eval(g_b).q);
+    if (0..model.dof).any(|i| !((qa[i] - qb[i]).abs() <= JOINTS_STILL)) {
+        return false;
+    }
+    let pb = crate::stop::path_box(path, g_a.min(g_b), g_a.max(g_b));
+    let span = (g_b - g_a).abs();
+    (0..model.dof).all(|i| pb[1][i].mag() * span <= JOINTS_STILL)
+}
+
 /// The smallest clearance `d − r_h − r_SZ,k` over the capsule pairs, from
 /// each robot capsule's smallest surface gap: `+∞` when the sample holds
 /// no capsule (`any_human` false); `None` when a gap or a radius is not a
@@ -283,7 +302,7 @@ pub fn check(
     let path = &v.path.path;
     let law = &v.path.timing;
     let d = match v.executing {
-        Some(ex) => stopping(&ex, t_sample, now),
+        Some(ex) => stopping(&ex, t_sample, now, cfg.search.t_min),
         None => following(model, cfg, ws, v.path, v.mode, t_sample, t_ref, now),
     };
     ws.report.motion = d.what;
@@ -464,8 +483,13 @@ fn sweep(
 
 /// A stopping robot: the zones are the rest of the stop it executes
 /// (commanded, or its own), from its sample on.
-fn stopping<'a>(ex: &Executing, t_sample: f64, now: f64) -> Described<'a> {
-    let p = *ex.plan();
+fn stopping<'a>(ex: &Executing, t_sample: f64, now: f64, t_min: f64) -> Described<'a> {
+    let mut p = *ex.plan();
+    if !(p.t_s > 0.0) {
+        // An own stop taken at rest (or at the end): the robot rests
+        // where it is, as the controller does; said as the standstill.
+        p = StopPlan::new(p.t_star, p.gamma, 0.0, 0.0, t_min);
+    }
     let end = p.t_star + p.t_s;
     Described {
         what: ZoneMotion::Stopping,
@@ -503,6 +527,13 @@ fn following<'a>(
         && (sampled.gamma_dot > REST
             || start.gamma_dot > REST
             || start.gamma - sampled.gamma > REST);
+    // A law that no longer moves the joints (what is left of it runs over
+    // a segment that holds the last waypoint) leaves the robot standing.
+    let still = || {
+        let end = law.eval(law.end()).gamma;
+        joints_still(model, path, sampled.gamma, end)
+    };
+    let moving = moving && !still();
     let rest_plan = at_rest(law, t_star, cfg.search.t_min);
     let resting = Described {
         what: ZoneMotion::AtRest,
@@ -516,7 +547,7 @@ fn following<'a>(
         // A law that starts to move soon is a restart: check the motion
         // it starts, from where the first checks that see it can stop it
         // (one period after it begins, t_r after that check) on.
-        let Some(t_go) = (!at_end)
+        let Some(t_go) = (!at_end && !still())
             .then(|| first_motion(law, t_star, cfg.restart_lookahead))
             .flatten()
         else {

@@ -1,8 +1,8 @@
 //! The service configuration, two-stage.
 
 use crate::stop::{LimitSet, SearchConfig, VerifyConfig};
-use ssm_shm_types::StopLaw;
 use serde::Deserialize;
+use ssm_shm_types::StopLaw;
 
 /// The file as written.
 #[derive(Debug, Clone, Deserialize)]

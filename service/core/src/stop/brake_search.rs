@@ -37,8 +37,8 @@
 
 use super::search::{SearchConfig, SearchOutcome, StopTimeError};
 use super::state_box::path_box;
-use super::work;
 use super::verify::{Limit, LimitSet, VerifyConfig, VerifyWorkspace, verify_stop};
+use super::work;
 use crate::dynamics::robust_torque_bounds;
 use crate::model::RobotModel;
 use crate::stop::joint_state;
@@ -53,93 +53,265 @@ pub const MAX_BRAKE_VERIFICATIONS: u32 = BACK_OFF.len() as u32;
 /// Passes of the kinematic bound over an enlarged `γ` range.
 pub const RANGE_PASSES: usize = 3;
 
-/// Decelerations (fractions of the kinematic bound) compared for the
-/// shortest brake.
-const DECEL_FRACTIONS: [f64; 6] = [1.0, 0.9, 0.8, 0.65, 0.5, 0.35];
-
 /// The robust torque evaluations of the capacity step (work units).
 pub const CAPACITY_EVALUATIONS: u32 = 4;
 
-/// What the bounds allow: a deceleration and a jerk.
+/// What the bounds allow: the decelerations at the ends of the middle
+/// phase, and the ramp jerk.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BrakeCapacity {
-    /// Peak deceleration `D`, 1/s².
+    /// Deceleration where the middle phase begins, 1/s².
     pub decel: f64,
+    /// Deceleration where the middle phase ends, 1/s².
+    pub decel_out: f64,
     /// Ramp jerk `J`, 1/s³.
     pub jerk: f64,
-    /// The deceleration the kinematic bound allows (∞ under `torque`).
-    pub kinematic_decel: f64,
-    /// The deceleration the torque chords allow (∞ if they do not bind).
-    pub torque_decel: f64,
+    /// The decelerations the kinematic bounds allow (∞ under `torque`).
+    pub kinematic_decel: (f64, f64),
+    /// The decelerations the torque chords allow (∞ if they do not bind).
+    pub torque_decel: (f64, f64),
 }
 
-/// Per joint, the kinematic bound's terms over a `γ` range: the
-/// deceleration it allows, and `J(D) = (c − e·max(D, a₀⁺))/p`.
+/// The kinematic bound over one stretch of a brake: per joint the path's
+/// derivatives over the stretch's `γ` as intervals `[lo, hi]` (`q′`,
+/// `q″`, `q‴`), the stretch's rates `γ̇ ∈ [v_lo, v_hi]` and the start's
+/// acceleration `a₀⁺ = max(a₀, 0)`. With `γ̈ ∈ [−D, a₀⁺]` and
+/// `γ⃛ ∈ [−J, J]`, interval products bound `q̈ = q″γ̇² + q′γ̈` and
+/// `q⃛ = q‴γ̇³ + 3q″γ̇γ̈ + q′γ⃛` with their signs (a deceleration that lowers
+/// a joint's acceleration is not counted against it).
 #[derive(Debug, Clone, Copy)]
 struct KinBound {
-    decel: f64,
-    c: [f64; MAX_DOF],
-    e: [f64; MAX_DOF],
-    p: [f64; MAX_DOF],
+    d1: [(f64, f64); MAX_DOF],
+    d2: [(f64, f64); MAX_DOF],
+    d3: [(f64, f64); MAX_DOF],
+    qdd: [f64; MAX_DOF],
+    jerk: [f64; MAX_DOF],
+    v: (f64, f64),
     a_pos: f64,
     dof: usize,
 }
 
+/// `[lo, hi] × [a, b]` (`a ≤ b`).
+#[inline]
+fn product(x: (f64, f64), a: f64, b: f64) -> (f64, f64) {
+    let c = [x.0 * a, x.0 * b, x.1 * a, x.1 * b];
+    (
+        c.iter().copied().fold(f64::INFINITY, f64::min),
+        c.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+    )
+}
+
 impl KinBound {
+    /// The largest deceleration the joint accelerations allow on the
+    /// stretch (∞ where no joint moves along the path).
+    fn decel(&self) -> f64 {
+        let mut d = f64::INFINITY;
+        let (v_lo, v_hi) = self.v;
+        for i in 0..self.dof {
+            let l = self.qdd[i];
+            let (c_lo, c_hi) = product(self.d2[i], v_lo * v_lo, v_hi * v_hi);
+            let (q1lo, q1hi) = self.d1[i];
+            // Upper end: c_hi + max(a₀⁺ q′_hi, −D q′_lo) ≤ l.
+            if q1lo < 0.0 {
+                d = d.min((l - c_hi) / -q1lo);
+            }
+            // Lower end: c_lo + min(a₀⁺ q′_lo, −D q′_hi) ≥ −l.
+            if q1hi > 0.0 {
+                d = d.min((l + c_lo) / q1hi);
+            }
+        }
+        d.max(0.0)
+    }
+
+    /// The largest ramp jerk on the stretch with the deceleration `d`.
     fn jerk(&self, d: f64) -> f64 {
         let mut j = f64::INFINITY;
+        let (v_lo, v_hi) = self.v;
         for i in 0..self.dof {
-            if self.p[i] > 0.0 {
-                j = j.min((self.c[i] - self.e[i] * d.max(self.a_pos)) / self.p[i]);
+            let t1 = product(self.d3[i], v_lo * v_lo * v_lo, v_hi * v_hi * v_hi);
+            let t2 = product(self.d2[i], -d, self.a_pos);
+            let (t2lo, t2hi) = product(t2, 3.0 * v_lo, 3.0 * v_hi);
+            let m = (t1.1 + t2hi).max(-(t1.0 + t2lo)).max(0.0);
+            let p = self.d1[i].0.abs().max(self.d1[i].1.abs());
+            if p > 0.0 {
+                j = j.min((self.jerk[i] - m) / p);
             }
         }
         j
     }
 }
 
+/// The bound over `γ ∈ [g_lo, g_hi]` at rates `[v_lo, v_hi]`.
 #[allow(clippy::too_many_arguments)]
 fn kin_bound(
     model: &RobotModel,
     path: &JointPath,
     g_lo: f64,
     g_hi: f64,
-    v_peak: f64,
+    v_lo: f64,
+    v_hi: f64,
     a_start: f64,
     share: f64,
 ) -> KinBound {
     let pb = path_box(path, g_lo, g_hi);
     let l = &model.limits;
-    let mut out = KinBound {
-        decel: f64::INFINITY,
-        c: [0.0; MAX_DOF],
-        e: [0.0; MAX_DOF],
-        p: [0.0; MAX_DOF],
+    let iv = |m: crate::scalar::MidRad| (m.lo(), m.hi());
+    KinBound {
+        d1: core::array::from_fn(|i| iv(pb[1][i])),
+        d2: core::array::from_fn(|i| iv(pb[2][i])),
+        d3: core::array::from_fn(|i| iv(pb[3][i])),
+        qdd: core::array::from_fn(|i| share * l.qdd_max[i]),
+        jerk: core::array::from_fn(|i| share * l.jerk_max[i]),
+        v: (v_lo.max(0.0), v_hi.max(0.0)),
         a_pos: a_start.max(0.0),
         dof: model.dof,
-    };
-    let v = v_peak;
-    for i in 0..model.dof {
-        let (p1, p2, p3) = (pb[1][i].mag(), pb[2][i].mag(), pb[3][i].mag());
-        if p1 > 0.0 {
-            out.decel = out.decel.min((share * l.qdd_max[i] - p2 * v * v) / p1);
-        }
-        out.c[i] = share * l.jerk_max[i] - p3 * v * v * v;
-        out.e[i] = 3.0 * p2 * v;
-        out.p[i] = p1;
     }
-    out
 }
 
-/// The brake from `start` at `t_star` with deceleration `d` and jerk `j`.
-fn brake(t_star: f64, start: &TimingPoint, d: f64, j: f64) -> Option<StopPlan> {
-    StopPlan::brake(
-        t_star,
-        start.gamma,
-        start.gamma_dot.max(0.0),
-        start.gamma_ddot,
-        d,
-        j,
-    )
+/// Stretches of a candidate brake (equal in time) its kinematic bound is
+/// taken over.
+pub const STRETCHES: usize = 8;
+
+/// A candidate: the decelerations at the ends of the middle phase and the
+/// ramp jerk.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Shape {
+    d_in: f64,
+    d_out: f64,
+    jerk: f64,
+}
+
+impl Shape {
+    fn scaled(&self, f: f64) -> Self {
+        Self {
+            d_in: self.d_in * f,
+            d_out: self.d_out * f,
+            jerk: self.jerk * f,
+        }
+    }
+
+    fn plan(&self, t_star: f64, start: &TimingPoint) -> Option<StopPlan> {
+        StopPlan::sloped_brake(
+            t_star,
+            start.gamma,
+            start.gamma_dot.max(0.0),
+            start.gamma_ddot,
+            self.d_in,
+            self.d_out,
+            self.jerk,
+        )
+    }
+}
+
+/// The decelerations `(d_in, d_out)` and the jerk the kinematic bounds
+/// allow along the candidate `shape` from `start`, each stretch at its own
+/// `γ` and rates: the deceleration at the start of the middle phase as
+/// large as the stretches that touch it allow, then the one at its end as
+/// large as the line between them stays within every stretch's bound.
+fn kin_along(
+    model: &RobotModel,
+    path: &JointPath,
+    start: &TimingPoint,
+    shape: &Shape,
+    share: f64,
+    d_cap: f64,
+) -> Shape {
+    let Some(plan) = shape.plan(0.0, start) else {
+        return shape.scaled(0.0);
+    };
+    let n = STRETCHES;
+    let (h0, h1) = (plan.phase[0], plan.phase[0] + plan.phase[1]);
+    // Where in the middle phase a time lies (0 before it, 1 after it).
+    let frac = |t: f64| {
+        if h1 > h0 {
+            ((t - h0) / (h1 - h0)).clamp(0.0, 1.0)
+        } else if t <= h0 {
+            0.0
+        } else {
+            1.0
+        }
+    };
+    let peak = peak_rate(start, shape.jerk);
+    let mut caps = [(0.0, 0.0, 0.0); STRETCHES];
+    let mut jerk = f64::INFINITY;
+    let mut a = plan.eval(0.0);
+    for k in 1..=n {
+        let (ta, tb) = (
+            plan.t_s * (k - 1) as f64 / n as f64,
+            plan.t_s * k as f64 / n as f64,
+        );
+        let b = plan.eval(tb);
+        // γ̇ is monotone on a stretch except where γ̈ crosses 0 (at the
+        // peak of a brake that starts accelerating).
+        let v_hi = if k == 1 {
+            a.gamma_dot.max(peak)
+        } else {
+            a.gamma_dot.max(b.gamma_dot)
+        };
+        let kb = kin_bound(
+            model,
+            path,
+            a.gamma,
+            b.gamma,
+            a.gamma_dot.min(b.gamma_dot),
+            v_hi,
+            start.gamma_ddot,
+            share,
+        );
+        // (A stretch where no joint moves bounds nothing: the cap.)
+        caps[k - 1] = (kb.decel().min(d_cap), frac(ta), frac(tb));
+        jerk = jerk.min(kb.jerk(shape.d_in.max(shape.d_out)));
+        a = b;
+    }
+    let (d_in, d_out) = fit_line(&caps);
+    Shape {
+        d_in: d_in.max(0.0),
+        d_out: d_out.max(0.0),
+        jerk,
+    }
+}
+
+/// The line `d_in (1 − s) + d_out s` (the deceleration over the middle
+/// phase, `s` from 0 to 1) with the largest `d_in + d_out` (the mean
+/// deceleration: what shortens the brake) that stays within every
+/// stretch's bound `c` at both its ends `s_a`, `s_b`: a linear programme
+/// in two unknowns, solved at the vertices of its constraints.
+fn fit_line(caps: &[(f64, f64, f64)]) -> (f64, f64) {
+    // Constraints a·x + b·y ≤ c, with x, y ≥ 0.
+    let mut rows = [(0.0, 0.0, 0.0); 2 * STRETCHES + 2];
+    let mut n = 0;
+    for &(c, sa, sb) in caps {
+        for s in [sa, sb] {
+            if n < rows.len() - 2 {
+                rows[n] = (1.0 - s, s, c);
+                n += 1;
+            }
+        }
+    }
+    rows[n] = (-1.0, 0.0, 0.0);
+    rows[n + 1] = (0.0, -1.0, 0.0);
+    let rows = &rows[..n + 2];
+    let feasible = |x: f64, y: f64| {
+        rows.iter()
+            .all(|(a, b, c)| a * x + b * y <= c + 1e-12 * (1.0 + c.abs()))
+    };
+    let mut best = (0.0, 0.0);
+    for i in 0..rows.len() {
+        for j in i + 1..rows.len() {
+            let (a1, b1, c1) = rows[i];
+            let (a2, b2, c2) = rows[j];
+            let det = a1 * b2 - a2 * b1;
+            if det.abs() < 1e-12 {
+                continue;
+            }
+            let x = (c1 * b2 - c2 * b1) / det;
+            let y = (a1 * c2 - a2 * c1) / det;
+            if x.is_finite() && y.is_finite() && feasible(x, y) && x + y > best.0 + best.1 {
+                best = (x, y);
+            }
+        }
+    }
+    best
 }
 
 /// The brake's peak rate for jerk `j`: `v₀ + a₀⁺²/(2J)`.
@@ -171,53 +343,88 @@ pub fn brake_capacity(
     // Under `torque` the jerk is not verified; the ramps still take the
     // arm's jerk bound where it gives one, and never less than two
     // controller periods.
-    let ramp = |kb: &KinBound, d: f64| {
-        let j = kb.jerk(d);
+    let ramp = |j: f64, d: f64| {
         let floor = d / (2.0 * vcfg.dt);
         if all { j } else { j.max(floor) }.min(j_cap)
     };
-    // 1. Kinematics, over a range enlarged until it covers the brake.
-    let (mut d, mut j) = (d_cap, j_cap);
-    let mut reach = 0.0_f64;
-    let mut kb = kin_bound(model, path, start.gamma, start.gamma, v0, start.gamma_ddot, share);
-    for _ in 0..RANGE_PASSES {
-        kb = kin_bound(
-            model,
-            path,
-            start.gamma,
-            start.gamma + reach,
-            peak_rate(start, j),
-            start.gamma_ddot,
-            share,
-        );
-        let top = kb.decel.min(d_cap);
-        let mut best_t = f64::INFINITY;
-        for f in DECEL_FRACTIONS {
-            let (dd, jj) = (top * f, ramp(&kb, top * f));
-            if !(dd > 0.0 && jj > 0.0) {
-                continue;
-            }
-            if let Some(p) = brake(0.0, start, dd, jj)
-                && p.t_s < best_t
-            {
-                (best_t, d, j) = (p.t_s, dd, jj);
-            }
-        }
-        let covered = brake(0.0, start, d, j).map_or(0.0, |p| p.distance());
-        if covered <= reach * (1.0 + 1e-9) {
+    let capped = |s: Shape| Shape {
+        d_in: s.d_in.min(d_cap),
+        d_out: s.d_out.min(d_cap),
+        jerk: ramp(s.jerk, s.d_in.max(s.d_out).min(d_cap)),
+    };
+    // 1. Kinematics: from the bound at the start point, the brake of that
+    //    capacity; then the bound along that brake's own stretches (its
+    //    γ and rates), refitted until the brake satisfies its own bound.
+    let kb0 = kin_bound(
+        model,
+        path,
+        start.gamma,
+        start.gamma,
+        v0,
+        v0,
+        start.gamma_ddot,
+        share,
+    );
+    let d0 = kb0.decel().min(d_cap);
+    let mut shape = capped(Shape {
+        d_in: d0,
+        d_out: d0,
+        jerk: kb0.jerk(d0),
+    });
+    // Refit until the brake is within the bound along itself; the last
+    // fit is then the brake's own bound (never exceeded).
+    for pass in 0..RANGE_PASSES {
+        let fit = capped(kin_along(model, path, start, &shape, share, d_cap));
+        let within = fit.d_in >= shape.d_in * (1.0 - 1e-9)
+            && fit.d_out >= shape.d_out * (1.0 - 1e-9)
+            && fit.jerk >= shape.jerk * (1.0 - 1e-9);
+        let close = |a: f64, b: f64| (a - b).abs() <= 2e-3 * b;
+        if within || pass + 1 == RANGE_PASSES {
+            shape = Shape {
+                d_in: shape.d_in.min(fit.d_in),
+                d_out: shape.d_out.min(fit.d_out),
+                jerk: shape.jerk.min(fit.jerk),
+            };
             break;
         }
-        // Enlarge with room, so that the next pass usually covers it.
-        reach = covered * 1.25;
+        let converged = close(fit.d_in, shape.d_in) && close(fit.d_out, shape.d_out);
+        shape = fit;
+        if converged {
+            // Within rounding of a fixed point: its own bound, shaved.
+            shape = shape.scaled(1.0 - 2e-3);
+            break;
+        }
     }
-    let kinematic_decel = if all { d } else { f64::INFINITY };
-    // 2. Torque chords at the start and at the end of the brake, over
-    //    [−d, 0]: d is the kinematic choice (and under `torque` the scale
-    //    the chord extrapolates from; the verification decides).
-    let end = start.gamma + brake(0.0, start, d, j).map_or(0.0, |p| p.distance());
+    if !(shape.jerk > 0.0) {
+        // No jerk left at these decelerations: gentler ones.
+        shape = capped(Shape {
+            jerk: shape.d_in.max(shape.d_out) / vcfg.dt,
+            ..shape.scaled(0.5)
+        });
+        shape.jerk = shape
+            .jerk
+            .min(capped(kin_along(model, path, start, &shape, share, d_cap)).jerk);
+    }
+    let kinematic = (shape.d_in, shape.d_out);
+    // 2. Torque chords over [−d, 0]: at the start for d_in, and where the
+    //    ramp out begins for d_out (d is the kinematic choice; under
+    //    `torque` the scale the chord extrapolates from: the verification
+    //    decides).
+    let plan = shape.plan(0.0, start);
+    let out_state = plan.map_or(*start, |p| p.eval(p.phase[0] + p.phase[1]));
     let tau = &model.limits.tau_max;
-    let mut torque_decel = f64::INFINITY;
-    for (g, rate) in [(start.gamma, v0), (end.min(1.0), 0.0)] {
+    let mut torque = [f64::INFINITY; 2];
+    for (slot, (g, rate, d)) in [
+        (start.gamma, v0, shape.d_in),
+        (
+            out_state.gamma.min(1.0),
+            out_state.gamma_dot.max(0.0),
+            shape.d_out,
+        ),
+    ]
+    .into_iter()
+    .enumerate()
+    {
         let at = |a: f64, ws: &mut VerifyWorkspace| {
             let s = joint_state(
                 path,
@@ -232,42 +439,63 @@ pub fn brake_capacity(
         };
         let (b0, b1) = (at(0.0, ws), at(-d, ws));
         for i in 0..model.dof {
-            let lim = share * tau[i];
-            // hi(−D) ≈ hi0 + (hi1 − hi0)·D/d ≤ lim, lo(−D) ≥ −lim.
+            // hi(−D) ≈ hi0 + (hi1 − hi0)·D/d within the share s of the
+            // headroom the state leaves, hi0 + s (τ_max − hi0) (s τ_max
+            // for a state at rest in the middle of its band; a state
+            // close to its limit keeps a share of what is left), and lo
+            // likewise.
             let (h0, h1, l0, l1) = (b0[i].hi, b1[i].hi, b0[i].lo, b1[i].lo);
-            if !(h0 <= lim && l0 >= -lim) {
-                torque_decel = 0.0;
+            let t = tau[i];
+            if !(h0 <= t && l0 >= -t) {
+                torque[slot] = 0.0;
                 continue;
             }
+            let hi_lim = (share * t).max(h0 + share * (t - h0));
+            let lo_lim = (share * t).max(-l0 + share * (t + l0));
             if h1 > h0 {
-                torque_decel = torque_decel.min(d * (lim - h0) / (h1 - h0));
+                torque[slot] = torque[slot].min(d * (hi_lim - h0) / (h1 - h0));
             }
             if l1 < l0 {
-                torque_decel = torque_decel.min(d * (l0 + lim) / (l0 - l1));
+                torque[slot] = torque[slot].min(d * (l0 + lo_lim) / (l0 - l1));
             }
         }
     }
-    // Under `all` the chord only lowers the kinematic choice; under
-    // `torque` it sets the deceleration (up to the cap).
-    let decel = if all {
-        d.min(torque_decel)
+    // Under `all` the chords only lower the kinematic choice; under
+    // `torque` they set the decelerations (up to the cap).
+    let (d_in, d_out) = if all {
+        (shape.d_in.min(torque[0]), shape.d_out.min(torque[1]))
     } else {
-        torque_decel.min(d_cap)
+        (torque[0].min(d_cap), torque[1].min(d_cap))
     };
-    let jerk = if decel < d || !all { ramp(&kb, decel).max(if all { j } else { 0.0 }) } else { j };
+    let lowered = Shape {
+        d_in: d_in.max(0.0),
+        d_out: d_out.max(0.0),
+        jerk: shape.jerk,
+    };
+    // Less deceleration leaves more jerk: the kinematic jerk stays within
+    // the bound (under `torque` the ramps follow the new scale).
+    let jerk = if all {
+        shape.jerk
+    } else {
+        ramp(shape.jerk, lowered.d_in.max(lowered.d_out))
+    };
     BrakeCapacity {
-        decel: decel.max(0.0),
+        decel: lowered.d_in,
+        decel_out: lowered.d_out,
         jerk,
-        kinematic_decel,
-        torque_decel,
+        kinematic_decel: if all {
+            kinematic
+        } else {
+            (f64::INFINITY, f64::INFINITY)
+        },
+        torque_decel: (torque[0], torque[1]),
     }
 }
 
 /// The shortest verified brake from `start` at `t_star` on `path`, for a
 /// controller grid through `t_ref` (see the module documentation). The
 /// search's `max_verifications` caps [`MAX_BRAKE_VERIFICATIONS`] further;
-/// its `work_budget` bounds the robust torque evaluations (the capacity
-/// step's included).
+/// its `work_budget` bounds the work (the capacity step's included).
 #[allow(clippy::too_many_arguments)]
 pub fn min_brake(
     model: &RobotModel,
@@ -302,8 +530,34 @@ pub fn min_brake(
         out.fallback = Some(StopTimeError::Budget);
         return out;
     }
+    if !(start.gamma_dot > 0.0 || start.gamma_ddot > 0.0) {
+        // At rest at t*: the standstill there (the quintic of t_min from
+        // rest covers nothing), verified like any plan.
+        let rest = StopPlan::new(t_star, start.gamma, 0.0, 0.0, cfg.t_min);
+        ws.budget = work::from_units(cfg.work_budget)
+            .saturating_sub(out.work)
+            .saturating_sub(ws.reserve);
+        let v = verify_stop(model, ws, path, &rest, t_ref, vcfg, true);
+        ws.budget = u32::MAX;
+        out.verifications = 1;
+        out.setpoints += v.setpoints;
+        out.work += v.work;
+        if v.feasible {
+            out.t_s = rest.t_s;
+            out.plan = rest;
+            out.verified = true;
+            out.fallback = None;
+            out.utilization = v.utilization;
+        }
+        return out;
+    }
     let cap = brake_capacity(model, ws, path, start, vcfg, cfg);
-    if !(cap.decel > 0.0 && cap.jerk > 0.0) {
+    let shape = Shape {
+        d_in: cap.decel,
+        d_out: cap.decel_out,
+        jerk: cap.jerk,
+    };
+    if !(shape.d_in > 0.0 && shape.d_out > 0.0 && shape.jerk > 0.0) {
         out.fallback = Some(StopTimeError::WorstCaseInfeasible);
         return out;
     }
@@ -311,14 +565,20 @@ pub fn min_brake(
     let mut k = 0;
     while k < BACK_OFF.len() && out.verifications < max_v {
         let f = BACK_OFF[k];
-        let Some(mut plan) = brake(t_star, start, cap.decel * f, cap.jerk * f) else {
+        let Some(mut plan) = shape.scaled(f).plan(t_star, start) else {
             break;
         };
+        // No brake longer than the worst case t_wc (the own stop's time):
+        // a stop that slow is no answer (none verified).
+        if plan.t_s > cfg.t_wc {
+            k += 1;
+            continue;
+        }
         // A brake that would run past the end of the path brakes harder:
-        // the smallest multiple of D and J that ends on it (the verification
-        // decides whether the robot can).
+        // the smallest multiple of its decelerations and jerk that ends on
+        // it (the verification decides whether the robot can).
         if plan.gamma + plan.distance() > 1.0 {
-            match brake_to_end(t_star, start, cap.decel * f, cap.jerk * f) {
+            match brake_to_end(t_star, start, &shape.scaled(f)) {
                 Some(p) => plan = p,
                 None => {
                     out.fallback = Some(StopTimeError::PathEnd);
@@ -371,9 +631,15 @@ pub fn min_brake(
 }
 
 /// The brake that ends on the path (`γ ≤ 1`) with the smallest common
-/// factor `≥ 1` on `decel` and `jerk` (bisection on the closed form).
-fn brake_to_end(t_star: f64, start: &TimingPoint, decel: f64, jerk: f64) -> Option<StopPlan> {
-    let ends = |f: f64| brake(t_star, start, decel * f, jerk * f).filter(|p| p.gamma + p.distance() <= 1.0);
+/// factor `≥ 1` on its decelerations and jerk (bisection on the closed
+/// form).
+fn brake_to_end(t_star: f64, start: &TimingPoint, shape: &Shape) -> Option<StopPlan> {
+    let ends = |f: f64| {
+        shape
+            .scaled(f)
+            .plan(t_star, start)
+            .filter(|p| p.gamma + p.distance() <= 1.0)
+    };
     let (mut lo, mut hi) = (1.0_f64, 2.0_f64);
     let mut found = None;
     for _ in 0..40 {

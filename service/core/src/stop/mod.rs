@@ -4,8 +4,8 @@
 //! robust time-optimal reference are offline tools in `ssm_lab`.
 
 mod between;
-mod brake_search;
 mod bracket;
+mod brake_search;
 mod joint_state;
 mod search;
 mod state_box;
@@ -32,7 +32,9 @@ pub fn shortest_stop(
     cfg: &SearchConfig,
 ) -> SearchOutcome {
     match cfg.law {
-        ssm_shm_types::StopLaw::Brake => min_brake(model, ws, path, t_star, start, t_ref, vcfg, cfg),
+        ssm_shm_types::StopLaw::Brake => {
+            min_brake(model, ws, path, t_star, start, t_ref, vcfg, cfg)
+        }
         ssm_shm_types::StopLaw::Quintic => {
             min_stop_time(model, ws, path, t_star, start, t_prev, t_ref, vcfg, cfg)
         }

@@ -18,10 +18,10 @@
 //! configured worst case `t_wc` is returned with the reason.
 
 use super::bracket::{jerk_lower_bound, kinematic_lower_bound};
-use super::work;
 use super::verify::{
     Limit, LimitSet, VerifyConfig, VerifyWorkspace, torque_utilization, verify_stop,
 };
+use super::work;
 use crate::model::RobotModel;
 use ssm_shm_types::{JointPath, MAX_DOF, StopLaw, StopPlan, TimingPoint};
 
@@ -420,7 +420,11 @@ mod tests {
                     ..SCFG
                 };
                 let sut = min_stop_time(&model, &mut ws, &path, t_star, &s, 0.05, 0.0, &VCFG, &cfg);
-                assert!(sut.work <= work::from_units(budget), "{} > {budget}", sut.work);
+                assert!(
+                    sut.work <= work::from_units(budget),
+                    "{} > {budget}",
+                    sut.work
+                );
                 assert_eq!(ws.budget, u32::MAX, "the budget is the search's only");
                 if sut.verified {
                     verified += 1;

@@ -34,8 +34,8 @@
 //! candidate peaked, so that an infeasible candidate fails fast.
 
 use super::between::{BetweenWorkspace, Margins, curvature};
-use super::work;
 use super::joint_state::joint_state;
+use super::work;
 use crate::dynamics::{DynamicsWorkspace, Regressor, body_motion, regressor, robust_torque_bounds};
 use crate::model::{NUM_BARY, RobotModel};
 use ssm_shm_types::{JointPath, MAX_DOF, StopPlan, TimingPoint};
@@ -553,7 +553,11 @@ pub fn verify_stop(
     // The kinematic and the torque points are refined each by their own
     // margins.
     let geometry = ws.between.missing_chunks(path, plan);
-    if !charge(&mut out, geometry.saturating_mul(work::GEOMETRY), plan.t_star) {
+    if !charge(
+        &mut out,
+        geometry.saturating_mul(work::GEOMETRY),
+        plan.t_star,
+    ) {
         return out;
     }
     let curv = curvature(model, &mut ws.between, path, plan);

@@ -14,7 +14,9 @@ use ssm_core::stop::{LimitSet, VerifyWorkspace, verify_stop};
 use ssm_lab::scenario::HumanModel;
 use ssm_lab::scenario::{reference_task_with, scenario_inputs};
 use ssm_lab::sqp::{SqpConfig, sqp_stop_time};
-use ssm_lab::time_optimal::{TimeOptimalConfig, time_optimal_stop};
+use ssm_lab::time_optimal::{
+    TimeOptimalConfig, phase_plane_stop, stop_time_lower_bound, time_optimal_stop,
+};
 use std::path::PathBuf;
 use std::time::Instant;
 
@@ -54,6 +56,9 @@ pub struct Args {
     waypoints: Waypoints,
 }
 
+/// Steps of the phase-plane reference per braking curve.
+const PHASE_PLANE_STEPS: usize = 40;
+
 /// Smallest joint speed (rad/s) at which the time-optimal reference is sampled.
 const REFERENCE_MIN_SPEED: f64 = 0.2;
 
@@ -69,6 +74,15 @@ fn summary(mut v: Vec<f64>) -> serde_json::Value {
     v.sort_by(f64::total_cmp);
     serde_json::json!({
         "p50": pct(&v, 50.0), "p99": pct(&v, 99.0), "p999": pct(&v, 99.9), "max": v.last().copied().unwrap_or(f64::NAN)
+    })
+}
+
+/// Mean, p99 and max of ratios, and how many (for `lower_bound_ratio`).
+fn ratio_summary(mut v: Vec<f64>) -> serde_json::Value {
+    v.sort_by(f64::total_cmp);
+    serde_json::json!({
+        "mean": mean(&v), "p99": pct(&v, 99.0), "max": v.last().copied().unwrap_or(f64::NAN),
+        "samples": v.len(), "min_joint_speed": REFERENCE_MIN_SPEED,
     })
 }
 
@@ -130,6 +144,14 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut slowest = (0.0f64, 0.0f64, 0u32);
     let mut fallback_reasons = std::collections::BTreeMap::<String, usize>::new();
     let mut setpoints = Vec::new();
+    let mut work = Vec::new();
+    // Verified t_s ÷ the time-optimal stop with jerk relaxed (the phase
+    // plane: the lower bound of the issue), and ÷ the relaxation bound,
+    // under both limit sets, where the arm moves (as for the time-optimal
+    // ratio).
+    let (mut lb_ratio, mut other_lb_ratio) = (Vec::new(), Vec::new());
+    let (mut rx_ratio, mut other_rx_ratio) = (Vec::new(), Vec::new());
+    let mut lb_errors = 0usize;
     let every = (args.checks / args.reference_samples.max(1)).max(1);
     let mut task = reference_task_with(&model, args.seed, 100.0, args.waypoints.spread())
         .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
@@ -165,8 +187,59 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             danger += 1;
         }
         let t = Instant::now();
-        let _ = check(&model, &other_cfg, &mut other_ws, &inp);
+        let other_cmd = check(&model, &other_cfg, &mut other_ws, &inp);
         other_us.push(t.elapsed().as_secs_f64() * 1e6);
+        let speed = s.robot.qd.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+        if speed >= REFERENCE_MIN_SPEED {
+            for (search, plan, limits, out, rx) in [
+                (
+                    ws.report.search,
+                    cmd.plan,
+                    cfg.verify.limits,
+                    &mut lb_ratio,
+                    &mut rx_ratio,
+                ),
+                (
+                    other_ws.report.search,
+                    other_cmd.plan,
+                    other_cfg.verify.limits,
+                    &mut other_lb_ratio,
+                    &mut other_rx_ratio,
+                ),
+            ] {
+                let Some(search) = search.filter(|x| x.verified) else {
+                    continue;
+                };
+                let start = ssm_shm_types::TimingPoint {
+                    gamma: plan.gamma,
+                    gamma_dot: plan.gamma_dot,
+                    gamma_ddot: plan.gamma_ddot,
+                    gamma_dddot: 0.0,
+                };
+                match phase_plane_stop(
+                    &model,
+                    &mut dws,
+                    &s.path.path,
+                    &start,
+                    limits,
+                    PHASE_PLANE_STEPS,
+                ) {
+                    Ok(t) if t > 0.0 => out.push(search.t_s / t),
+                    _ => lb_errors += 1,
+                }
+                if let Ok(lb) = stop_time_lower_bound(
+                    &model,
+                    &mut dws,
+                    &s.path.path,
+                    &start,
+                    search.t_s,
+                    limits,
+                ) && lb.t_s > 0.0
+                {
+                    rx.push(search.t_s / lb.t_s);
+                }
+            }
+        }
         if let Some(o) = other_ws.report.search {
             other_stop_ms.push(o.t_s * 1e3);
             other_setpoints.push(f64::from(o.setpoints));
@@ -185,6 +258,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         moving += 1;
         verifications.push(f64::from(search.verifications));
         setpoints.push(f64::from(search.setpoints));
+        work.push(ssm_core::stop::work::to_units(ws.report.work));
         stop_ms.push(search.t_s * 1e3);
         if !search.verified {
             fallbacks += 1;
@@ -228,7 +302,6 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         // Only where the arm really moves: near a waypoint (q' = 0) the
         // time-optimal stop of the path coordinate tends to 0 s, and the
         // ratio says nothing about braking.
-        let speed = s.robot.qd.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
         if n % every == 0
             && let Some(ts) = torque_search
             && ts.verified
@@ -251,8 +324,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "checks": args.checks,
         "check_us": summary(check_us),
         "stop_time_ms": {"mean": mean(&stop_ms), "max": stop_ms.iter().copied().fold(f64::NAN, f64::max)},
-        "fallback_fraction": if moving > 0 { fallbacks as f64 / moving as f64 } else { 0.0 },
-        "fallback_reasons": fallback_reasons,
+        "stop_law": cfg.search.law.name(),
+        "no_verified_stop_fraction": if moving > 0 { fallbacks as f64 / moving as f64 } else { 0.0 },
+        "no_verified_stop_reasons": fallback_reasons,
+        "lower_bound_ratio": ratio_summary(lb_ratio),
+        "relaxation_bound_ratio": ratio_summary(rx_ratio),
+        "lower_bound_failures": lb_errors,
+        "work_per_check": summary(work),
         "sqp_baseline": {
             "check_us": summary(sqp_us),
             "stop_time_ms": {"mean": mean(&sqp_stop_ms)},
@@ -277,6 +355,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             "stop_time_ms": {"mean": mean(&other_stop_ms), "max": other_stop_ms.iter().copied().fold(f64::NAN, f64::max)},
             "setpoints_per_check": summary(other_setpoints),
             "verifications_per_check": summary(other_verifications),
+            "lower_bound_ratio": ratio_summary(other_lb_ratio),
+            "relaxation_bound_ratio": ratio_summary(other_rx_ratio),
         },
         "torque_rate_limit": cfg.verify.check_torque_rate,
     });

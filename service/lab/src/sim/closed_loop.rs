@@ -17,7 +17,7 @@ use ssm_client::restart_law;
 use ssm_core::check::{CheckInputs, CheckWorkspace, InputError, check};
 use ssm_core::config::{CheckSettings, ServiceConfig};
 use ssm_core::model::RobotModel;
-use ssm_core::stop::{VerifyWorkspace, joint_state, min_stop_time, torque_utilization};
+use ssm_core::stop::{VerifyWorkspace, joint_state, torque_utilization};
 use ssm_shm_types::{CONTRACT_VERSION, HumanState, MAX_DOF, PathMessage, RobotState, TimingLaw};
 
 /// Share of the kinematic limits a restart ramp may use at its setpoints.
@@ -346,7 +346,7 @@ pub fn simulate(
                     gamma_ddot: p.gamma_ddot,
                     gamma_dddot: 0.0,
                 };
-                let o = min_stop_time(
+                let o = ssm_core::stop::shortest_stop(
                     om,
                     &mut oracle_ws,
                     &task.path,

@@ -36,11 +36,11 @@ fn with_the_human_far_away_the_task_takes_its_nominal_time_without_stops() {
     assert!((tt - 10.0).abs() < 1.5e-3, "{tt}");
     // One check every 5 ms while moving, the final 0.1 s brake of γ over
     // the hold included: 2020 of them, each counted; a stop search in all
-    // but the last two, where γ is within rounding of the end (at rest
-    // there: nothing to stop).
+    // but the last 20, where the law brakes γ over the segment that holds
+    // the last waypoint (the joints stand: nothing to stop).
     assert_eq!(sut.checks, 2020);
-    assert_eq!(sut.stop_times.len(), 2018);
-    assert_eq!(sut.radii.len(), 2018);
+    assert_eq!(sut.stop_times.len(), 2000);
+    assert_eq!(sut.radii.len(), 2000);
     assert!(sut.samples.iter().all(|s| s.phase == Phase::Following));
     assert_eq!(sut.samples.len(), 10_101);
     let pt = sut.phase_times;

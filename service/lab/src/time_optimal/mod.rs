@@ -134,12 +134,17 @@
 mod affine;
 mod clip;
 mod hull;
+mod lower_bound;
 mod programme;
 mod search;
 
 use affine::*;
 use clip::*;
 use hull::*;
+pub use lower_bound::{
+    FARTHER, LEVELS, POINTS, StopLowerBound, deceleration_capacity, max_deceleration_stop,
+    phase_plane_stop, stop_time_lower_bound,
+};
 use programme::*;
 pub use search::time_optimal_stop;
 use search::*;
