@@ -202,10 +202,10 @@ fn a_foxglove_recording_has_a_scene_per_command_beside_the_raw_channels() {
         )
     };
     let want: BTreeMap<String, (String, String, String)> = [
-        ("/ssm/command", c_struct("ssm::SafetyCommand::v2")),
-        ("/ssm/human", c_struct("ssm::HumanState::v2")),
-        ("/ssm/path", c_struct("ssm::PathMessage::v2")),
-        ("/ssm/robot_state", c_struct("ssm::RobotState::v2")),
+        ("/ssm/command", c_struct("ssm::SafetyCommand::v3")),
+        ("/ssm/human", c_struct("ssm::HumanState::v3")),
+        ("/ssm/path", c_struct("ssm::PathMessage::v3")),
+        ("/ssm/robot_state", c_struct("ssm::RobotState::v3")),
         (scene::SCENE_TOPIC, pb("foxglove.SceneUpdate")),
         (scene::TF_TOPIC, pb("foxglove.FrameTransforms")),
         (

@@ -157,10 +157,10 @@ fn a_recorded_run_holds_every_sample_and_replays_bit_for_bit() {
     assert_eq!(
         types,
         [
-            ("/ssm/command", "ssm::SafetyCommand::v2"),
-            ("/ssm/human", "ssm::HumanState::v2"),
-            ("/ssm/path", "ssm::PathMessage::v2"),
-            ("/ssm/robot_state", "ssm::RobotState::v2"),
+            ("/ssm/command", "ssm::SafetyCommand::v3"),
+            ("/ssm/human", "ssm::HumanState::v3"),
+            ("/ssm/path", "ssm::PathMessage::v3"),
+            ("/ssm/robot_state", "ssm::RobotState::v3"),
         ]
         .map(|(t, n)| (
             t.to_owned(),

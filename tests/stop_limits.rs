@@ -16,7 +16,7 @@ use ssm_core::dynamics::{DynamicsWorkspace, robust_torque_bounds};
 use ssm_core::stop::{LimitSet, VerifyWorkspace, joint_state, torque_utilization};
 use ssm_lab::scenario::{HumanModel, Task};
 use ssm_lab::scenario::{reference_task, scenario_inputs};
-use ssm_shm_types::{JointPath, StopPlan, TimingLaw};
+use ssm_shm_types::{JointPath, StopLaw, StopPlan, TimingLaw};
 
 /// Dense samples per millisecond.
 const DENSE: usize = 20;
@@ -231,4 +231,102 @@ fn checking_the_torque_at_the_setpoints_only_lets_it_exceed_between_them() {
         "setpoint-only check: {exceeding} of {short} short plans exceed between setpoints, worst {worst:.3}"
     );
     assert!(short > 20 && exceeding > 0, "{exceeding} of {short}");
+}
+
+/// The shipped robot files and the DH model (every arm the product runs).
+const SHIPPED: [&str; 7] = [
+    "config/panda.toml",
+    "config/robots/panda.toml",
+    "config/robots/ur5.toml",
+    "config/robots/ur10.toml",
+    "config/robots/kinova.toml",
+    "config/robots/xarm7.toml",
+    "config/robots/z1.toml",
+];
+
+/// Property: on every shipped arm, every jerk-limited brake the search
+/// verifies from a random state of a random task (the reference scenario's
+/// draw, a random seed and instant, the law accelerating, cruising or
+/// braking), densely sampled (20 points per millisecond) and at its 1 kHz
+/// setpoints, respects every limit of the model at every instant and ends
+/// on its path at rest.
+#[test]
+fn every_verified_brake_respects_every_limit_on_every_shipped_arm() {
+    use proptest::prelude::*;
+    use proptest::test_runner::{Config, TestCaseError, TestRng, TestRunner};
+    let cfg = ServiceConfig::default();
+    assert_eq!(cfg.search.law, StopLaw::Brake);
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../..");
+    let cases = std::env::var("SSM_FUZZ_CASES")
+        .ok()
+        .and_then(|s| s.trim().parse().ok())
+        .unwrap_or(12u32);
+    for file in SHIPPED {
+        let model = ssm_lab::files::load_model(format!("{root}/{file}")).unwrap();
+        let mut runner = TestRunner::new_with_rng(
+            Config {
+                cases,
+                failure_persistence: None,
+                ..Config::default()
+            },
+            TestRng::deterministic_rng(proptest::test_runner::RngAlgorithm::ChaCha),
+        );
+        let verified = std::cell::Cell::new(0u32);
+        let result = runner.run(
+            &(0u64..10_000, 0.0f64..10.0, 0.0f64..1e-3),
+            |(seed, at, off)| {
+                let Ok(task) = reference_task(&model, seed, 100.0) else {
+                    return Ok(());
+                };
+                let t_star = task.timing.start() + at;
+                let start = task.timing.eval(t_star);
+                if !(start.gamma_dot > 0.0) {
+                    return Ok(());
+                }
+                let mut vws = VerifyWorkspace::new();
+                // The grid of the controller through a stamp off the check.
+                let t_ref = t_star - cfg.reaction_time - off;
+                let out = ssm_core::stop::min_brake(
+                    &model,
+                    &mut vws,
+                    &task.path,
+                    t_star,
+                    &start,
+                    t_ref,
+                    &cfg.verify,
+                    &cfg.search,
+                );
+                if !out.verified {
+                    return Ok(());
+                }
+                verified.set(verified.get() + 1);
+                let plan = out.plan;
+                prop_assert_eq!(plan.law(), Some(StopLaw::Brake));
+                prop_assert!(plan.validate().is_ok() && !plan.reverses());
+                prop_assert!(out.verifications <= 4, "{}", out.verifications);
+                let mut ws = DynamicsWorkspace::new();
+                let d = dense_worst(&model, &mut ws, &task.path, &plan);
+                let f = setpoint_differences(&model, &task.path, &plan, t_ref);
+                for (k, v) in d.iter().chain(f.iter()).enumerate() {
+                    if !(*v <= 1.0) {
+                        return Err(TestCaseError::fail(format!(
+                            "{file}: limit {k} at {v} (torque, position, speed, acceleration, \
+                         jerk, setpoint acceleration, setpoint jerk) on {plan:?}"
+                        )));
+                    }
+                }
+                let end = plan.eval(plan.t_star + plan.t_s);
+                prop_assert!(end.gamma <= 1.0 && end.gamma_dot == 0.0);
+                Ok(())
+            },
+        );
+        eprintln!(
+            "{file}: {} of {cases} cases with a verified brake",
+            verified.get()
+        );
+        if let Err(e) = result {
+            panic!("{e}");
+        }
+        assert!(verified.get() > 0, "{file}: no verified brake to test");
+    }
 }

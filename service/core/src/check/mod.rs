@@ -48,7 +48,9 @@ pub use inputs::{
 pub use path_limits::{
     PathLimit, PathLimitKind, path_limit_violation, range_violation, speed_violation,
 };
-pub use run::{CheckReport, CheckWorkspace, check};
+pub use run::{
+    CheckReport, CheckWorkspace, JOINTS_STILL, PathLimitCache, ZoneMotion, check, min_clearance,
+};
 
 /// Nanoseconds of the monotonic clock to seconds.
 #[inline]

@@ -429,9 +429,16 @@ pub fn check(
             if d.verified && clearance >= cfg.restart_margin {
                 (Action::Continue, Reason::RobotAtRest)
             } else {
-                // Stay at rest: a stop from the law at t*, where it still
-                // holds the robot (it moves only later).
-                cmd.plan = at_rest(law, now + cfg.reaction_time, cfg.search.t_min);
+                // Stay at rest: a stop from the law at t*. Where the law
+                // still holds the robot there (it moves only later), the
+                // standstill; where its ramp has begun by t*, the stop
+                // found from there (verified, or flagged).
+                let t_star = now + cfg.reaction_time;
+                if d.plan.t_star > t_star + 1e-9 {
+                    cmd.plan = at_rest(law, t_star, cfg.search.t_min);
+                } else if !d.verified {
+                    cmd.flags |= FLAG_FALLBACK;
+                }
                 (
                     Action::Stop,
                     if d.verified {
@@ -543,17 +550,24 @@ fn following<'a>(
         until_rest: cfg.reaction_time + cfg.search.t_min,
         verified: true,
     };
-    if !moving {
-        // A law that starts to move soon is a restart: check the motion
-        // it starts, from where the first checks that see it can stop it
-        // (one period after it begins, t_r after that check) on.
+    if !moving || mode == RobotMode::Stopped {
+        // A law that starts to move soon (a robot at rest, or one whose
+        // law has not begun) is a restart: check the motion it starts, up
+        // to where a stop engages — this check's t* if it begins before
+        // it, else one check period after it begins (the first check that
+        // sees it answers by then) — and that stop.
+        let horizon = t_star + cfg.restart_lookahead - t_sample;
         let Some(t_go) = (!at_end && !still())
-            .then(|| first_motion(law, t_star, cfg.restart_lookahead))
+            .then(|| first_motion(law, t_sample, horizon))
             .flatten()
         else {
             return resting;
         };
-        let t_eng = t_go + cfg.period;
+        let t_eng = if t_go < t_star {
+            t_star
+        } else {
+            t_go + cfg.period
+        };
         let from = law.eval(t_eng);
         if !(from.gamma < 1.0 - GAMMA_ROUNDING) {
             return resting;
@@ -643,4 +657,53 @@ fn search(
     ws.report.search = Some(s);
     ws.t_prev = s.t_s;
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A NaN or infinite gap to a human capsule is a stop, like a
+    /// non-finite radius (`f64::min` would skip a NaN and claim the other
+    /// pairs' clearance; the v2 check did).
+    #[test]
+    fn a_nan_or_infinite_gap_claims_no_clearance() {
+        let radii = [0.5, 0.6];
+        assert_eq!(min_clearance(&[1.0, 2.0], &radii, true), Some(0.5));
+        assert_eq!(min_clearance(&[f64::NAN, 2.0], &radii, true), None);
+        assert_eq!(min_clearance(&[1.0, f64::NAN], &radii, true), None);
+        assert_eq!(min_clearance(&[f64::INFINITY, 2.0], &radii, true), None);
+        assert_eq!(min_clearance(&[1.0, 2.0], &[0.5, f64::NAN], true), None);
+        // Nobody seen: +∞ (encoded f64::MAX), not a stop.
+        let none = min_clearance(&[f64::INFINITY; 2], &radii, false);
+        assert_eq!(none, Some(f64::INFINITY));
+        assert_eq!(min_clearance(&[f64::NAN; 2], &radii, false), None);
+    }
+
+    #[test]
+    fn a_law_that_starts_later_is_found_within_the_look_ahead() {
+        // Holds 0.3 until 10.5 s, then a rest-to-rest quintic to 0.4 by 11 s.
+        let (d, t): (f64, f64) = (0.1, 0.5);
+        let law = TimingLaw::new(
+            &[10.0, 10.5, 11.0],
+            &[
+                [0.3, 0.0, 0.0, 0.0, 0.0, 0.0],
+                [
+                    0.3,
+                    0.0,
+                    0.0,
+                    10.0 * d / t.powi(3),
+                    -15.0 * d / t.powi(4),
+                    6.0 * d / t.powi(5),
+                ],
+            ],
+        )
+        .unwrap();
+        assert_eq!(first_motion(&law, 10.1, 0.5), Some(10.5));
+        assert_eq!(first_motion(&law, 10.1, 0.3), None);
+        assert_eq!(first_motion(&law, 10.6, 0.3), Some(10.6));
+        assert_eq!(first_motion(&law, 11.2, 5.0), None);
+        let hold = TimingLaw::hold(10.0, 0.4).unwrap();
+        assert_eq!(first_motion(&hold, 10.1, 5.0), None);
+    }
 }

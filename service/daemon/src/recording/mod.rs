@@ -11,10 +11,10 @@
 //!
 //! | MCAP channel (topic) | schema (name, encoding) | message encoding | log time | publish time |
 //! |---|---|---|---|---|
-//! | `/ssm/robot_state` | `ssm::RobotState::v2`, [`SCHEMA_ENCODING`] | [`MESSAGE_ENCODING`] | receive time of the recorder, ns of `CLOCK_MONOTONIC` | the sample's `stamp_ns` |
-//! | `/ssm/path` | `ssm::PathMessage::v2` | the same | the same | the same |
-//! | `/ssm/human` | `ssm::HumanState::v2` | the same | the same | the same |
-//! | `/ssm/command` | `ssm::SafetyCommand::v2` | the same | the same | the same |
+//! | `/ssm/robot_state` | `ssm::RobotState::v3`, [`SCHEMA_ENCODING`] | [`MESSAGE_ENCODING`] | receive time of the recorder, ns of `CLOCK_MONOTONIC` | the sample's `stamp_ns` |
+//! | `/ssm/path` | `ssm::PathMessage::v3` | the same | the same | the same |
+//! | `/ssm/human` | `ssm::HumanState::v3` | the same | the same | the same |
+//! | `/ssm/command` | `ssm::SafetyCommand::v3` | the same | the same | the same |
 //!
 //! A message is the struct's bytes as they were in shared memory
 //! ([`wire`]); the schema's data is its C declaration. Metadata records,

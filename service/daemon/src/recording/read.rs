@@ -125,6 +125,26 @@ impl Recording {
             // A cut-short file ends in a damaged record: stop there.
             let Ok(m) = m else { break };
             let t = m.channel.topic.as_str();
+            // A message of another contract version: its layout is not
+            // this build's (said in words, not as "foreign" bytes).
+            let expected = [
+                (robot.as_str(), RobotState::TYPE_NAME),
+                (path_t.as_str(), PathMessage::TYPE_NAME),
+                (human.as_str(), HumanState::TYPE_NAME),
+                (command.as_str(), SafetyCommand::TYPE_NAME),
+            ];
+            if let Some((_, want)) = expected.iter().find(|(topic, _)| *topic == t)
+                && let Some(schema) = &m.channel.schema
+                && schema.name != *want
+            {
+                return Err(RecordError::Content(format!(
+                    "{}: channel {t} was recorded as {} but this build reads {want} (contract \
+                     version {}): replay it with the ssm build that recorded it",
+                    path.display(),
+                    schema.name,
+                    ssm_shm_types::CONTRACT_VERSION
+                )));
+            }
             let ok = if t == robot {
                 push(&mut self.robot, m.log_time, &m.data)
             } else if t == path_t {

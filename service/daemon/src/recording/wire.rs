@@ -56,7 +56,7 @@ pub fn from_bytes<T: Wire>(bytes: &[u8]) -> Option<T> {
 impl Wire for RobotState {
     const BASE: &'static str = services::ROBOT_STATE;
     const TYPE_NAME: &'static str = services::ROBOT_STATE_TYPE;
-    const C_DECL: &'static str = "/* ssm::RobotState::v2, 192 B, docs/contract.md §3 */\n\
+    const C_DECL: &'static str = "/* ssm::RobotState::v3, 192 B, docs/contract.md §3 */\n\
 typedef struct { uint32_t version, mode, dof, reserved; uint64_t seq, stamp_ns, path_id;\n\
   double q[8], qd[8]; double gamma, gamma_dot, gamma_ddot; } RobotState;\n";
     fn seq(&self) -> u64 {
@@ -70,7 +70,7 @@ typedef struct { uint32_t version, mode, dof, reserved; uint64_t seq, stamp_ns, 
 impl Wire for PathMessage {
     const BASE: &'static str = services::PATH;
     const TYPE_NAME: &'static str = services::PATH_TYPE;
-    const C_DECL: &'static str = "/* ssm::PathMessage::v2, 7224 B, docs/contract.md §3-§5 */\n\
+    const C_DECL: &'static str = "/* ssm::PathMessage::v3, 7224 B, docs/contract.md §3-§5 */\n\
 typedef struct { uint32_t n_segments, dof; double breaks[17]; double coeffs[16][8][6]; } JointPath;\n\
 typedef struct { uint32_t n_segments, reserved; double breaks[17]; double coeffs[16][6]; } TimingLaw;\n\
 typedef struct { uint32_t version, reserved; uint64_t id, stamp_ns; JointPath path; TimingLaw timing; } PathMessage;\n";
@@ -85,7 +85,7 @@ typedef struct { uint32_t version, reserved; uint64_t id, stamp_ns; JointPath pa
 impl Wire for HumanState {
     const BASE: &'static str = services::HUMAN;
     const TYPE_NAME: &'static str = services::HUMAN_TYPE;
-    const C_DECL: &'static str = "/* ssm::HumanState::v2, 920 B, docs/contract.md §3 */\n\
+    const C_DECL: &'static str = "/* ssm::HumanState::v3, 920 B, docs/contract.md §3 */\n\
 typedef struct { double a[3], b[3]; double radius; } Capsule;\n\
 typedef struct { uint32_t version, count; uint64_t seq, stamp_ns; Capsule capsules[16]; } HumanState;\n";
     fn seq(&self) -> u64 {
@@ -99,8 +99,9 @@ typedef struct { uint32_t version, count; uint64_t seq, stamp_ns; Capsule capsul
 impl Wire for SafetyCommand {
     const BASE: &'static str = services::COMMAND;
     const TYPE_NAME: &'static str = services::COMMAND_TYPE;
-    const C_DECL: &'static str = "/* ssm::SafetyCommand::v2, 216 B, docs/contract.md §3 */\n\
-typedef struct { double t_star, gamma, gamma_dot, gamma_ddot, t_s; } StopPlan;\n\
+    const C_DECL: &'static str = "/* ssm::SafetyCommand::v3, 272 B, docs/contract.md §3 */\n\
+typedef struct { uint32_t kind, reserved; double t_star, gamma, gamma_dot, gamma_ddot, t_s;\n\
+  double phase[3], jerk[3]; } StopPlan;\n\
 typedef struct { uint32_t version, action, reason, plan_valid; uint64_t seq, stamp_ns, state_seq, path_id, human_seq;\n\
   StopPlan plan; double t_wc; double radii[12]; double min_clearance; uint32_t flags, num_radii; } SafetyCommand;\n";
     fn seq(&self) -> u64 {
@@ -123,7 +124,7 @@ mod tests {
             ..Default::default()
         };
         let b = to_bytes(&cmd);
-        assert_eq!(b.len(), 216);
+        assert_eq!(b.len(), 272);
         let back: SafetyCommand = from_bytes(b).expect("size");
         assert_eq!(to_bytes(&back), b);
         assert!(from_bytes::<SafetyCommand>(&b[1..]).is_none());

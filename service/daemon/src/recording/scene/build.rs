@@ -53,7 +53,7 @@ const KEEP_HUMAN: usize = 16;
 /// The JSON schema of the check records ([`CHECK_TOPIC`]).
 const CHECK_SCHEMA: &str = r#"{
   "title": "ssm.view.Check",
-  "description": "One safety check (ssm::SafetyCommand::v2) as numbers for plots; docs/foxglove.md",
+  "description": "One safety check (ssm::SafetyCommand::v3) as numbers for plots; docs/foxglove.md",
   "type": "object",
   "properties": {
     "seq": {"type": "integer"},
