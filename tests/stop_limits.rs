@@ -260,7 +260,7 @@ fn every_verified_brake_respects_every_limit_on_every_shipped_arm() {
     let cases = std::env::var("SSM_FUZZ_CASES")
         .ok()
         .and_then(|s| s.trim().parse().ok())
-        .unwrap_or(12u32);
+        .unwrap_or(24u32);
     for file in SHIPPED {
         let model = ssm_lab::files::load_model(format!("{root}/{file}")).unwrap();
         let mut runner = TestRunner::new_with_rng(

@@ -92,7 +92,7 @@ def test_serve_answers_the_python_tracker_and_stops_for_a_near_person(ssm_bin, p
     assert (cmd.action, cmd.reason, cmd.plan_valid) == ("stop", "stale_input", False), cmd
     assert cmd.is_stop and cmd.state_seq == 0
     d = cmd.as_dict()
-    assert d["human_seq"] == cmd.human_seq and set(d["plan"]) == {"t_star", "gamma", "gamma_dot", "gamma_ddot", "t_s"}
+    assert d["human_seq"] == cmd.human_seq and set(d["plan"]) == {"kind", "t_star", "gamma", "gamma_dot", "gamma_ddot", "t_s", "phase", "jerk"}
 
     # (b) The mock robot runs; the person 4 m away: the robot may continue.
     ctrl = Proc(

@@ -98,8 +98,20 @@ def test_path_law_and_plan_evaluate_as_the_contract_says():
     plan = ssm.StopPlan(11.0, g, gd, 0.0, 0.2)
     end = plan.eval(11.2)
     assert end[1] == 0.0 and end[0] == pytest.approx(g + plan.distance())
+    assert plan.kind == "quintic" and plan.phase == [0.0, 0.0, 0.0]
     own = ssm.own_stop_plan(law, 11.0, 0.5)
-    assert own.t_star == 11.0 and 0 < own.t_s <= 0.5
+    assert own.t_star == 11.0 and 0 < own.t_s <= 0.5 and own.kind == "quintic"
+    # The brake of the contract's worked example (§7): D = 8, J = 800.
+    brake = ssm.StopPlan.brake(102.76, 0.552, 0.2, 0.0, 8.0, 800.0)
+    assert brake.kind == "brake"
+    assert brake.phase == pytest.approx([0.01, 0.015, 0.01])
+    assert brake.jerk == pytest.approx([-800.0, 0.0, 800.0])
+    assert brake.t_s == pytest.approx(0.035)
+    g, gd, gdd = brake.eval(102.7775)
+    assert (g, gd, gdd) == (pytest.approx(0.5548416667), pytest.approx(0.1), pytest.approx(-8.0))
+    assert brake.eval(102.795) == (pytest.approx(0.5555), 0.0, 0.0)
+    with pytest.raises(ValueError):
+        ssm.StopPlan.brake(102.76, 0.552, 0.2, 0.0, -1.0, 800.0)
     assert ssm.restart_law(20.0, 0.3, 0.1, 0.5, 0.1).eval(19.0)[0] == pytest.approx(0.3)
     assert ssm.TimingLaw.hold(5.0, 0.4).eval(7.0) == (pytest.approx(0.4), 0.0, 0.0)
 
