@@ -695,6 +695,44 @@ mod tests {
                 "max_human_radius = 0.0",
                 "inputs.max_human_radius",
             ),
+            // A person who never moves, a negative perception error, a
+            // reaction shorter than one check period: refused.
+            (
+                "human_speed = 1.6",
+                "human_speed = 0.0",
+                "zones.human_speed",
+            ),
+            (
+                "human_speed = 1.6",
+                "human_speed = -1.6",
+                "zones.human_speed",
+            ),
+            (
+                "perception_error = 0.10",
+                "perception_error = -0.01",
+                "zones.perception_error",
+            ),
+            (
+                "reaction_time = 0.010",
+                "reaction_time = 0.004",
+                "check.reaction_time",
+            ),
+            (
+                "restart_lookahead = 0.5",
+                "restart_lookahead = 0.001",
+                "zones.restart_lookahead",
+            ),
+            (
+                "restart_margin = 0.05",
+                "restart_margin = -0.1",
+                "zones.restart_margin",
+            ),
+            ("law = \"brake\"", "law = \"cubic\"", "stop_time.law"),
+            (
+                "work_budget = 320",
+                "work_budget = 8",
+                "stop_time.work_budget",
+            ),
         ];
         for (from, to, field) in cases {
             assert!(SHIPPED.contains(from), "{from}");

@@ -36,7 +36,7 @@
 //! decides (the safety argument trusts it, not the bounds).
 
 use super::search::{SearchConfig, SearchOutcome, StopTimeError};
-use super::state_box::path_box;
+use super::state_box::path_slopes;
 use super::verify::{Limit, LimitSet, VerifyConfig, VerifyWorkspace, verify_stop};
 use super::work;
 use crate::dynamics::robust_torque_bounds;
@@ -88,6 +88,7 @@ struct KinBound {
     jerk: [f64; MAX_DOF],
     v: (f64, f64),
     a_pos: f64,
+    share: f64,
     dof: usize,
 }
 
@@ -111,13 +112,17 @@ impl KinBound {
             let l = self.qdd[i];
             let (c_lo, c_hi) = product(self.d2[i], v_lo * v_lo, v_hi * v_hi);
             let (q1lo, q1hi) = self.d1[i];
-            // Upper end: c_hi + max(a₀⁺ q′_hi, −D q′_lo) ≤ l.
-            if q1lo < 0.0 {
-                d = d.min((l - c_hi) / -q1lo);
+            // Upper end: c_hi + max(a₀⁺ q′_hi, −D q′_lo) ≤ the room.
+            if q1lo < 0.0
+                && let Some(room) = room(l, c_hi, self.share)
+            {
+                d = d.min(room / -q1lo);
             }
-            // Lower end: c_lo + min(a₀⁺ q′_lo, −D q′_hi) ≥ −l.
-            if q1hi > 0.0 {
-                d = d.min((l + c_lo) / q1hi);
+            // Lower end: c_lo + min(a₀⁺ q′_lo, −D q′_hi) ≥ −(the room).
+            if q1hi > 0.0
+                && let Some(room) = room(l, -c_lo, self.share)
+            {
+                d = d.min(room / q1hi);
             }
         }
         d.max(0.0)
@@ -133,12 +138,28 @@ impl KinBound {
             let (t2lo, t2hi) = product(t2, 3.0 * v_lo, 3.0 * v_hi);
             let m = (t1.1 + t2hi).max(-(t1.0 + t2lo)).max(0.0);
             let p = self.d1[i].0.abs().max(self.d1[i].1.abs());
-            if p > 0.0 {
-                j = j.min((self.jerk[i] - m) / p);
+            if p > 0.0
+                && let Some(room) = room(self.jerk[i], m, self.share)
+            {
+                j = j.min(room / p);
             }
         }
         j
     }
+}
+
+/// The room the brake may take of `limit` where the rest of the motion
+/// already takes `used`: the share `s` of the limit, or, where `used`
+/// takes more than that, the share `s` of what is left. `None` where the
+/// bound of `used` already reaches the limit: the interval bound is too
+/// loose there to say anything (the law itself may run at the limit,
+/// as the reference task's legs may), and the verification decides.
+#[inline]
+fn room(limit: f64, used: f64, share: f64) -> Option<f64> {
+    if !(used < limit) {
+        return None;
+    }
+    Some((share * limit).max(used + share * (limit - used)) - used)
 }
 
 /// The bound over `γ ∈ [g_lo, g_hi]` at rates `[v_lo, v_hi]`.
@@ -153,15 +174,16 @@ fn kin_bound(
     a_start: f64,
     share: f64,
 ) -> KinBound {
-    let pb = path_box(path, g_lo, g_hi);
+    let pb = path_slopes(path, g_lo, g_hi);
     let l = &model.limits;
     let iv = |m: crate::scalar::MidRad| (m.lo(), m.hi());
     KinBound {
-        d1: core::array::from_fn(|i| iv(pb[1][i])),
-        d2: core::array::from_fn(|i| iv(pb[2][i])),
-        d3: core::array::from_fn(|i| iv(pb[3][i])),
-        qdd: core::array::from_fn(|i| share * l.qdd_max[i]),
-        jerk: core::array::from_fn(|i| share * l.jerk_max[i]),
+        d1: core::array::from_fn(|i| iv(pb[0][i])),
+        d2: core::array::from_fn(|i| iv(pb[1][i])),
+        d3: core::array::from_fn(|i| iv(pb[2][i])),
+        qdd: l.qdd_max,
+        jerk: l.jerk_max,
+        share,
         v: (v_lo.max(0.0), v_hi.max(0.0)),
         a_pos: a_start.max(0.0),
         dof: model.dof,
@@ -170,7 +192,7 @@ fn kin_bound(
 
 /// Stretches of a candidate brake (equal in time) its kinematic bound is
 /// taken over.
-pub const STRETCHES: usize = 8;
+pub const STRETCHES: usize = 6;
 
 /// A candidate: the decelerations at the ends of the middle phase and the
 /// ramp jerk.

@@ -44,7 +44,7 @@ pub fn shortest_stop(
 pub use between::{BetweenWorkspace, Curvature, GEOMETRY_CHUNKS, Margins, curvature};
 pub use bracket::jerk_lower_bound;
 pub use joint_state::{JointState, joint_state};
-pub use state_box::{StateBox, path_box, stop_state_box, timing_box};
+pub use state_box::{StateBox, path_box, path_slopes, stop_state_box, timing_box};
 
 pub use verify::{
     Limit, LimitSet, Verification, VerifyConfig, VerifyWorkspace, Violation, torque_utilization,

@@ -179,25 +179,58 @@ pub fn timing_box(plan: &StopPlan, ta: f64, tb: f64) -> [MidRad; 6] {
     })
 }
 
-/// Value and first five derivatives of `Σ c_n s^n` at the ball `s` (and
-/// the sixth, zero).
+/// `n!/(n − o)!`: the factor of `c_n` in the `o`-th derivative of `sⁿ`.
+const FALLING: [[f64; POLY_COEFFS]; POLY_COEFFS + 1] = {
+    let mut t = [[0.0; POLY_COEFFS]; POLY_COEFFS + 1];
+    let mut o = 0;
+    while o <= POLY_COEFFS {
+        let mut n = 0;
+        while n < POLY_COEFFS {
+            if n >= o {
+                let mut p = 1.0;
+                let mut k = n + 1 - o;
+                while k <= n {
+                    p *= k as f64;
+                    k += 1;
+                }
+                t[o][n] = p;
+            }
+            n += 1;
+        }
+        o += 1;
+    }
+    t
+};
+
+/// The `o`-th derivative of `Σ c_n s^n` at the ball `s` (Horner on the
+/// differentiated coefficients `c_n n!/(n − o)!`; 0 beyond degree 5).
 #[inline]
-fn horner5(c: &[f64; POLY_COEFFS], s: MidRad) -> [MidRad; 7] {
-    let f = MidRad::from_f64;
-    let p = ((((f(c[5]) * s + c[4]) * s + c[3]) * s + c[2]) * s + c[1]) * s + c[0];
-    let d1 = (((f(5.0 * c[5]) * s + 4.0 * c[4]) * s + 3.0 * c[3]) * s + 2.0 * c[2]) * s + c[1];
-    let d2 = ((f(20.0 * c[5]) * s + 12.0 * c[4]) * s + 6.0 * c[3]) * s + 2.0 * c[2];
-    let d3 = (f(60.0 * c[5]) * s + 24.0 * c[4]) * s + 6.0 * c[3];
-    let d4 = f(120.0 * c[5]) * s + 24.0 * c[4];
-    [p, d1, d2, d3, d4, f(120.0 * c[5]), f(0.0)]
+fn derivative(c: &[f64; POLY_COEFFS], s: MidRad, o: usize) -> MidRad {
+    if o >= POLY_COEFFS {
+        return MidRad::from_f64(0.0);
+    }
+    let f = &FALLING[o];
+    let mut p = MidRad::from_f64(c[POLY_COEFFS - 1] * f[POLY_COEFFS - 1]);
+    for n in (o..POLY_COEFFS - 1).rev() {
+        p = p * s + c[n] * f[n];
+    }
+    p
 }
 
-/// `q` and its first five derivatives in `γ` of `path` over
-/// `γ ∈ [lo, hi]` (clamped to `[0, 1]`).
-pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; MAX_DOF]; 6] {
+/// Derivatives `first..first + N` in `γ` of `path` over `γ ∈ [lo, hi]`
+/// (clamped to `[0, 1]`), each the narrower of the plain ball evaluation
+/// and the mean-value form, joined over the segments met; the path's
+/// joints only (`path.dof`), zero beyond.
+fn path_derivatives<const N: usize>(
+    path: &JointPath,
+    lo: f64,
+    hi: f64,
+    first: usize,
+) -> [[MidRad; MAX_DOF]; N] {
     let n = (path.n_segments as usize).clamp(1, MAX_PATH_SEGMENTS);
+    let dof = (path.dof as usize).min(MAX_DOF);
     let (lo, hi) = (lo.clamp(0.0, 1.0), hi.clamp(0.0, 1.0));
-    let mut out: Option<[[MidRad; MAX_DOF]; 6]> = None;
+    let mut out: Option<[[MidRad; MAX_DOF]; N]> = None;
     for k in 0..n {
         let (b0, b1) = (path.breaks[k], path.breaks[k + 1]);
         if hi < b0 || lo > b1 {
@@ -217,15 +250,18 @@ pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; MAX_DOF]; 6] {
             i1 * i1 * i1 * i1,
             i1 * i1 * i1 * i1 * i1,
         ];
-        let mut seg = [[MidRad::default(); MAX_DOF]; 6];
-        for j in 0..MAX_DOF {
+        let mut seg = [[MidRad::default(); MAX_DOF]; N];
+        let mid = MidRad::from_f64(s.mid);
+        for j in 0..dof {
             let c = &path.coeffs[k][j];
-            let at = horner5(c, MidRad::from_f64(s.mid));
-            let over = horner5(c, s);
-            for o in 0..6 {
-                let mv = mean_value(at[o], over[o + 1], s.rad);
-                let v = if mv.rad < over[o].rad { mv } else { over[o] };
-                seg[o][j] = v * scale[o];
+            // The ball values of orders first..=first + N, once each.
+            let mut over = derivative(c, s, first);
+            for (slot, o) in (first..first + N).enumerate() {
+                let next = derivative(c, s, o + 1);
+                let mv = mean_value(derivative(c, mid, o), next, s.rad);
+                let v = if mv.rad < over.rad { mv } else { over };
+                seg[slot][j] = v * scale[o];
+                over = next;
             }
         }
         out = Some(match out {
@@ -237,7 +273,19 @@ pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; MAX_DOF]; 6] {
     }
     // Unreachable for a valid path (the segments cover [0, 1]); a NaN box
     // fails every check.
-    out.unwrap_or([[MidRad::new(f64::NAN, f64::NAN); MAX_DOF]; 6])
+    out.unwrap_or([[MidRad::new(f64::NAN, f64::NAN); MAX_DOF]; N])
+}
+
+/// `q` and its first five derivatives in `γ` of `path` over
+/// `γ ∈ [lo, hi]` (clamped to `[0, 1]`).
+pub fn path_box(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; MAX_DOF]; 6] {
+    path_derivatives::<6>(path, lo, hi, 0)
+}
+
+/// `q′`, `q″` and `q‴` of `path` over `γ ∈ [lo, hi]`: [`path_box`]'s
+/// entries 1..=3, computed alone.
+pub fn path_slopes(path: &JointPath, lo: f64, hi: f64) -> [[MidRad; MAX_DOF]; 3] {
+    path_derivatives::<3>(path, lo, hi, 1)
 }
 
 /// The joint state of `plan` on `path` over `t ∈ [ta, tb]`.

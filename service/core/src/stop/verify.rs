@@ -677,6 +677,8 @@ pub fn verify_stop(
     };
     let (mut best, mut best_u) = (f64::NEG_INFINITY, f64::NAN);
     let mut stack = [(0usize, 0usize, [0.0f64; MAX_DOF], [0.0f64; MAX_DOF]); STACK];
+    // The last block's end points and their values.
+    let mut last: [Option<(usize, [f64; MAX_DOF])>; 2] = [None, None];
     'blocks: for m in 0..blocks {
         // Blocks in the order hot, hot + 1, …, then hot − 1, … down to 0.
         let bi = if m < blocks - hot {
@@ -685,10 +687,26 @@ pub fn verify_stop(
             blocks - 1 - m
         };
         let (i0, i1) = bounds[bi];
-        if out_of_budget(&mut out, 2, pts.time(i0)) {
+        // Neighbouring blocks share their end point: evaluated once.
+        let fresh = |k: usize| {
+            last.iter()
+                .flatten()
+                .find(|(j, _)| *j == k)
+                .map(|(_, v)| *v)
+        };
+        let need = u32::from(fresh(i0).is_none()) + u32::from(fresh(i1).is_none());
+        if out_of_budget(&mut out, need, pts.time(i0)) {
             break 'blocks;
         }
-        let (v0, v1) = (eval(i0, &mut out), eval(i1, &mut out));
+        let v0 = match fresh(i0) {
+            Some(v) => v,
+            None => eval(i0, &mut out),
+        };
+        let v1 = match fresh(i1) {
+            Some(v) => v,
+            None => eval(i1, &mut out),
+        };
+        last = [Some((i0, v0)), Some((i1, v1))];
         let mut top = 1;
         stack[0] = (i0, i1, v0, v1);
         while top > 0 {

@@ -145,6 +145,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut fallback_reasons = std::collections::BTreeMap::<String, usize>::new();
     let mut setpoints = Vec::new();
     let mut work = Vec::new();
+    let mut ramps_ms = Vec::new();
     // Verified t_s ÷ the time-optimal stop with jerk relaxed (the phase
     // plane: the lower bound of the issue), and ÷ the relaxation bound,
     // under both limit sets, where the arm moves (as for the time-optimal
@@ -260,6 +261,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         setpoints.push(f64::from(search.setpoints));
         work.push(ssm_core::stop::work::to_units(ws.report.work));
         stop_ms.push(search.t_s * 1e3);
+        if search.verified && search.plan.law() == Some(ssm_shm_types::StopLaw::Brake) {
+            // The jerk's share: the ramps in and out of the brake.
+            ramps_ms.push((search.plan.phase[0] + search.plan.phase[2]) * 1e3);
+        }
         if !search.verified {
             fallbacks += 1;
             let why = search
@@ -331,6 +336,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "relaxation_bound_ratio": ratio_summary(rx_ratio),
         "lower_bound_failures": lb_errors,
         "work_per_check": summary(work),
+        "brake_ramps_ms": {"mean": mean(&ramps_ms), "samples": ramps_ms.len()},
         "sqp_baseline": {
             "check_us": summary(sqp_us),
             "stop_time_ms": {"mean": mean(&sqp_stop_ms)},
