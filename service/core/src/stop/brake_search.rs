@@ -53,8 +53,13 @@ pub const MAX_BRAKE_VERIFICATIONS: u32 = BACK_OFF.len() as u32;
 /// Passes of the kinematic bound over an enlarged `γ` range.
 pub const RANGE_PASSES: usize = 3;
 
-/// The robust torque evaluations of the capacity step (work units).
-pub const CAPACITY_EVALUATIONS: u32 = 4;
+/// The robust torque evaluations of the capacity step at most (work
+/// units): two chords, and under `torque` up to [`TORQUE_SECANTS`]
+/// secants each.
+pub const CAPACITY_EVALUATIONS: u32 = 4 + 2 * TORQUE_SECANTS as u32;
+
+/// Secant refinements of a torque chord that extrapolates (`torque` only).
+pub const TORQUE_SECANTS: usize = 2;
 
 /// What the bounds allow: the decelerations at the ends of the middle
 /// phase, and the ramp jerk.
@@ -70,6 +75,8 @@ pub struct BrakeCapacity {
     pub kinematic_decel: (f64, f64),
     /// The decelerations the torque chords allow (∞ if they do not bind).
     pub torque_decel: (f64, f64),
+    /// Robust torque evaluations made.
+    pub evaluations: u32,
 }
 
 /// The kinematic bound over one stretch of a brake: per joint the path's
@@ -436,6 +443,7 @@ pub fn brake_capacity(
     let out_state = plan.map_or(*start, |p| p.eval(p.phase[0] + p.phase[1]));
     let tau = &model.limits.tau_max;
     let mut torque = [f64::INFINITY; 2];
+    let mut evaluations = 0;
     for (slot, (g, rate, d)) in [
         (start.gamma, v0, shape.d_in),
         (
@@ -459,28 +467,65 @@ pub fn brake_capacity(
             );
             robust_torque_bounds(model, &mut ws.dynamics, &s.q, &s.qd, &s.qdd)
         };
-        let (b0, b1) = (at(0.0, ws), at(-d, ws));
+        let b0 = at(0.0, ws);
+        evaluations += 1;
+        // The limits: within the share s of the headroom the state leaves
+        // at γ̈ = 0, hi0 + s (τ_max − hi0) (s τ_max for a state in the
+        // middle of its band; a state close to its limit keeps a share of
+        // what is left), and lo likewise.
+        let mut lims = [(0.0, 0.0); MAX_DOF];
         for i in 0..model.dof {
-            // hi(−D) ≈ hi0 + (hi1 − hi0)·D/d within the share s of the
-            // headroom the state leaves, hi0 + s (τ_max − hi0) (s τ_max
-            // for a state at rest in the middle of its band; a state
-            // close to its limit keeps a share of what is left), and lo
-            // likewise.
-            let (h0, h1, l0, l1) = (b0[i].hi, b1[i].hi, b0[i].lo, b1[i].lo);
-            let t = tau[i];
+            let (h0, l0, t) = (b0[i].hi, b0[i].lo, tau[i]);
             if !(h0 <= t && l0 >= -t) {
                 torque[slot] = 0.0;
-                continue;
             }
-            let hi_lim = (share * t).max(h0 + share * (t - h0));
-            let lo_lim = (share * t).max(-l0 + share * (t + l0));
-            if h1 > h0 {
-                torque[slot] = torque[slot].min(d * (hi_lim - h0) / (h1 - h0));
-            }
-            if l1 < l0 {
-                torque[slot] = torque[slot].min(d * (l0 + lo_lim) / (l0 - l1));
-            }
+            lims[i] = (
+                (share * t).max(h0 + share * (t - h0)),
+                (share * t).max(-l0 + share * (t + l0)),
+            );
         }
+        if torque[slot] == 0.0 {
+            continue;
+        }
+        // The deceleration at which the chord through (−x, bx) and
+        // (−y, by) reaches the limits (∞ where it does not rise).
+        let chord = |x: f64,
+                     bx: &[crate::scalar::Interval; MAX_DOF],
+                     y: f64,
+                     by: &[crate::scalar::Interval; MAX_DOF]| {
+            let mut dd = f64::INFINITY;
+            for i in 0..model.dof {
+                let (hx, hy, lx, ly) = (bx[i].hi, by[i].hi, bx[i].lo, by[i].lo);
+                let (hi_lim, lo_lim) = lims[i];
+                if hy > hx {
+                    dd = dd.min(x + (y - x) * (hi_lim - hx) / (hy - hx));
+                }
+                if ly < lx {
+                    dd = dd.min(x + (y - x) * (lx + lo_lim) / (lx - ly));
+                }
+            }
+            dd
+        };
+        let b1 = at(-d, ws);
+        evaluations += 1;
+        let mut found = chord(0.0, &b0, d, &b1);
+        // Beyond the chord's far end it extrapolates (the upper end of
+        // the enclosure is convex in γ̈: the chord's root from beyond is
+        // optimistic). Under `torque`, where it sets the deceleration,
+        // the secant through the far end and the estimate refines it
+        // (from the near side a secant root is conservative).
+        let (mut x, mut bx) = (d, b1);
+        for _ in 0..TORQUE_SECANTS {
+            if all || !(found > x * 1.05 && found.is_finite()) {
+                break;
+            }
+            let by = at(-found, ws);
+            evaluations += 1;
+            let next = chord(x, &bx, found, &by);
+            (x, bx) = (found, by);
+            found = next;
+        }
+        torque[slot] = torque[slot].min(found);
     }
     // Under `all` the chords only lower the kinematic choice; under
     // `torque` they set the decelerations (up to the cap).
@@ -502,6 +547,7 @@ pub fn brake_capacity(
         ramp(shape.jerk, lowered.d_in.max(lowered.d_out))
     };
     BrakeCapacity {
+        evaluations,
         decel: lowered.d_in,
         decel_out: lowered.d_out,
         jerk,
@@ -543,8 +589,8 @@ pub fn min_brake(
         verified: false,
         fallback: Some(StopTimeError::NoneVerified),
         verifications: 0,
-        setpoints: CAPACITY_EVALUATIONS,
-        work: CAPACITY_EVALUATIONS * work::TORQUE,
+        setpoints: 0,
+        work: 0,
         utilization: f64::NAN,
         jerk_bound: 0.0,
     };
@@ -574,6 +620,8 @@ pub fn min_brake(
         return out;
     }
     let cap = brake_capacity(model, ws, path, start, vcfg, cfg);
+    out.setpoints = cap.evaluations;
+    out.work = cap.evaluations * work::TORQUE;
     let shape = Shape {
         d_in: cap.decel,
         d_out: cap.decel_out,
