@@ -54,7 +54,7 @@ pub const MAX_BRAKE_VERIFICATIONS: u32 = BACK_OFF.len() as u32;
 pub const RANGE_PASSES: usize = 3;
 
 /// The robust torque evaluations of the capacity step at most (work
-/// units): two chords, and under `torque` up to [`TORQUE_SECANTS`]
+/// units): two chords, and under `torque` up to `TORQUE_SECANTS` (2)
 /// secants each.
 pub const CAPACITY_EVALUATIONS: u32 = 4 + 2 * TORQUE_SECANTS as u32;
 
