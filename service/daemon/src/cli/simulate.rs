@@ -177,6 +177,7 @@ fn time_means<'a>(runs: impl Iterator<Item = &'a RunTimes> + Clone) -> serde_jso
     serde_json::json!({
         "mean_task_time_s": mean(runs.clone().map(|r| r.task_time_s)),
         "mean_stops": mean(runs.clone().map(|r| f64::from(r.stops))),
+        "mean_stop_time_ms": 1e3 * mean(runs.clone().map(|r| r.mean_stop_time_s)),
         "fallbacks": runs.clone().map(|r| u64::from(r.fallbacks)).sum::<u64>(),
         "mean_time_stopping_s": mean(runs.clone().map(|r| r.phase_times.stop)),
         "mean_time_at_rest_s": mean(runs.clone().map(|r| r.phase_times.rest)),
@@ -262,7 +263,8 @@ fn write_robustness(
             c.max_torque_ratios.iter().copied().fold(f64::NAN, f64::max)
         );
         println!(
-            "         task time {:.2} s  stops {:.2}  fallbacks {}  stopping / at rest / restarting {:.1} / {:.1} / {:.1} % (all {:.1} %)",
+            "         mean stop {:.1} ms  task time {:.2} s  stops {:.2}  no verified stop {}  stopping / at rest / restarting {:.1} / {:.1} / {:.1} % (all {:.1} %)",
+            f(&v["mean_stop_time_ms"]),
             f(&v["mean_task_time_s"]),
             f(&v["mean_stops"]),
             v["fallbacks"],

@@ -69,8 +69,11 @@ pub struct RunTimes {
     pub task_time_s: f64,
     /// Stops engaged.
     pub stops: u32,
-    /// Checks with the unverified fallback stop time.
+    /// Checks without a verified stop (answered `stop`).
     pub fallbacks: u32,
+    /// Mean `t_s` over the checks while the robot followed its law and
+    /// moved, s (NaN if there were none).
+    pub mean_stop_time_s: f64,
     /// Time in each phase until the last waypoint, s.
     pub phase_times: PhaseTimes,
 }
@@ -82,6 +85,11 @@ impl RunTimes {
             task_time_s: r.task_time.unwrap_or(f64::NAN),
             stops: r.stops,
             fallbacks: r.fallbacks,
+            mean_stop_time_s: if r.stop_times.is_empty() {
+                f64::NAN
+            } else {
+                r.stop_times.iter().sum::<f64>() / r.stop_times.len() as f64
+            },
             phase_times: r.phase_times,
         }
     }
