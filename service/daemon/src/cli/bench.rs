@@ -289,7 +289,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         sqp_us.push(t.elapsed().as_secs_f64() * 1e6);
         sqp_prev = sqp.t_s;
         sqp_stop_ms.push(sqp.t_s * 1e3);
-        let plan = ssm_shm_types::StopPlan { t_s: sqp.t_s, ..p };
+        // A quintic (the SQP's law) from the same start, whatever law the
+        // check used.
+        let plan =
+            ssm_shm_types::StopPlan::new(p.t_star, p.gamma, p.gamma_dot, p.gamma_ddot, sqp.t_s);
         if !verify_stop(
             &model,
             &mut vws,
