@@ -240,13 +240,15 @@ fn controller_and_tracker_die_and_come_back_while_the_service_runs() {
         svc.log()
     );
 
-    // The tracker dies: stop, with the reason.
+    // The tracker dies: stop, with the reason (a robot already on a stop
+    // is answered `robot_stopping` until the human sample is stale).
     trk.kill9();
-    let stop = w
-        .command
-        .until(Duration::from_secs(2), |c| c.action == Action::Stop as u32);
-    let stop = stop.unwrap_or_else(|| panic!("no stop without a tracker:\n{}", svc.log()));
-    assert_eq!(stop.reason, Reason::StaleInput as u32, "{stop:?}");
+    let stop = w.command.until(Duration::from_secs(2), |c| {
+        c.action == Action::Stop as u32 && c.reason == Reason::StaleInput as u32
+    });
+    let stop =
+        stop.unwrap_or_else(|| panic!("no stale_input stop without a tracker:\n{}", svc.log()));
+    assert_eq!(stop.plan_valid, 0, "{stop:?}");
     assert!(
         w.robot
             .until(Duration::from_secs(3), |r| r.mode
