@@ -166,7 +166,15 @@ fn room(limit: f64, used: f64, share: f64) -> Option<f64> {
     if !(used < limit) {
         return None;
     }
-    Some((share * limit).max(used + share * (limit - used)) - used)
+    Some(shared_limit(limit, used, share) - used)
+}
+
+/// The level the brake may reach of `limit` where the rest of the motion
+/// already takes `used`: `s·limit`, or `used + s·(limit − used)` where
+/// that is higher (the kinematic [`room`] and the torque chords' limits).
+#[inline]
+fn shared_limit(limit: f64, used: f64, share: f64) -> f64 {
+    (share * limit).max(used + share * (limit - used))
 }
 
 /// The bound over `γ ∈ [g_lo, g_hi]` at rates `[v_lo, v_hi]`.
@@ -479,10 +487,7 @@ pub fn brake_capacity(
             if !(h0 <= t && l0 >= -t) {
                 torque[slot] = 0.0;
             }
-            lims[i] = (
-                (share * t).max(h0 + share * (t - h0)),
-                (share * t).max(-l0 + share * (t + l0)),
-            );
+            lims[i] = (shared_limit(t, h0, share), shared_limit(t, -l0, share));
         }
         if torque[slot] == 0.0 {
             continue;

@@ -213,7 +213,6 @@ pub struct SweepRun {
 pub fn run_metrics(bound: f64, sim: usize, r: &SimResult) -> SweepRun {
     let t = RunTimes::of(r);
     let n = r.stop_times.len().max(1) as f64;
-    let mean_stop = r.stop_times.iter().sum::<f64>() / n;
     let capsules = r.radii.first().map_or(0, Vec::len);
     let mut radii = vec![0.0; capsules];
     for x in &r.radii {
@@ -231,11 +230,7 @@ pub fn run_metrics(bound: f64, sim: usize, r: &SimResult) -> SweepRun {
     SweepRun {
         payload_bound_kg: bound,
         sim,
-        mean_stop_time_s: if r.stop_times.is_empty() {
-            f64::NAN
-        } else {
-            mean_stop
-        },
+        mean_stop_time_s: t.mean_stop_time_s,
         mean_radius_m: radii,
         task_time_s: r.task_time.unwrap_or(f64::NAN),
         stops: r.stops,
