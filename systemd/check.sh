@@ -8,7 +8,7 @@
 # Installs systemd-analyze with apt-get if it is missing (CI: `.ci/run`).
 #
 # verify checks that every Exec*= binary exists. On a clean clone there is no
-# /usr/local/bin/ssm, and building the daemon just for this would cost minutes,
+# /usr/local/bin/ssmd, and building the daemon just for this would cost minutes,
 # so verify runs on a temporary copy of the unit with ExecStart's program
 # replaced by /bin/true (same arguments, same name ssm.service, every other
 # line unchanged). User=ssm needs no such trick: verify does not resolve users.
@@ -54,12 +54,12 @@ trap 'rm -rf "$tmp"' EXIT
 check_unit() {
     local unit=$1 name line exposure
     echo "-- verify $unit (ExecStart program -> /bin/true in a temporary copy)"
-    grep -q '^ExecStart=/usr/local/bin/ssm ' "$unit" || {
-        echo "error: $unit: expected 'ExecStart=/usr/local/bin/ssm ...'" >&2
+    grep -q '^ExecStart=/usr/local/bin/ssmd ' "$unit" || {
+        echo "error: $unit: expected 'ExecStart=/usr/local/bin/ssmd ...' (the runtime's binary)" >&2
         exit 1
     }
     name=$(basename "$unit")
-    sed 's|^ExecStart=/usr/local/bin/ssm |ExecStart=/bin/true |' "$unit" >"$tmp/$name"
+    sed 's|^ExecStart=/usr/local/bin/ssmd |ExecStart=/bin/true |' "$unit" >"$tmp/$name"
     if ! systemd-analyze verify --man=no "$tmp/$name" >"$tmp/verify.log" 2>&1; then
         cat "$tmp/verify.log" >&2
         echo "error: systemd-analyze verify failed" >&2

@@ -20,7 +20,7 @@ mod common;
 use common::{Proc, node, scratch, shipped_config, unique_prefix};
 use iceoryx2::prelude::*;
 use ssm_client::ports::{PortError, open_latest, settings_of};
-use ssm_daemon::monotonic_ns;
+use ssm_runtime::monotonic_ns;
 use ssm_shm_types::services::{self, MAX_PUBLISHERS, service_name};
 use ssm_shm_types::{CONTRACT_VERSION, RobotState, SafetyCommand};
 use std::time::{Duration, Instant};

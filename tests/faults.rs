@@ -22,7 +22,7 @@
 mod common;
 
 use common::{Proc, Watch, node, read_json, scratch, shipped_config, unique_prefix};
-use ssm_daemon::monotonic_ns;
+use ssm_runtime::monotonic_ns;
 use ssm_shm_types::services::{self, MAX_INPUT_PUBLISHERS};
 use ssm_shm_types::{Action, Reason, RobotMode, RobotState, SafetyCommand};
 use std::path::Path;

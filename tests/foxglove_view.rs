@@ -11,7 +11,7 @@ mod common;
 use common::{Proc, read_json, scratch, shipped_config, unique_prefix};
 use foxglove::Decode;
 use foxglove::schemas::{FrameTransforms, SceneUpdate};
-use ssm_daemon::recording::{self, scene};
+use ssm_runtime::recording::{self, scene};
 use ssm_shm_types::SafetyCommand;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -81,12 +81,12 @@ fn peers(dir: &Path, prefix: &str, controller_s: Option<&str>) -> Vec<Proc> {
 
 /// The model the shipped settings name.
 fn shipped_model() -> ssm_core::RobotModel {
-    let cfg = ssm_lab::files::load_config(shipped_config()).unwrap();
+    let cfg = ssm_model::files::load_config(shipped_config()).unwrap();
     let path = Path::new(shipped_config())
         .parent()
         .unwrap()
         .join(&cfg.model);
-    ssm_lab::files::load_model(path).unwrap()
+    ssm_model::files::load_model(path).unwrap()
 }
 
 /// Messages per topic of a finished file, and its summary.

@@ -8,7 +8,7 @@ mod common;
 
 use common::{Proc, read_json, recorder, scratch, shipped_config, unique_prefix};
 use mcap::read::Options;
-use ssm_daemon::recording::{self, meta};
+use ssm_runtime::recording::{self, meta};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -278,7 +278,7 @@ fn a_recorder_killed_with_sigkill_leaves_a_file_readable_up_to_the_last_second()
         &[],
     );
     std::thread::sleep(Duration::from_secs(3));
-    let killed_ns = ssm_daemon::monotonic_ns().unwrap();
+    let killed_ns = ssm_runtime::monotonic_ns().unwrap();
     rec.kill9();
 
     let buf = std::fs::read(&file).unwrap();

@@ -10,7 +10,7 @@
 mod common;
 
 use common::{Proc, Watch, channel, node, scratch, shipped_config, unique_prefix};
-use ssm_daemon::monotonic_ns;
+use ssm_runtime::monotonic_ns;
 use ssm_shm_types::services::{self, service_name};
 use ssm_shm_types::{
     CONTRACT_VERSION, Capsule, HumanState, Reason, RobotMode, RobotState, SafetyCommand,

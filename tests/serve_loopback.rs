@@ -17,11 +17,11 @@ use iceoryx2::port::publisher::Publisher;
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use ssm_core::RobotModel;
-use ssm_daemon::monotonic_ns;
-use ssm_lab::scenario::HumanModel;
-use ssm_lab::scenario::{reference_task, scenario_inputs};
+use ssm_runtime::monotonic_ns;
 use ssm_shm_types::services::{self, MAX_INPUT_PUBLISHERS, service_name};
 use ssm_shm_types::{Action, HumanState, PathMessage, Reason, RobotState, SafetyCommand};
+use ssm_testkit::scenario::HumanModel;
+use ssm_testkit::scenario::{reference_task, scenario_inputs};
 use std::fmt::Debug;
 use std::time::{Duration, Instant};
 
@@ -33,7 +33,7 @@ fn publisher<T: Debug + ZeroCopySend>(
     prefix: &str,
     base: &str,
 ) -> (
-    ssm_daemon::ports::Channel<T>,
+    ssm_runtime::ports::Channel<T>,
     Publisher<ipc::Service, T, ()>,
 ) {
     let name = service_name(prefix, base);

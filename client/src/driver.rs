@@ -80,7 +80,7 @@ pub const MAX_CLOCK_BEHIND_NS: u64 = 1_000_000_000;
 /// `leg_duration` s per pair of waypoints from `t0`, then a hold at the
 /// last waypoint over which the law brakes `γ` to rest in `brake` s
 /// ([`JointPath::rest_to_rest_with_hold`], [`TimingLaw::to_rest`]). The one
-/// construction of the reference task (`ssm_lab::scenario::Task::new`),
+/// construction of the reference task (`ssm_testkit::scenario::Task::new`),
 /// the driver and the mock controller. Allocates nothing.
 pub fn task_path_and_law<W: AsRef<[f64]>>(
     waypoints: &[W],

@@ -5,7 +5,7 @@
 //! loop behind one call per tick ([`driver`]) and the same as a C library
 //! ([`ffi`], header `include/ssm_client.h`, built as `libssm_client.a`
 //! and `libssm_client.so`). No simulation code: the scenario models live
-//! in `ssm_lab::scenario`.
+//! in `ssm_testkit::scenario`.
 //!
 //! ```
 //! use ssm_client::restart_law;

@@ -4,11 +4,9 @@
 //! Timeouts are functional (conditions within seconds), never latency.
 #![allow(dead_code, unsafe_code, clippy::unwrap_used, clippy::panic)] // test code
 
-pub mod fuzz;
-
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
-use ssm_daemon::open_latest;
+use ssm_runtime::open_latest;
 use ssm_shm_types::services::service_name;
 use std::fmt::Debug;
 use std::path::{Path, PathBuf};
@@ -144,7 +142,7 @@ pub fn channel<T: Debug + ZeroCopySend>(
     name: &str,
     max_publishers: usize,
     limit: Duration,
-) -> ssm_daemon::ports::Channel<T> {
+) -> ssm_runtime::ports::Channel<T> {
     let until = Instant::now() + limit;
     loop {
         match open_latest::<T>(node, name, max_publishers) {
@@ -161,7 +159,7 @@ pub fn channel<T: Debug + ZeroCopySend>(
 /// A subscriber on `prefix` + `base` (retrying while a peer creates it),
 /// with its channel (keep both alive).
 pub struct Watch<T: Debug + ZeroCopySend + Copy + 'static> {
-    _channel: ssm_daemon::ports::Channel<T>,
+    _channel: ssm_runtime::ports::Channel<T>,
     sub: Subscriber<ipc::Service, T, ()>,
     /// Newest sample seen.
     pub latest: Option<T>,

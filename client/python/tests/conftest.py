@@ -111,11 +111,11 @@ def sample_capsules(caps, rng, n=400, shrink=1e-6):
 
 @pytest.fixture(scope="session")
 def ssm_bin() -> pathlib.Path:
-    """The `ssm` binary: $SSM_BIN, else `cargo build -p ssm-daemon`."""
+    """The `ssm` binary: $SSM_BIN, else `cargo build -p ssm-cli`."""
     env = os.environ.get("SSM_BIN")
     if env:
         return pathlib.Path(env)
-    subprocess.run(["cargo", "build", "-q", "-p", "ssm-daemon"], cwd=REPO, check=True)
+    subprocess.run(["cargo", "build", "-q", "-p", "ssm-cli"], cwd=REPO, check=True)
     meta = json.loads(
         subprocess.run(
             ["cargo", "metadata", "--format-version", "1", "--no-deps"],

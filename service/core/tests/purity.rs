@@ -31,11 +31,23 @@ const FORBIDDEN_CRATES: &[&str] = &[
     "iceoryx2",
     "ssm-client",
     "ssm-lab",
-    "ssm-daemon",
+    "ssm-model",
+    "ssm-runtime",
+    "ssm-cli",
+    "ssm-testkit",
 ];
 
-/// Crates allowed as dev-dependencies (the unit tests draw random states).
-const DEV_ALLOWED: &[&str] = &["rand", "rand_chacha"];
+/// Crates allowed as dev-dependencies (the unit tests draw random states;
+/// the behavioural tests take the scenario from the test kit, the robot
+/// files from the model crate, and run the client's controller core on
+/// the commands).
+const DEV_ALLOWED: &[&str] = &[
+    "rand",
+    "rand_chacha",
+    "ssm-testkit",
+    "ssm-model",
+    "ssm-client",
+];
 
 /// Modules of `std` the core must not use.
 const FORBIDDEN_STD: &[&str] = &["std::time", "std::fs", "std::net", "std::thread"];

@@ -12,9 +12,9 @@ use ssm_client::controller::ControllerCore;
 use ssm_core::RobotModel;
 use ssm_core::check::{CheckInputs, CheckWorkspace, check, validate_inputs};
 use ssm_core::config::ServiceConfig;
-use ssm_lab::scenario::HumanModel;
-use ssm_lab::scenario::{ScenarioInputs, reference_task, scenario_inputs};
 use ssm_shm_types::RobotMode;
+use ssm_testkit::scenario::HumanModel;
+use ssm_testkit::scenario::{ScenarioInputs, reference_task, scenario_inputs};
 use std::hint::black_box;
 
 fn walk(

@@ -19,7 +19,7 @@
 //! capsule. COLLADA (`.dae`) and other mesh formats are not read: such a
 //! link is named in the error, for its capsule to be written by hand.
 
-use crate::robot_file::{
+use ssm_model::robot_file::{
     ChainLink, RobotFile, RobotFileError, Tf, chain_links, element_error, read_sources,
 };
 use std::path::{Path, PathBuf};

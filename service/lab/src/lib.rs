@@ -7,18 +7,19 @@
 //! * [`tightness`], [`sampling`], [`sample_torque`]: enclosure width
 //!   against sampled inner estimates, and parameter sets drawn from the
 //!   uncertainty box;
-//! * [`scenario`]: the reference experiment's models (random tasks, the
-//!   walking human, the inputs of the check);
 //! * [`sim`]: the closed-loop simulator around the very same
 //!   `ssm_core::check::check` the daemon runs;
 //! * [`report`]: the figures (PNG);
-//! * [`files`]: reading model and settings files (the core parses text);
-//! * [`robot_file`]: any serial arm from its URDF and a robot file;
-//!   [`fit_capsules`]: capsules fitted to its collision geometry.
+//! * [`fit_capsules`]: capsules fitted to a robot file's URDF collision
+//!   geometry.
+//!
+//! The scenario of the reference experiment (random tasks, the walking
+//! human, the inputs of the check) is `ssm_testkit::scenario`; model and
+//! robot files are read by `ssm_model`.
 //!
 //! ```
 //! use ssm_core::RobotModel;
-//! use ssm_lab::scenario::reference_task;
+//! use ssm_testkit::scenario::reference_task;
 //!
 //! let model = RobotModel::panda()?;
 //! let task = reference_task(&model, 7, 100.0).expect("a feasible task");
@@ -27,13 +28,10 @@
 //! ```
 #![deny(missing_docs)]
 
-pub mod files;
 pub mod fit_capsules;
 pub mod report;
-pub mod robot_file;
 mod sample_torque;
 pub mod sampling;
-pub mod scenario;
 pub mod sim;
 pub mod sqp;
 pub mod tightness;

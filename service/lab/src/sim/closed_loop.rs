@@ -10,7 +10,6 @@
 //! [`RAMP_CANDIDATES`] within the kinematic limits (95 %) and the robust
 //! torque limits at every setpoint.
 
-use crate::scenario::{HumanModel, Task, walking_human};
 use ssm_client::controller::ControllerCore;
 pub use ssm_client::controller::Phase;
 use ssm_client::restart_law;
@@ -19,6 +18,7 @@ use ssm_core::config::{CheckSettings, ServiceConfig};
 use ssm_core::model::RobotModel;
 use ssm_core::stop::{VerifyWorkspace, joint_state, torque_utilization};
 use ssm_shm_types::{CONTRACT_VERSION, HumanState, MAX_DOF, PathMessage, RobotState, TimingLaw};
+use ssm_testkit::scenario::{HumanModel, Task, walking_human};
 
 /// Share of the kinematic limits a restart ramp may use at its setpoints.
 pub const RAMP_KINEMATIC_SHARE: f64 = 0.95;

@@ -5,13 +5,13 @@
 use super::closed_loop::{PhaseTimes, SimOptions, SimResult, simulate};
 use super::evaluate::evaluate_torques;
 use crate::sampling::sample_params;
-use crate::scenario::{HumanModel, Task, TaskError};
-use crate::scenario::{Spread, reference_task_with};
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use ssm_core::config::ServiceConfig;
 use ssm_core::model::RobotModel;
+use ssm_testkit::scenario::{HumanModel, Task, TaskError};
+use ssm_testkit::scenario::{Spread, reference_task_with};
 
 /// Seed of run `i` of an experiment seeded `seed`.
 pub fn run_seed(seed: u64, i: usize) -> u64 {

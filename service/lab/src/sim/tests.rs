@@ -1,10 +1,10 @@
 //! Simulator tests: metric definitions on hand-made cases, determinism.
 
 use super::*;
-use crate::scenario::HumanModel;
-use crate::scenario::{Spread, reference_task};
 use ssm_core::config::ServiceConfig;
 use ssm_core::model::RobotModel;
+use ssm_testkit::scenario::HumanModel;
+use ssm_testkit::scenario::{Spread, reference_task};
 
 fn far() -> HumanModel {
     HumanModel {
