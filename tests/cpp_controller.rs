@@ -44,6 +44,17 @@ impl Drop for Kill {
     }
 }
 
+/// A tool this test needs is missing: under CI (`CI` set) that is a
+/// failure, since `.ci/run` installs what the tests need; elsewhere the
+/// test says so and skips.
+fn missing_tool(why: &str) {
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "{why}; CI is set, so this test fails instead of skipping (install the tool)"
+    );
+    eprintln!("skipped: {why}");
+}
+
 #[test]
 fn the_cpp_controller_executes_the_commanded_stops_and_finishes_the_reference_task() {
     if !Command::new("g++")
@@ -51,7 +62,7 @@ fn the_cpp_controller_executes_the_commanded_stops_and_finishes_the_reference_ta
         .output()
         .is_ok_and(|o| o.status.success())
     {
-        eprintln!("skipped: no g++ on this machine (the C++ controller cannot be built)");
+        missing_tool("no g++ on this machine (the C++ controller cannot be built)");
         return;
     }
     let prefix = unique_prefix("cpp");

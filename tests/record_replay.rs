@@ -424,6 +424,17 @@ impl Drop for TinyFs {
     }
 }
 
+/// A tool this test needs is missing: under CI (`CI` set) that is a
+/// failure, since `.ci/run` installs what the tests need; elsewhere the
+/// test says so and skips.
+fn missing_tool(why: &str) {
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "{why}; CI is set, so this test fails instead of skipping (install the tool)"
+    );
+    eprintln!("skipped: {why}");
+}
+
 #[test]
 fn a_full_disk_is_a_logged_error_of_the_recorder_and_never_touches_the_service() {
     let _one = serial();
@@ -436,7 +447,9 @@ fn a_full_disk_is_a_logged_error_of_the_recorder_and_never_touches_the_service()
         .arg(&mnt)
         .output();
     if !mounted.as_ref().is_ok_and(|o| o.status.success()) {
-        eprintln!("skipped: cannot mount a tmpfs here (needs root): {mounted:?}");
+        missing_tool(&format!(
+            "cannot mount a tmpfs here (needs root): {mounted:?}"
+        ));
         return;
     }
     let _fs = TinyFs(mnt.clone());

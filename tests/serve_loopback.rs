@@ -189,6 +189,18 @@ fn serve_answers_over_shared_memory() {
             assert!(v[k][p].is_number(), "{k}.{p}: {v}");
         }
     }
+    // The daemon draws no picture: its histogram is in the JSON (counts
+    // summing to the checks), and `ssm plot-latency` draws it offline.
+    assert!(!report.join("service_latency.png").exists());
+    let hist = v["check_us_histogram"].as_array().expect("a histogram");
+    let counted: u64 = hist.iter().map(|b| b[1].as_u64().unwrap()).sum();
+    assert_eq!(counted, v["checks"].as_u64().unwrap(), "{v}");
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_ssm"))
+        .arg("plot-latency")
+        .arg(&report)
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{out:?}");
     assert!(report.join("service_latency.png").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -58,6 +58,17 @@ fn the_committed_header_is_the_generated_one() {
     }
 }
 
+/// A tool this test needs is missing: under CI (`CI` set) that is a
+/// failure, since `.ci/run` installs what the tests need; elsewhere the
+/// test says so and skips.
+fn missing_tool(why: &str) {
+    assert!(
+        std::env::var_os("CI").is_none(),
+        "{why}; CI is set, so this test fails instead of skipping (install the tool)"
+    );
+    eprintln!("skipped: {why}");
+}
+
 fn have(tool: &str) -> bool {
     Command::new(tool)
         .arg("--version")
@@ -80,7 +91,7 @@ fn the_header_compiles_as_c_and_as_cpp() {
     let h = committed();
     for (tool, lang) in [("gcc", "c"), ("g++", "c++")] {
         if !have(tool) {
-            eprintln!("skipped {lang}: no {tool} on this machine");
+            missing_tool(&format!("{lang}: no {tool} on this machine"));
             continue;
         }
         let std = if lang == "c" {

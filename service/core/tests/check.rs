@@ -1044,3 +1044,51 @@ fn an_own_stop_next_to_a_turn_of_the_residual_is_recognised() {
     }
     assert!(found, "no case with both roots within one scan step");
 }
+
+/// S-5: the zones grow with the human speed the settings assume: `v_h`
+/// 0.4 m/s higher gives radii exactly `0.4 · (t_r + t_s)` larger, the
+/// plan unchanged (the stop does not depend on the human).
+#[test]
+fn s_05_zones_grow_with_human_speed() {
+    let (model, cfg, task) = setup();
+    let t0 = 100.9;
+    let s = scenario_inputs(&task, &far_human(), t0, 1, 1);
+    let mut ws = CheckWorkspace::new(&cfg);
+    let a = run(&model, &cfg, &mut ws, &s, t0);
+    let mut faster = cfg.clone();
+    faster.human_speed += 0.4;
+    let mut ws = CheckWorkspace::new(&faster);
+    let b = run(&model, &faster, &mut ws, &s, t0);
+    assert_eq!(a.plan, b.plan);
+    assert_eq!(a.num_radii as usize, model.ssl.len());
+    let expected = 0.4 * (cfg.reaction_time + a.plan.t_s);
+    for k in 0..model.ssl.len() {
+        let grown = b.radii[k] - a.radii[k];
+        assert!(
+            (grown - expected).abs() < 1e-12,
+            "zone {k} grew by {grown}, not {expected}"
+        );
+    }
+    assert!(b.min_clearance < a.min_clearance);
+}
+
+/// S-6: the perception error `ξ` adds to every radius: 5 cm more gives
+/// radii exactly 5 cm larger and the clearance 5 cm smaller.
+#[test]
+fn s_06_perception_error_adds_to_every_radius() {
+    let (model, cfg, task) = setup();
+    let t0 = 100.9;
+    let s = scenario_inputs(&task, &far_human(), t0, 1, 1);
+    let mut ws = CheckWorkspace::new(&cfg);
+    let a = run(&model, &cfg, &mut ws, &s, t0);
+    let mut blurred = cfg.clone();
+    blurred.perception_error += 0.05;
+    let mut ws = CheckWorkspace::new(&blurred);
+    let b = run(&model, &blurred, &mut ws, &s, t0);
+    assert_eq!(a.plan, b.plan);
+    for k in 0..model.ssl.len() {
+        let grown = b.radii[k] - a.radii[k];
+        assert!((grown - 0.05).abs() < 1e-12, "zone {k} grew by {grown}");
+    }
+    assert!((a.min_clearance - b.min_clearance - 0.05).abs() < 1e-9);
+}

@@ -44,7 +44,7 @@
 //! its axis is z (the core's convention), and the inertials and capsule
 //! points are expressed in the turned frames: the kinematics and the
 //! dynamics are the URDF's exactly (checked against Pinocchio by
-//! `tests/urdf_robots.rs`). Without `[[ssl]]` every body gets one capsule
+//! `service/lab/tests/urdf_robots.rs`). Without `[[ssl]]` every body gets one capsule
 //! from its joint's origin to the next joint's (radius
 //! `capsule_radius`, default 0.06 m), the last one to the flange.
 //!

@@ -4,6 +4,9 @@
 //!   the reference task (random joint legs under the robot's limits), the
 //!   walking human, and the scenario sampled into the messages the
 //!   service receives ([`scenario::scenario_inputs`]).
+//! * `procs` (feature `procs`): the start of the service's processes in
+//!   the end-to-end tests (`tests/`: `ssm serve`, the mocks, the
+//!   recorder as child processes; watching their channels).
 //!
 //! The core's, the model's and the runtime's tests take this crate as a
 //! dev-dependency only: nothing that runs beside the robot links it. The
@@ -22,4 +25,6 @@
 //! ```
 #![deny(missing_docs)]
 
+#[cfg(feature = "procs")]
+pub mod procs;
 pub mod scenario;

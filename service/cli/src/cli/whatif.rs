@@ -16,8 +16,9 @@ use ssm_runtime::cli::replay::{self as base, Overrides};
 use ssm_runtime::recording::{self, Recording, ReplaySettings, WhatIfError, WhatIfRun};
 use std::path::{Path, PathBuf};
 
-/// Arguments.
+/// Arguments: the runtime's replay, and the what-if's.
 #[derive(clap::Args)]
+#[group(skip)]
 pub struct Args {
     #[command(flatten)]
     base: base::Args,
