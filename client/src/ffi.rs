@@ -1,5 +1,7 @@
-//! The C API (`include/ssm_client.h`, generated from this file by
-//! cbindgen): the [`Driver`] behind an opaque `SsmController*`.
+//! The C API (`include/ssm_client.h`, generated from this file and
+//! `src/driver/config.rs` by cbindgen): the [`Driver`] behind an opaque
+//! `SsmController*`. The settings are the driver's own [`DriverConfig`]
+//! (`#[repr(C)]`), named `SsmConfig` in C (`cbindgen.toml` renames it).
 //!
 //! ```c
 //! SsmController *ctl;
@@ -30,7 +32,7 @@
 #![allow(unsafe_code)]
 
 use crate::controller::OwnStop;
-use crate::driver::{Driver, DriverConfig, DriverError, OpenError, Phase};
+use crate::driver::{Driver, DriverConfig, DriverError, OpenError, Phase, Setpoint};
 use core::ffi::{c_char, c_int};
 use std::cell::RefCell;
 use std::panic::{AssertUnwindSafe, catch_unwind};
@@ -125,68 +127,6 @@ pub enum SsmOwnStop {
     /// A stop plan that cannot be executed (unknown law, NaN, phases that
     /// do not add up).
     BadPlan = 5,
-}
-
-/// The controller's settings (s). `ssm_config_default` fills the values of
-/// `config/service.toml`; NULL to `ssm_controller_open` means those.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SsmConfig {
-    /// Own stop duration `t_wc`: 0 (the default) takes the service's from
-    /// its commands; a value > 0 must be the service's
-    /// `stop_time.worst_case`, else the controller does not start
-    /// (`SSM_STATUS_WORST_CASE`).
-    pub t_wc: f64,
-    /// The service's check period: 0.005.
-    pub check_period: f64,
-    /// The service's reaction time `t_r`: 0.010.
-    pub reaction_time: f64,
-    /// Own stop this long after a command without a plan: 0.02.
-    pub watchdog_timeout: f64,
-    /// Restart ramp from rest back to the task's rate: 1.0. The service
-    /// checks the robot can follow it.
-    pub restart_ramp: f64,
-    /// The law's final brake over the hold at the last waypoint: 0.1.
-    pub brake: f64,
-    /// A task starts this long after the service's first continue (or
-    /// after the tick that takes a next task): 0.2.
-    pub start_delay: f64,
-    /// The path message is repeated this often: 0.1.
-    pub path_period: f64,
-    /// The longest lead of a restart ramp: 0.25.
-    pub max_restart_lead: f64,
-}
-
-impl From<DriverConfig> for SsmConfig {
-    fn from(c: DriverConfig) -> Self {
-        Self {
-            t_wc: c.t_wc,
-            check_period: c.check_period,
-            reaction_time: c.reaction_time,
-            watchdog_timeout: c.watchdog_timeout,
-            restart_ramp: c.restart_ramp,
-            brake: c.brake,
-            start_delay: c.start_delay,
-            path_period: c.path_period,
-            max_restart_lead: c.max_restart_lead,
-        }
-    }
-}
-
-impl From<SsmConfig> for DriverConfig {
-    fn from(c: SsmConfig) -> Self {
-        Self {
-            t_wc: c.t_wc,
-            check_period: c.check_period,
-            reaction_time: c.reaction_time,
-            watchdog_timeout: c.watchdog_timeout,
-            restart_ramp: c.restart_ramp,
-            brake: c.brake,
-            start_delay: c.start_delay,
-            path_period: c.path_period,
-            max_restart_lead: c.max_restart_lead,
-        }
-    }
 }
 
 /// The setpoint of one tick, and what the controller is doing.
@@ -301,6 +241,44 @@ fn write_fixed(buf: &mut [u8], args: core::fmt::Arguments<'_>) {
     let len = w.len;
     if let Some(b) = buf.get_mut(len) {
         *b = 0;
+    }
+}
+
+/// The C form of a tick's setpoint.
+fn setpoint_of(sp: &Setpoint) -> SsmSetpoint {
+    let (command_seq, last_action, last_reason) = sp
+        .last_command
+        .map_or((0, 0, 0), |c| (c.seq, c.action, c.reason));
+    SsmSetpoint {
+        q: sp.q,
+        qd: sp.qd,
+        qdd: sp.qdd,
+        gamma: sp.gamma,
+        gamma_dot: sp.gamma_dot,
+        gamma_ddot: sp.gamma_ddot,
+        path_id: sp.path_id,
+        command_seq,
+        last_action,
+        last_reason,
+        dof: sp.dof as u32,
+        phase: match sp.phase {
+            Phase::Following => SsmPhase::Following,
+            Phase::Stopping => SsmPhase::Stopping,
+            Phase::Stopped => SsmPhase::Stopped,
+            Phase::Restarting => SsmPhase::Restarting,
+            Phase::Waiting => SsmPhase::Waiting,
+        },
+        own_stops: sp.own_stops,
+        last_own_stop: match sp.last_own_stop {
+            None => SsmOwnStop::None,
+            Some(OwnStop::Watchdog) => SsmOwnStop::Watchdog,
+            Some(OwnStop::NoPlan(_)) => SsmOwnStop::NoPlan,
+            Some(OwnStop::OtherPath) => SsmOwnStop::OtherPath,
+            Some(OwnStop::Late) => SsmOwnStop::Late,
+            Some(OwnStop::BadPlan) => SsmOwnStop::BadPlan,
+        },
+        stop_engaged: sp.stop_engaged,
+        finished: sp.finished,
     }
 }
 
@@ -450,12 +428,12 @@ pub extern "C" fn ssm_monotonic_ns() -> u64 {
 ///
 /// `out` is NULL or points to an `SsmConfig`.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn ssm_config_default(out: *mut SsmConfig) -> SsmStatus {
+pub unsafe extern "C" fn ssm_config_default(out: *mut DriverConfig) -> SsmStatus {
     if let Err(s) = usable(out.cast_const()) {
         return s;
     }
     // SAFETY: checked non-null and aligned; the caller's SsmConfig.
-    unsafe { out.write(DriverConfig::default().into()) };
+    unsafe { out.write(DriverConfig::default()) };
     SsmStatus::Ok
 }
 
@@ -471,7 +449,7 @@ pub unsafe extern "C" fn ssm_config_default(out: *mut SsmConfig) -> SsmStatus {
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn ssm_controller_open(
     prefix: *const c_char,
-    config: *const SsmConfig,
+    config: *const DriverConfig,
     out: *mut *mut SsmController,
 ) -> SsmStatus {
     let r = catch_unwind(AssertUnwindSafe(|| {
@@ -497,7 +475,7 @@ pub unsafe extern "C" fn ssm_controller_open(
             return SsmStatus::InvalidArgument;
         } else {
             // SAFETY: checked non-null and aligned; the caller's SsmConfig.
-            DriverConfig::from(unsafe { config.read() })
+            unsafe { config.read() }
         };
         match Driver::open(prefix, cfg) {
             Ok(driver) => {
@@ -623,40 +601,7 @@ pub unsafe extern "C" fn ssm_controller_tick(
             .driver
             .tick(now_ns, q, qd)
             .map_err(|e| (status_of(&e), Some(e)))?;
-        let (command_seq, last_action, last_reason) = sp
-            .last_command
-            .map_or((0, 0, 0), |c| (c.seq, c.action, c.reason));
-        let c = SsmSetpoint {
-            q: sp.q,
-            qd: sp.qd,
-            qdd: sp.qdd,
-            gamma: sp.gamma,
-            gamma_dot: sp.gamma_dot,
-            gamma_ddot: sp.gamma_ddot,
-            path_id: sp.path_id,
-            command_seq,
-            last_action,
-            last_reason,
-            dof: sp.dof as u32,
-            phase: match sp.phase {
-                Phase::Following => SsmPhase::Following,
-                Phase::Stopping => SsmPhase::Stopping,
-                Phase::Stopped => SsmPhase::Stopped,
-                Phase::Restarting => SsmPhase::Restarting,
-                Phase::Waiting => SsmPhase::Waiting,
-            },
-            own_stops: sp.own_stops,
-            last_own_stop: match sp.last_own_stop {
-                None => SsmOwnStop::None,
-                Some(OwnStop::Watchdog) => SsmOwnStop::Watchdog,
-                Some(OwnStop::NoPlan(_)) => SsmOwnStop::NoPlan,
-                Some(OwnStop::OtherPath) => SsmOwnStop::OtherPath,
-                Some(OwnStop::Late) => SsmOwnStop::Late,
-                Some(OwnStop::BadPlan) => SsmOwnStop::BadPlan,
-            },
-            stop_engaged: sp.stop_engaged,
-            finished: sp.finished,
-        };
+        let c = setpoint_of(&sp);
         // SAFETY: checked non-null and aligned; the caller's SsmSetpoint.
         unsafe { out.write(c) };
         Ok(())

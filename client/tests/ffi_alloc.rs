@@ -7,6 +7,7 @@
 //! under a prefix of this process.
 #![allow(unsafe_code, clippy::unwrap_used, clippy::panic)] // test code
 
+use ssm_client::DriverConfig;
 use ssm_client::ffi::*;
 use ssm_client::ports::{Input, Output};
 use ssm_shm_types::services::{self, MAX_PUBLISHERS, service_name};
@@ -128,10 +129,10 @@ fn unique_prefix(tag: &str) -> String {
     )
 }
 
-fn open(prefix: &str, cfg: Option<SsmConfig>) -> *mut SsmController {
+fn open(prefix: &str, cfg: Option<DriverConfig>) -> *mut SsmController {
     let p = CString::new(prefix).unwrap();
     let mut ctl = null_mut();
-    let cfg_ptr = cfg.as_ref().map_or(null(), |c| c as *const SsmConfig);
+    let cfg_ptr = cfg.as_ref().map_or(null(), |c| c as *const DriverConfig);
     let s = unsafe { ssm_controller_open(p.as_ptr(), cfg_ptr, &mut ctl) };
     assert_eq!(s, SsmStatus::Ok, "{}", unsafe {
         CStr::from_ptr(ssm_last_open_error()).to_string_lossy()

@@ -1,5 +1,5 @@
-//! The committed C header is what cbindgen makes of `src/ffi.rs` today,
-//! and it compiles as C and as C++.
+//! The committed C header is what cbindgen makes of `src/ffi.rs` and
+//! `src/driver/config.rs` today, and it compiles as C and as C++.
 //!
 //! After changing the C API, regenerate it:
 //! `SSM_BLESS=1 cargo test -p ssm-client --test header`.
@@ -16,14 +16,17 @@ fn committed() -> PathBuf {
     crate_dir().join("include/ssm_client.h")
 }
 
-/// The header as cbindgen generates it from `src/ffi.rs` (every exported
-/// item lives there; parsing one file needs no `cargo metadata`).
+/// The header as cbindgen generates it from `src/ffi.rs` and
+/// `src/driver/config.rs` (every exported item lives in one of them: the
+/// functions, and the settings struct the C API shares with the driver;
+/// parsing named files needs no `cargo metadata`).
 fn generate() -> String {
     let dir = crate_dir();
     let config = cbindgen::Config::from_file(dir.join("cbindgen.toml")).unwrap();
     let bindings = cbindgen::Builder::new()
         .with_config(config)
         .with_src(dir.join("src/ffi.rs"))
+        .with_src(dir.join("src/driver/config.rs"))
         .generate()
         .unwrap();
     let mut out = Vec::new();
@@ -48,8 +51,8 @@ fn the_committed_header_is_the_generated_one() {
             .position(|(a, b)| a != b)
             .map_or(old.lines().count().min(fresh.lines().count()), |i| i);
         panic!(
-            "client/include/ssm_client.h is out of date with src/ffi.rs (first difference at \
-             line {}:\n  committed: {:?}\n  generated: {:?}).\nRegenerate it with\n  \
+            "client/include/ssm_client.h is out of date with src/ffi.rs and src/driver/config.rs (first \
+             difference at line {}:\n  committed: {:?}\n  generated: {:?}).\nRegenerate it with\n  \
              SSM_BLESS=1 cargo test -p ssm-client --test header\nand commit it.",
             line + 1,
             old.lines().nth(line).unwrap_or("<end>"),
