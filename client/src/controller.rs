@@ -1,15 +1,19 @@
 //! The controller's side of the contract, as a pure state machine shared
 //! by the simulator and the mock controller: follow the timing law,
 //! execute a commanded stop plan exactly as verified (the shared stop law
-//! from its `t*`), rest, restart on *continue*, and stop on its own with
-//! `t_wc` when commands stop arriving (watchdog) or arrive after their `t*`.
+//! from its `t*`), rest, restart on *continue*, and stop when commands
+//! stop arriving (watchdog) or arrive after their `t*`.
 //!
 //! Watchdog deadline: a command's verified plan covers the robot until its
 //! `t*` (a stop engaged then is what the check verified), so without a
-//! newer command by the last plan's `t*` the controller stops on its own;
-//! after a command without a plan (at rest, bad input), by the receive
-//! time plus the watchdog timeout; a plan for another path id (answering a
-//! state sent before a path switch) does not move the deadline.
+//! newer command by the last plan's `t*` the controller stops: on that
+//! plan, when it was the verified plan of a *continue* for the published
+//! path (the stop the command's zones describe; [`ControllerCore::watchdog_verified`]
+//! counts these), else on its own with `t_wc`. After a command without a
+//! plan (at rest, bad input) the deadline is the receive time plus the
+//! watchdog timeout, and the stop is the own one; a plan for another path
+//! id (answering a state sent before a path switch) does not move the
+//! deadline.
 //!
 //! Policy (our choice): a stop command while following schedules its plan
 //! and a later *continue* does not cancel it; commands are ignored while
@@ -18,7 +22,9 @@
 //! [`ControllerCore::publish`], and the controller commits to it when a
 //! command answering that law's id says *continue*.
 
-use ssm_shm_types::{Action, RobotMode, SafetyCommand, StopPlan, TimingLaw, TimingPoint};
+use ssm_shm_types::{
+    Action, FLAG_FALLBACK, RobotMode, SafetyCommand, StopPlan, TimingLaw, TimingPoint,
+};
 
 /// What the controller is doing: the wire's [`RobotMode`] words, with
 /// following split into the task's own law and a restart law.
@@ -74,8 +80,14 @@ pub struct ControllerCore {
     t_wc: f64,
     watchdog_timeout: f64,
     deadline: f64,
-    /// Own stops because no command arrived in time (the watchdog).
+    /// The verified plan of the last *continue* for the published path,
+    /// whose `t*` is the deadline: the stop on silence.
+    covering: Option<StopPlan>,
+    /// Stops because no command arrived in time (the watchdog).
     pub watchdog_stops: u32,
+    /// Of [`watchdog_stops`](Self::watchdog_stops), those that executed the
+    /// last *continue*'s verified plan (the others: the own `t_wc` stop).
+    pub watchdog_verified: u32,
     /// Own stops on a stop command without a usable plan (no plan, a plan
     /// for another path id, or one that arrived after its `t*`).
     pub unplanned_stops: u32,
@@ -118,7 +130,9 @@ impl ControllerCore {
             t_wc,
             watchdog_timeout,
             deadline: t + watchdog_timeout,
+            covering: None,
             watchdog_stops: 0,
+            watchdog_verified: 0,
             unplanned_stops: 0,
             last_own_stop: None,
         }
@@ -178,6 +192,18 @@ impl ControllerCore {
 
     fn own_stop(&mut self, t: f64, why: OwnStop) {
         if self.pending.is_none() && matches!(self.phase, Phase::Following | Phase::Restarting) {
+            // Silence after a continue: its verified plan engages at its t*
+            // (the first tick after it, as a commanded stop does), the stop
+            // that command's zones describe, not the longer own stop.
+            if why == OwnStop::Watchdog
+                && let Some(p) = self.covering.take()
+            {
+                self.pending = Some(p);
+                self.watchdog_stops += 1;
+                self.watchdog_verified += 1;
+                self.last_own_stop = Some(why);
+                return;
+            }
             let plan = Self::own_stop_plan(&self.law, t, self.t_wc);
             // At rest already (or at the end): nothing to stop.
             self.pending = Some(if plan.t_s > 0.0 {
@@ -251,8 +277,15 @@ impl ControllerCore {
         }
         if cmd.plan_valid != 1 {
             self.deadline = t + self.watchdog_timeout;
+            self.covering = None;
         } else if cmd.path_id == self.published_id && cmd.plan.t_star.is_finite() {
             self.deadline = cmd.plan.t_star;
+            // Only a plan verified in its check covers the robot: not the
+            // fallback (flagged) nor one that cannot be executed.
+            self.covering = (cmd.action == Action::Continue as u32
+                && cmd.flags & FLAG_FALLBACK == 0
+                && cmd.plan.validate().is_ok())
+            .then_some(cmd.plan);
         }
         // A plan for another path (the previous one, answering a state
         // sent before the switch) covers nothing of the new one: the
@@ -413,7 +446,7 @@ mod tests {
     }
 
     #[test]
-    fn silence_or_a_late_plan_makes_it_stop_on_its_own_with_t_wc() {
+    fn silence_stops_on_the_last_verified_plan_else_own_t_wc() {
         let law = cruise(0.0);
         let mut sut = ControllerCore::new(law, 1, 0.0, 0.3, 0.02);
         sut.tick(0.01);
@@ -442,9 +475,25 @@ mod tests {
         let mut other_path = cont(0.130);
         other_path.path_id = 7;
         cover.on_command(&other_path, 0.113);
+        // Silence past that t*: the last continue's verified plan engages
+        // (the stop its zones describe), not the own t_wc stop.
         let tk = cover.tick(0.116);
-        assert_eq!(tk.engaged.map(|p| p.t_s), Some(0.3));
+        assert_eq!(tk.engaged, Some(cont(0.115).plan));
         assert_eq!(cover.last_own_stop, Some(OwnStop::Watchdog));
+        assert_eq!((cover.watchdog_stops, cover.watchdog_verified), (1, 1));
+        assert_eq!(
+            tk.point,
+            ControllerCore::stop_point(&cont(0.115).plan, 0.116),
+            "on the plan from its t*"
+        );
+        // A fallback plan (flagged, never verified) covers nothing: own stop.
+        let mut flagged = ControllerCore::new(law, 1, 0.0, 0.3, 1.0);
+        let mut fallback = cont(0.110);
+        fallback.flags = FLAG_FALLBACK;
+        flagged.on_command(&fallback, 0.100);
+        let tk = flagged.tick(0.111);
+        assert_eq!(tk.engaged.map(|p| p.t_s), Some(0.3));
+        assert_eq!((flagged.watchdog_stops, flagged.watchdog_verified), (1, 0));
 
         let mut late = ControllerCore::new(law, 1, 0.0, 0.3, 1.0);
         let s = law.eval(0.5);
