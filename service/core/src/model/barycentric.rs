@@ -9,7 +9,7 @@
 //! evaluation is the exact range of that component over the box; the box
 //! of `π` is the tightest box containing the image of the parameter box.
 
-use super::robot_model::{LinkInertia, MAX_BODIES};
+use super::types::{LinkInertia, MAX_BODIES};
 use crate::scalar::Interval;
 
 /// Number of barycentric parameters per body.

@@ -1,7 +1,7 @@
 //! Midpoints and radii of the parameter box per body, precomputed once per
 //! model for the robust torque enclosure.
 
-use super::robot_model::{LinkInertia, MAX_BODIES};
+use super::types::{LinkInertia, MAX_BODIES};
 use crate::scalar::Interval;
 
 /// Per body (links, then the payload body): mass ends, centre-of-mass and

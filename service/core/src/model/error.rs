@@ -7,7 +7,7 @@ use core::fmt;
 pub enum Problem {
     /// A number is NaN or infinite.
     NotFinite,
-    /// A number beyond [`MAX_MAGNITUDE`](super::MAX_MAGNITUDE) in magnitude
+    /// A number beyond [`MAX_MAGNITUDE`](super::types::MAX_MAGNITUDE) in magnitude
     /// (no arm has it; the uncertainty box would overflow).
     TooLarge(f64),
     /// A quantity that must be ≥ 0 (or > 0) is not.
@@ -66,7 +66,7 @@ impl fmt::Display for Problem {
             Problem::TooLarge(v) => write!(
                 f,
                 "is {v}; values beyond ±{:e} (SI units) are not a robot",
-                super::MAX_MAGNITUDE
+                super::types::MAX_MAGNITUDE
             ),
             Problem::Negative(v) => write!(f, "is {v}, must not be negative"),
             Problem::NotPositive(v) => write!(f, "is {v}, must be strictly positive"),

@@ -4,18 +4,21 @@
 
 pub mod barycentric;
 mod box_tables;
+mod checks;
 mod error;
 mod param_sample;
 pub mod raw;
 mod robot_model;
+mod types;
 mod validate;
 
 pub use barycentric::{BaryBox, NUM_BARY};
 pub use box_tables::BoxTables;
 pub use error::{ModelError, Problem};
 pub use param_sample::ParamSample;
-pub use robot_model::{
+pub use robot_model::RobotModel;
+pub use types::{
     FramePoint, Friction, JointLimits, JointPlacement, LinkInertia, MAX_BODIES, MAX_FRAMES,
-    ParamBox, PayloadBound, RobotModel, SslSpec,
+    MAX_MAGNITUDE, ParamBox, PayloadBound, SslSpec,
 };
-pub use validate::{MAX_MAGNITUDE, rpy_matrix};
+pub use validate::rpy_matrix;

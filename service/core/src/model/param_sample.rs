@@ -3,7 +3,7 @@
 //!
 //! [`RobotModel::nominal_parameters`]: super::RobotModel::nominal_parameters
 
-use super::robot_model::{Friction, LinkInertia, MAX_BODIES};
+use super::types::{Friction, LinkInertia, MAX_BODIES};
 use ssm_shm_types::MAX_DOF;
 
 /// One parameter set: bodies (links, then the payload body in the flange

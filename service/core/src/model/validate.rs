@@ -2,70 +2,16 @@
 
 use super::barycentric::BaryBox;
 use super::box_tables::BoxTables;
+use super::checks::{Result, finite, finite_all, non_negative, positive, relative};
 use super::error::{ModelError, Problem};
 use super::raw::{InertiaReference, RawDh, RawFramePoint, RawModel, RawOrigin, RawRelative};
-use super::robot_model::{
-    FramePoint, Friction, JointLimits, JointPlacement, LinkInertia, MAX_FRAMES, ParamBox,
-    PayloadBound, RobotModel, SslSpec,
+use super::robot_model::RobotModel;
+use super::types::{
+    FramePoint, Friction, JointLimits, JointPlacement, LinkInertia, MAX_BODIES, MAX_FRAMES,
+    ParamBox, PayloadBound, SslSpec,
 };
 use crate::scalar::{Interval, M3, V3};
 use ssm_shm_types::{MAX_DOF, MAX_SSL};
-
-type Result<T> = core::result::Result<T, ModelError>;
-
-/// Largest magnitude of any number in a model file (SI units: kg, m,
-/// kg m², N m, rad/s, …). Far beyond any arm, far below overflow: the
-/// uncertainty box and every product the enclosures form stay finite.
-pub const MAX_MAGNITUDE: f64 = 1e6;
-
-fn finite(field: &str, x: f64) -> Result<f64> {
-    if !x.is_finite() {
-        Err(ModelError::invalid(field, Problem::NotFinite))
-    } else if x.abs() > MAX_MAGNITUDE {
-        Err(ModelError::invalid(field, Problem::TooLarge(x)))
-    } else {
-        Ok(x)
-    }
-}
-
-fn finite_all(field: &str, xs: &[f64]) -> Result<()> {
-    for (k, x) in xs.iter().enumerate() {
-        finite(&format!("{field}[{k}]"), *x)?;
-    }
-    Ok(())
-}
-
-fn positive(field: &str, x: f64) -> Result<f64> {
-    finite(field, x)?;
-    if x > 0.0 {
-        Ok(x)
-    } else {
-        Err(ModelError::invalid(field, Problem::NotPositive(x)))
-    }
-}
-
-pub(super) fn non_negative(field: &str, x: f64) -> Result<f64> {
-    finite(field, x)?;
-    if x >= 0.0 {
-        Ok(x)
-    } else {
-        Err(ModelError::invalid(field, Problem::Negative(x)))
-    }
-}
-
-fn relative(field: &str, x: f64) -> Result<f64> {
-    non_negative(field, x)?;
-    if x < 1.0 {
-        Ok(x)
-    } else {
-        Err(ModelError::invalid(
-            field,
-            Problem::Other(format!(
-                "is {x}; a relative uncertainty must be below 1 (1.0 = ±100 %)"
-            )),
-        ))
-    }
-}
 
 fn dh(field: &str, d: &RawDh) -> Result<JointPlacement> {
     finite(&format!("{field}.alpha"), d.alpha)?;
@@ -467,8 +413,8 @@ impl RobotModel {
             },
             ssl,
             home,
-            bary: BaryBox::new(&[LinkInertia::zero(); crate::model::MAX_BODIES]),
-            tables: BoxTables::new(&[LinkInertia::zero(); crate::model::MAX_BODIES]),
+            bary: BaryBox::new(&[LinkInertia::zero(); MAX_BODIES]),
+            tables: BoxTables::new(&[LinkInertia::zero(); MAX_BODIES]),
         };
         model.rebuild();
         Ok(model)
