@@ -15,7 +15,7 @@
 //!   * stopping: `E` = one of the stop plans this service commanded for
 //!     this path id ([`CommandedStops`], engaged at its `t*`) at `t_s`, or
 //!     the controller's own stop ([`own_stop_plan`])
-//!     engaged at some `t_e ∈ [t_s − t_wc, t_s]` (see `on_own_stop`) at
+//!     engaged at some `t_e ∈ [t_s − t_wc, t_s]` (see `own_stop`) at
 //!     `t_s`; each at the point the controller executes
 //!     ([`stop_point`]) ([`Check::NotOnStopPlan`]);
 //!   * stopped: the state at rest (`|q̇_i| ≤ speed_tolerance`, `|γ̇| ≤
@@ -30,11 +30,12 @@
 //!   ([`Check::SpeedOffPath`]).
 
 use super::ns_to_s;
+use super::own_stop::own_stop_engagement;
 use crate::config::CheckSettings;
 use crate::model::RobotModel;
 use ssm_shm_types::{
     CONTRACT_VERSION, GAMMA_ROUNDING, HumanState, MAX_DOF, MAX_HUMAN_CAPSULES, PathError,
-    PathMessage, Reason, RobotMode, RobotState, StopPlan, TimingLaw, TimingPoint,
+    PathMessage, Reason, RobotMode, RobotState, StopPlan, TimingPoint,
 };
 use ssm_shm_types::{own_stop_plan, stop_point};
 
@@ -339,132 +340,6 @@ fn on_point(r: &RobotState, e: &TimingPoint, cfg: &CheckSettings) -> Result<(), 
     Ok(())
 }
 
-/// Samples of the engagement-time scan of `on_own_stop` over `[t_s −
-/// t_wc, t_s]` (3.9 ms apart with the shipped `t_wc` = 0.5 s).
-pub const OWN_STOP_SCAN: usize = 128;
-
-/// Most roots and extrema of the `γ` residual `on_own_stop` refines: a
-/// bound on its time (sane laws give at most 3; a path message crafted to
-/// wiggle gets a stop, not milliseconds of search).
-pub const OWN_STOP_REFINEMENTS: usize = 8;
-
-/// Bisection for the root of `f` in `[a, b]` (`f(a)`, `f(b)` of opposite
-/// signs, `fa = f(a)`), to the last representable time: the final bracket
-/// (its ends straddle the root, or a jump of `f`: a law that starts
-/// moving at once).
-fn bisect(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, fa: f64) -> (f64, f64) {
-    let neg = fa < 0.0;
-    for _ in 0..80 {
-        let m = 0.5 * (a + b);
-        if !(m > a && m < b) {
-            break;
-        }
-        if (f(m) < 0.0) == neg {
-            a = m;
-        } else {
-            b = m;
-        }
-    }
-    (a, b)
-}
-
-/// Golden-section search for the minimum of `s · f` in `[a, b]` (`s` =
-/// ±1: the extremum of `f` towards zero, not a root of it).
-fn extremum(f: impl Fn(f64) -> f64, s: f64, mut a: f64, mut b: f64) -> f64 {
-    const G: f64 = 0.618_033_988_749_894_8;
-    let (mut c, mut d) = (b - G * (b - a), a + G * (b - a));
-    let (mut fc, mut fd) = (s * f(c), s * f(d));
-    for _ in 0..48 {
-        if fc < fd {
-            (b, d, fd) = (d, c, fc);
-            c = b - G * (b - a);
-            fc = s * f(c);
-        } else {
-            (a, c, fc) = (c, d, fd);
-            d = a + G * (b - a);
-            fd = s * f(d);
-        }
-    }
-    0.5 * (a + b)
-}
-
-/// Whether the state is on the controller's own stop
-/// ([`own_stop_plan`]) engaged at some `t_e ∈ [t_s − t_wc,
-/// t_s]`: among the engagement times that put `γ` at `t_s` where the state
-/// says (the roots of the `γ` residual, which need not be monotone in
-/// `t_e`: a law whose acceleration falls, e.g. at the end of a ramp,
-/// makes a later stop end short of an earlier one) and the two ends of
-/// the interval, one whose stop also matches within the tolerances. The
-/// roots: a scan of [`OWN_STOP_SCAN`] steps, each sign change refined by
-/// bisection, and around each sampled extremum of the residual a
-/// golden-section search for that extremum, and if it crosses zero, for
-/// the roots on both sides (two roots closer than a step); at most
-/// [`OWN_STOP_REFINEMENTS`] of them.
-fn on_own_stop(r: &RobotState, law: &TimingLaw, t_s: f64, cfg: &CheckSettings) -> Option<f64> {
-    let t_wc = cfg.search.t_wc;
-    let at = |t_e: f64| stop_point(&own_stop_plan(law, t_e, t_wc), t_s);
-    let res = |t_e: f64| at(t_e).gamma - r.gamma;
-    let ok = |t_e: f64| on_point(r, &at(t_e), cfg).is_ok();
-    let found = |t_e: f64| ok(t_e).then_some(t_e);
-    let either = |(a, b): (f64, f64)| found(a).or_else(|| found(b));
-    let step = t_wc / OWN_STOP_SCAN as f64;
-    let te = |k: usize| {
-        if k == OWN_STOP_SCAN {
-            t_s
-        } else {
-            t_s - t_wc + step * k as f64
-        }
-    };
-    if let Some(t) = found(te(0)).or_else(|| found(t_s)) {
-        return Some(t);
-    }
-    // (time, residual) of the last two samples.
-    let mut back = [(te(0), res(te(0))); 2];
-    let mut refined = 0;
-    for k in 1..=OWN_STOP_SCAN {
-        if refined >= OWN_STOP_REFINEMENTS {
-            return None;
-        }
-        let (t, g) = (te(k), res(te(k)));
-        let (t1, g1) = back[1];
-        if g == 0.0 {
-            if ok(t) {
-                return Some(t);
-            }
-        } else if g1 != 0.0 && (g < 0.0) != (g1 < 0.0) {
-            refined += 1;
-            if let Some(t) = either(bisect(res, t1, t, g1)) {
-                return Some(t);
-            }
-        } else if k >= 2 {
-            let (t0, g0) = back[0];
-            // An extremum of the residual at the middle sample, near
-            // enough to zero that its two roots may lie within these two
-            // steps.
-            if (g1 - g0) * (g - g1) < 0.0
-                && g1.abs() < g0.abs()
-                && g1.abs() < g.abs()
-                && g1.abs() <= (g1 - g0).abs() + (g - g1).abs()
-            {
-                refined += 1;
-                let m = extremum(res, g1.signum(), t0, t);
-                let gm = res(m);
-                if ok(m) {
-                    return Some(m);
-                }
-                if (gm < 0.0) != (g1 < 0.0)
-                    && let Some(t) =
-                        either(bisect(res, t0, m, g0)).or_else(|| either(bisect(res, m, t, gm)))
-                {
-                    return Some(t);
-                }
-            }
-        }
-        back = [back[1], (t, g)];
-    }
-    None
-}
-
 /// The stop a stopping robot was found executing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Executing {
@@ -506,7 +381,8 @@ fn expectation(
             if let Some(p) = commanded {
                 return Ok(Some(Executing::Commanded(*p)));
             }
-            match on_own_stop(r, law, t_s, cfg) {
+            let matches = |e: &TimingPoint| on_point(r, e, cfg).is_ok();
+            match own_stop_engagement(law, t_s, cfg.search.t_wc, r.gamma, matches) {
                 Some(t_e) => Ok(Some(Executing::Own(own_stop_plan(
                     law,
                     t_e,
@@ -532,7 +408,8 @@ fn expectation(
 
 /// Validate the inputs against the model, the settings and what earlier
 /// checks accepted and commanded (`history`; see [`order`] and the module
-/// documentation).
+/// documentation): each present, then the robot state, the path message
+/// and the state against it, the human sample.
 pub fn validate_inputs<'a>(
     model: &RobotModel,
     cfg: &CheckSettings,
@@ -543,8 +420,30 @@ pub fn validate_inputs<'a>(
     let robot = inp.robot.ok_or(InputError::Missing(Source::Robot))?;
     let path = inp.path.ok_or(InputError::Missing(Source::Path))?;
     let human = inp.human.ok_or(InputError::Missing(Source::Human))?;
+    let (mode, robot_restarted) = robot_state(model, cfg, now, robot, history.robot.as_ref())?;
+    let executing = state_on_path(model, cfg, robot, mode, path, history.stops)?;
+    let human_restarted = human_sample(cfg, now, human, history.human)?;
+    Ok(Validated {
+        robot,
+        mode,
+        path,
+        human,
+        robot_restarted,
+        human_restarted,
+        executing,
+    })
+}
 
-    // Robot state.
+/// The robot state on its own: form, order, age, range and continuity
+/// with the previous accepted state `prev`. Its mode, and whether it
+/// starts a new session.
+fn robot_state(
+    model: &RobotModel,
+    cfg: &CheckSettings,
+    now: f64,
+    robot: &RobotState,
+    prev: Option<&AcceptedRobot>,
+) -> Result<(RobotMode, bool), InputError> {
     if robot.version != CONTRACT_VERSION {
         return Err(InputError::WrongVersion(Source::Robot));
     }
@@ -570,7 +469,7 @@ pub fn validate_inputs<'a>(
     if robot.seq == 0 {
         return Err(InputError::ZeroSeq(Source::Robot));
     }
-    let last_robot = history.robot.map(|r| (r.seq, r.stamp_ns));
+    let last_robot = prev.map(|r| (r.seq, r.stamp_ns));
     let robot_restarted = order(last_robot, robot.seq, robot.stamp_ns, Source::Robot)?;
     age_check(
         now,
@@ -594,7 +493,7 @@ pub fn validate_inputs<'a>(
     {
         return Err(InputError::OutOfRange(Source::Robot));
     }
-    if let Some(prev) = &history.robot {
+    if let Some(prev) = prev {
         // The stamp is not older (ordering above).
         let dt = ns_to_s(robot.stamp_ns.saturating_sub(prev.stamp_ns));
         if (0..n)
@@ -603,8 +502,21 @@ pub fn validate_inputs<'a>(
             return Err(InputError::Inconsistent(Check::Jump));
         }
     }
+    Ok((mode, robot_restarted))
+}
 
-    // Path message, and the robot state against it.
+/// The path message, and the robot state against it: on the path at its
+/// `γ`, on what its mode expects ([`expectation`]), at the speed the path
+/// gives. The stop a stopping robot executes.
+fn state_on_path(
+    model: &RobotModel,
+    cfg: &CheckSettings,
+    robot: &RobotState,
+    mode: RobotMode,
+    path: &PathMessage,
+    stops: &CommandedStops,
+) -> Result<Option<Executing>, InputError> {
+    let n = model.dof;
     if path.version != CONTRACT_VERSION {
         return Err(InputError::WrongVersion(Source::Path));
     }
@@ -620,22 +532,30 @@ pub fn validate_inputs<'a>(
     if (0..n).any(|i| !((on_path.q[i] - robot.q[i]).abs() <= cfg.path_tolerance)) {
         return Err(InputError::OffPath);
     }
-    let executing =
-        expectation(robot, mode, path, history.stops, cfg).map_err(InputError::Inconsistent)?;
+    let executing = expectation(robot, mode, path, stops, cfg).map_err(InputError::Inconsistent)?;
     if (0..n)
         .any(|i| !((robot.qd[i] - on_path.dq[i] * robot.gamma_dot).abs() <= cfg.speed_tolerance))
     {
         return Err(InputError::Inconsistent(Check::SpeedOffPath));
     }
+    Ok(executing)
+}
 
-    // Human sample.
+/// The human sample: form, order, age and range; whether it starts a new
+/// session (`last`: the last accepted one's `(seq, stamp_ns)`).
+fn human_sample(
+    cfg: &CheckSettings,
+    now: f64,
+    human: &HumanState,
+    last: Option<(u64, u64)>,
+) -> Result<bool, InputError> {
     if human.version != CONTRACT_VERSION {
         return Err(InputError::WrongVersion(Source::Human));
     }
     if human.seq == 0 {
         return Err(InputError::ZeroSeq(Source::Human));
     }
-    let human_restarted = order(history.human, human.seq, human.stamp_ns, Source::Human)?;
+    let human_restarted = order(last, human.seq, human.stamp_ns, Source::Human)?;
     age_check(
         now,
         human.stamp_ns,
@@ -660,13 +580,5 @@ pub fn validate_inputs<'a>(
             return Err(InputError::OutOfRange(Source::Human));
         }
     }
-    Ok(Validated {
-        robot,
-        mode,
-        path,
-        human,
-        robot_restarted,
-        human_restarted,
-        executing,
-    })
+    Ok(human_restarted)
 }

@@ -37,14 +37,15 @@
 //! ```
 
 mod inputs;
+mod own_stop;
 mod path_limits;
 mod run;
 
 pub use inputs::{
     AcceptedRobot, Check, CheckInputs, CommandedStops, Executing, History, InputError,
-    OWN_STOP_REFINEMENTS, OWN_STOP_SCAN, STOP_PLAN_MEMORY, Source, Validated, order,
-    validate_inputs,
+    STOP_PLAN_MEMORY, Source, Validated, order, validate_inputs,
 };
+pub use own_stop::{OWN_STOP_REFINEMENTS, OWN_STOP_SCAN};
 pub use path_limits::{
     PathLimit, PathLimitKind, path_limit_violation, range_violation, speed_violation,
 };
