@@ -3,9 +3,11 @@
 //! Every safety-relevant number must be given in the file: there are no
 //! silent defaults; [`ServiceConfig::default`] is exactly the shipped file.
 
+mod error;
+mod raw;
 mod service_config;
+mod table;
 
-pub use service_config::{
-    CheckSettings, ConfigError, MAX_CPU, RawRealtime, RawServiceConfig, RealtimeConfig,
-    ServiceConfig,
-};
+pub use error::ConfigError;
+pub use raw::{RawRealtime, RawServiceConfig};
+pub use service_config::{CheckSettings, MAX_CPU, RealtimeConfig, ServiceConfig};

@@ -1,166 +1,10 @@
-//! The service configuration, two-stage.
+//! The service configuration, two-stage: the raw file ([`super::raw`]),
+//! validated into an immutable [`ServiceConfig`].
 
+use super::error::ConfigError;
+use super::raw::{RawCheck, RawInputs, RawRealtime, RawServiceConfig, RawStopTime, RawZones};
 use crate::stop::{LimitSet, SearchConfig, VerifyConfig};
-use serde::Deserialize;
 use ssm_shm_types::StopLaw;
-
-/// The file as written.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawServiceConfig {
-    /// Robot model file, relative to this file's folder (or absolute).
-    pub model: String,
-    /// Rates and reaction time.
-    pub check: RawCheck,
-    /// Safety-zone terms.
-    pub zones: RawZones,
-    /// Stop-time search.
-    pub stop_time: RawStopTime,
-    /// Input validation.
-    pub inputs: RawInputs,
-    /// Real-time settings of the daemon.
-    pub realtime: RawRealtime,
-}
-
-/// `[realtime]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawRealtime {
-    /// Lock all present and future memory (`mlockall`).
-    pub lock_memory: bool,
-    /// SCHED_FIFO priority of the check thread, 1..=99; 0 leaves the
-    /// scheduling as started (e.g. by the systemd unit).
-    pub fifo_priority: u32,
-    /// CPUs the daemon may run on; empty: any.
-    pub cpu_affinity: Vec<u32>,
-}
-
-/// `[check]`.
-#[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawCheck {
-    /// Safety checks per second.
-    pub rate_hz: f64,
-    /// Controller setpoints per second (the verification grid).
-    pub controller_rate_hz: f64,
-    /// Reaction time t_r, s: from the check to the start of a stop.
-    pub reaction_time: f64,
-}
-
-/// `[zones]`.
-#[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawZones {
-    /// Human speed v_h, m/s (ISO/TS 15066: 1.6).
-    pub human_speed: f64,
-    /// Perception and measurement error ξ, m.
-    pub perception_error: f64,
-    /// Clearance a restart needs on the zones of the motion it starts, m.
-    pub restart_margin: f64,
-    /// How far after `t*` a law's motion is checked as a restart, s.
-    pub restart_lookahead: f64,
-}
-
-/// `[stop_time]`.
-#[derive(Debug, Clone, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawStopTime {
-    /// Weight w0 of the stop time.
-    pub w0: f64,
-    /// Weight w1 of its change.
-    pub w1: f64,
-    /// Worst-case stop time t_wc, s (fallback and initial value).
-    pub worst_case: f64,
-    /// Shortest stop time considered, s.
-    pub min: f64,
-    /// Candidate grid, s (at least).
-    pub resolution: f64,
-    /// Candidate grid relative to the previous stop time.
-    pub relative_resolution: f64,
-    /// Verifications allowed per check.
-    pub max_verifications: u32,
-    /// Work allowed per check, in robust torque evaluations (the work
-    /// budget; every pass of a verification counts by its cost).
-    pub work_budget: u32,
-    /// Utilisation the predictor aims at, in (0, 1].
-    pub target_utilization: f64,
-    /// `"all"` (position, speed, acceleration, jerk, robust torque) or
-    /// `"torque"` (robust torque only, as published).
-    pub limits: String,
-    /// Also verify torque-rate limits.
-    pub check_torque_rate: bool,
-    /// The stop law: `"brake"` (jerk-limited) or `"quintic"` (the
-    /// paper's).
-    pub law: String,
-}
-
-/// `[inputs]`.
-#[derive(Debug, Clone, Copy, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct RawInputs {
-    /// Oldest acceptable robot state, s.
-    pub max_robot_age: f64,
-    /// Oldest acceptable human sample, s.
-    pub max_human_age: f64,
-    /// Largest allowed distance between the reported joint positions and
-    /// the path at the reported γ, rad (tracking error).
-    pub path_tolerance: f64,
-    /// Largest allowed `|q̇ − q′(γ) γ̇|` (and `|q̇|` at rest), rad/s.
-    pub speed_tolerance: f64,
-    /// Allowed `|γ − γ_expected|` beyond the timing tolerance.
-    pub gamma_tolerance: f64,
-    /// Allowed `|γ̇ − γ̇_expected|` beyond the timing tolerance, 1/s.
-    pub rate_tolerance: f64,
-    /// How far in time a state may lie from its stamp on its law, s.
-    pub timing_tolerance: f64,
-    /// Allowed `|Δq|` beyond `q̇_max Δt` between accepted states, rad.
-    pub jump_tolerance: f64,
-    /// Allowed excess over the joint limits, rad (or rad/s for speeds).
-    pub limit_tolerance: f64,
-    /// Allowed clock skew: samples stamped up to this far in the future
-    /// are accepted, s.
-    pub max_future: f64,
-    /// Largest human capsule radius accepted, m.
-    pub max_human_radius: f64,
-    /// Largest coordinate magnitude of a human capsule end accepted, m.
-    pub max_coordinate: f64,
-}
-
-/// A bad service configuration.
-#[derive(Debug, thiserror::Error)]
-pub enum ConfigError {
-    /// Unreadable file.
-    #[error("cannot read {path}")]
-    Io {
-        /// Path.
-        path: String,
-        /// OS error.
-        source: std::io::Error,
-    },
-    /// Not TOML, or unknown/missing field or wrong type (named).
-    #[error("service config does not match the format: {0}")]
-    Format(String),
-    /// A text value that is not one of the choices.
-    #[error("service config field `{field}` is \"{value}\": must be {allowed}")]
-    Choice {
-        /// Field path.
-        field: &'static str,
-        /// Value found.
-        value: String,
-        /// The choices.
-        allowed: &'static str,
-    },
-    /// A value out of its range.
-    #[error("service config field `{field}` is {value}: {why}")]
-    Invalid {
-        /// Field path.
-        field: &'static str,
-        /// Value found.
-        value: f64,
-        /// What is allowed.
-        why: &'static str,
-    },
-}
 
 /// Validated settings: the check's ([`CheckSettings`], also reached
 /// through `Deref`), the model file and the daemon's real-time settings.
@@ -265,63 +109,69 @@ impl Default for ServiceConfig {
 fn unreachable_shipped() -> ServiceConfig {
     ServiceConfig {
         model: String::new(),
-        check: CheckSettings {
-            period: f64::NAN,
-            controller_dt: f64::NAN,
-            reaction_time: f64::NAN,
-            human_speed: f64::NAN,
-            perception_error: f64::NAN,
-            restart_margin: f64::NAN,
-            restart_lookahead: f64::NAN,
-            search: SearchConfig {
-                w0: 1.0,
-                w1: 0.0,
-                t_min: f64::NAN,
-                t_wc: f64::NAN,
-                max_verifications: 0,
-                work_budget: 0,
-                resolution: f64::NAN,
-                relative_resolution: f64::NAN,
-                target: f64::NAN,
-                law: StopLaw::Brake,
-            },
-            verify: VerifyConfig {
-                dt: f64::NAN,
-                limits: LimitSet::All,
-                check_torque_rate: false,
-            },
-            max_robot_age: 0.0,
-            max_human_age: 0.0,
-            path_tolerance: 0.0,
-            speed_tolerance: 0.0,
-            gamma_tolerance: 0.0,
-            rate_tolerance: 0.0,
-            timing_tolerance: 0.0,
-            jump_tolerance: 0.0,
-            limit_tolerance: 0.0,
-            max_future: 0.0,
-            max_human_radius: 0.0,
-            max_coordinate: 0.0,
-        },
+        check: CheckSettings::from_sections(
+            &RawCheck::fallback(),
+            &RawZones::fallback(),
+            &RawStopTime::fallback(),
+            &RawInputs::fallback(),
+            StopLaw::Brake,
+            LimitSet::All,
+        ),
         realtime: RealtimeConfig::default(),
     }
 }
 
-fn range(
-    field: &'static str,
-    v: f64,
-    lo: f64,
-    hi: f64,
-    why: &'static str,
-) -> Result<f64, ConfigError> {
-    if v.is_finite() && v >= lo && v <= hi {
-        Ok(v)
-    } else {
-        Err(ConfigError::Invalid {
-            field,
-            value: v,
-            why,
-        })
+impl CheckSettings {
+    /// From the sections of a file whose ranges hold (or of the fallback)
+    /// and its parsed choices: the rates become periods, the stop-time
+    /// settings the search's and the verification's.
+    fn from_sections(
+        c: &RawCheck,
+        z: &RawZones,
+        st: &RawStopTime,
+        ip: &RawInputs,
+        law: StopLaw,
+        limits: LimitSet,
+    ) -> Self {
+        let dt = 1.0 / c.controller_rate_hz;
+        CheckSettings {
+            period: 1.0 / c.rate_hz,
+            controller_dt: dt,
+            reaction_time: c.reaction_time,
+            human_speed: z.human_speed,
+            perception_error: z.perception_error,
+            restart_margin: z.restart_margin,
+            restart_lookahead: z.restart_lookahead,
+            search: SearchConfig {
+                w0: st.w0,
+                w1: st.w1,
+                t_min: st.min,
+                t_wc: st.worst_case,
+                max_verifications: st.max_verifications,
+                work_budget: st.work_budget,
+                resolution: st.resolution,
+                relative_resolution: st.relative_resolution,
+                target: st.target_utilization,
+                law,
+            },
+            verify: VerifyConfig {
+                dt,
+                limits,
+                check_torque_rate: st.check_torque_rate,
+            },
+            max_robot_age: ip.max_robot_age,
+            max_human_age: ip.max_human_age,
+            path_tolerance: ip.path_tolerance,
+            speed_tolerance: ip.speed_tolerance,
+            gamma_tolerance: ip.gamma_tolerance,
+            rate_tolerance: ip.rate_tolerance,
+            timing_tolerance: ip.timing_tolerance,
+            jump_tolerance: ip.jump_tolerance,
+            limit_tolerance: ip.limit_tolerance,
+            max_future: ip.max_future,
+            max_human_radius: ip.max_human_radius,
+            max_coordinate: ip.max_coordinate,
+        }
     }
 }
 
@@ -333,251 +183,29 @@ impl ServiceConfig {
         Self::from_raw(&raw)
     }
 
-    /// Validate.
+    /// Validate: the ranges of `[check]`, `[zones]` and `[stop_time]`, its
+    /// choices, `[realtime]`, the ranges of `[inputs]`; the first failure
+    /// is the error.
     pub fn from_raw(r: &RawServiceConfig) -> Result<Self, ConfigError> {
-        let rate = range(
-            "check.rate_hz",
-            r.check.rate_hz,
-            1.0,
-            2000.0,
-            "must be in 1..=2000 Hz",
-        )?;
-        let crate_hz = range(
-            "check.controller_rate_hz",
-            r.check.controller_rate_hz,
-            10.0,
-            10_000.0,
-            "must be in 10..=10000 Hz",
-        )?;
-        if crate_hz < rate {
-            return Err(ConfigError::Invalid {
-                field: "check.controller_rate_hz",
-                value: crate_hz,
-                why: "must not be below check.rate_hz",
-            });
-        }
-        let t_r = range(
-            "check.reaction_time",
-            r.check.reaction_time,
-            0.0,
-            1.0,
-            "must be in 0..=1 s",
-        )?;
-        if !(t_r >= 1.0 / rate) {
-            return Err(ConfigError::Invalid {
-                field: "check.reaction_time",
-                value: t_r,
-                why: "must be at least one check period (1 / check.rate_hz): a stop a check \
-                      commands cannot start before the command can reach the controller",
-            });
-        }
-        let v_h = range(
-            "zones.human_speed",
-            r.zones.human_speed,
-            f64::MIN_POSITIVE,
-            10.0,
-            "must be in (0, 10] m/s: the zones grow with the human's speed; 0 would \
-             assume a person who never moves",
-        )?;
-        let xi = range(
-            "zones.perception_error",
-            r.zones.perception_error,
-            0.0,
-            2.0,
-            "must be in 0..=2 m: the tracker's and the measurement's error cannot be negative",
-        )?;
-        let restart_margin = range(
-            "zones.restart_margin",
-            r.zones.restart_margin,
-            0.0,
-            2.0,
-            "must be in 0..=2 m",
-        )?;
-        let restart_lookahead = range(
-            "zones.restart_lookahead",
-            r.zones.restart_lookahead,
-            1.0 / rate,
-            10.0,
-            "must be at least one check period (1 / check.rate_hz) and at most 10 s: every \
-             restart must be checked by some check before its motion begins",
-        )?;
+        r.check.check_ranges(r)?;
+        r.zones.check_ranges(r)?;
         let st = &r.stop_time;
-        let w0 = range("stop_time.w0", st.w0, f64::MIN_POSITIVE, 1e6, "must be > 0")?;
-        let w1 = range("stop_time.w1", st.w1, f64::MIN_POSITIVE, 1e6, "must be > 0")?;
-        let t_wc = range(
-            "stop_time.worst_case",
-            st.worst_case,
-            1e-3,
-            10.0,
-            "must be in 0.001..=10 s",
-        )?;
-        let t_min = range(
-            "stop_time.min",
-            st.min,
-            1e-4,
-            t_wc,
-            "must be in 0.0001 s..=stop_time.worst_case",
-        )?;
-        let res = range(
-            "stop_time.resolution",
-            st.resolution,
-            1e-5,
-            0.1,
-            "must be in 1e-5..=0.1 s",
-        )?;
-        let rel_res = range(
-            "stop_time.relative_resolution",
-            st.relative_resolution,
-            0.0,
-            0.1,
-            "must be in 0..=0.1",
-        )?;
-        if st.max_verifications == 0 || st.max_verifications > 64 {
-            return Err(ConfigError::Invalid {
-                field: "stop_time.max_verifications",
-                value: f64::from(st.max_verifications),
-                why: "must be in 1..=64",
-            });
-        }
-        if !(16..=100_000).contains(&st.work_budget) {
-            return Err(ConfigError::Invalid {
-                field: "stop_time.work_budget",
-                value: f64::from(st.work_budget),
-                why: "must be in 16..=100000",
-            });
-        }
+        st.check_ranges(r)?;
         let law = StopLaw::parse(&st.law).ok_or_else(|| ConfigError::Choice {
             field: "stop_time.law",
             value: st.law.clone(),
             allowed: "\"brake\" or \"quintic\"",
         })?;
-        let target = range(
-            "stop_time.target_utilization",
-            st.target_utilization,
-            0.5,
-            1.0,
-            "must be in 0.5..=1",
-        )?;
         let limits = LimitSet::parse(&st.limits).ok_or_else(|| ConfigError::Choice {
             field: "stop_time.limits",
             value: st.limits.clone(),
             allowed: "\"all\" or \"torque\"",
         })?;
-        let ip = &r.inputs;
-        let dt = 1.0 / crate_hz;
         let realtime = realtime(&r.realtime)?;
+        r.inputs.check_ranges(r)?;
         Ok(ServiceConfig {
             model: r.model.clone(),
-            check: CheckSettings {
-                period: 1.0 / rate,
-                controller_dt: dt,
-                reaction_time: t_r,
-                human_speed: v_h,
-                perception_error: xi,
-                restart_margin,
-                restart_lookahead,
-                search: SearchConfig {
-                    w0,
-                    w1,
-                    t_min,
-                    t_wc,
-                    max_verifications: st.max_verifications,
-                    work_budget: st.work_budget,
-                    resolution: res,
-                    relative_resolution: rel_res,
-                    target,
-                    law,
-                },
-                verify: VerifyConfig {
-                    dt,
-                    limits,
-                    check_torque_rate: st.check_torque_rate,
-                },
-                max_robot_age: range(
-                    "inputs.max_robot_age",
-                    ip.max_robot_age,
-                    1e-4,
-                    1.0,
-                    "must be in 0.0001..=1 s",
-                )?,
-                max_human_age: range(
-                    "inputs.max_human_age",
-                    ip.max_human_age,
-                    1e-4,
-                    2.0,
-                    "must be in 0.0001..=2 s",
-                )?,
-                path_tolerance: range(
-                    "inputs.path_tolerance",
-                    ip.path_tolerance,
-                    0.0,
-                    1.0,
-                    "must be in 0..=1 rad",
-                )?,
-                speed_tolerance: range(
-                    "inputs.speed_tolerance",
-                    ip.speed_tolerance,
-                    0.0,
-                    10.0,
-                    "must be in 0..=10 rad/s",
-                )?,
-                gamma_tolerance: range(
-                    "inputs.gamma_tolerance",
-                    ip.gamma_tolerance,
-                    0.0,
-                    0.1,
-                    "must be in 0..=0.1",
-                )?,
-                rate_tolerance: range(
-                    "inputs.rate_tolerance",
-                    ip.rate_tolerance,
-                    0.0,
-                    10.0,
-                    "must be in 0..=10 1/s",
-                )?,
-                timing_tolerance: range(
-                    "inputs.timing_tolerance",
-                    ip.timing_tolerance,
-                    0.0,
-                    0.1,
-                    "must be in 0..=0.1 s",
-                )?,
-                jump_tolerance: range(
-                    "inputs.jump_tolerance",
-                    ip.jump_tolerance,
-                    0.0,
-                    1.0,
-                    "must be in 0..=1 rad",
-                )?,
-                limit_tolerance: range(
-                    "inputs.limit_tolerance",
-                    ip.limit_tolerance,
-                    0.0,
-                    1.0,
-                    "must be in 0..=1",
-                )?,
-                max_future: range(
-                    "inputs.max_future",
-                    ip.max_future,
-                    0.0,
-                    0.1,
-                    "must be in 0..=0.1 s",
-                )?,
-                max_human_radius: range(
-                    "inputs.max_human_radius",
-                    ip.max_human_radius,
-                    1e-3,
-                    10.0,
-                    "must be in 0.001..=10 m",
-                )?,
-                max_coordinate: range(
-                    "inputs.max_coordinate",
-                    ip.max_coordinate,
-                    1e-3,
-                    1e4,
-                    "must be in 0.001..=10000 m",
-                )?,
-            },
+            check: CheckSettings::from_sections(&r.check, &r.zones, st, &r.inputs, law, limits),
             realtime,
         })
     }
