@@ -73,8 +73,6 @@ enum Loaded {
     /// A value out of range or not one of the choices; the field path and
     /// the message.
     Invalid(String, String),
-    /// Any other error (I/O: impossible from a string).
-    Other(String),
 }
 
 fn load(file: File, text: &str) -> Loaded {
@@ -87,7 +85,6 @@ fn load(file: File, text: &str) -> Loaded {
             Err(
                 ref e @ (ConfigError::Invalid { field, .. } | ConfigError::Choice { field, .. }),
             ) => Loaded::Invalid(field.to_string(), e.to_string()),
-            Err(e) => Loaded::Other(e.to_string()),
         },
         File::Model => match RobotModel::from_toml_str(text) {
             Ok(m) => Loaded::Model(Box::new(m)),
@@ -95,7 +92,6 @@ fn load(file: File, text: &str) -> Loaded {
             Err(ref e @ ModelError::Invalid { ref field, .. }) => {
                 Loaded::Invalid(field.clone(), e.to_string())
             }
-            Err(e) => Loaded::Other(e.to_string()),
         },
     }
 }
@@ -115,7 +111,6 @@ fn label(l: &Loaded) -> String {
             format!("format: {}", why.trim_end())
         }
         Loaded::Invalid(field, _) => format!("invalid: {field}"),
-        Loaded::Other(_) => "other".into(),
     }
 }
 
@@ -129,9 +124,6 @@ fn check_loaded(l: &Loaded) -> Result<(), TestCaseError> {
             prop_assert!(m.trim().len() > 20, "error without explanation: {:?}", m);
             Ok(())
         }
-        Loaded::Other(m) => Err(TestCaseError::fail(format!(
-            "an error other than format/invalid from a string: {m}"
-        ))),
     }
 }
 

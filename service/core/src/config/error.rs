@@ -1,16 +1,9 @@
-//! Errors of validating the service settings.
+//! Errors of validating the service settings (the core parses text
+//! only: reading the file, and its errors, are the caller's).
 
 /// A bad service configuration.
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
-    /// Unreadable file.
-    #[error("cannot read {path}")]
-    Io {
-        /// Path.
-        path: String,
-        /// OS error.
-        source: std::io::Error,
-    },
     /// Not TOML, or unknown/missing field or wrong type (named).
     #[error("service config does not match the format: {0}")]
     Format(String),

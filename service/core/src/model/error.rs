@@ -1,4 +1,5 @@
-//! Errors of loading and validating a model file.
+//! Errors of parsing and validating a model file's text (reading the
+//! file, and its errors, are the caller's).
 
 use core::fmt;
 
@@ -99,17 +100,9 @@ impl fmt::Display for Problem {
     }
 }
 
-/// Failure to load a model file.
+/// Failure to parse or validate a model file's text.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
-    /// The file could not be read.
-    #[error("cannot read {path}")]
-    Io {
-        /// The path given.
-        path: String,
-        /// The OS error.
-        source: std::io::Error,
-    },
     /// The file is not valid TOML or does not match the format (unknown or
     /// missing field, wrong type); the message names the field and line.
     #[error("model file does not match the format: {0}")]
