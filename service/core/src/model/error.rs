@@ -1,4 +1,5 @@
-//! Errors of loading and validating a model file.
+//! Errors of parsing and validating a model file's text (reading the
+//! file, and its errors, are the caller's).
 
 use core::fmt;
 
@@ -7,7 +8,7 @@ use core::fmt;
 pub enum Problem {
     /// A number is NaN or infinite.
     NotFinite,
-    /// A number beyond [`MAX_MAGNITUDE`](super::MAX_MAGNITUDE) in magnitude
+    /// A number beyond [`MAX_MAGNITUDE`](super::types::MAX_MAGNITUDE) in magnitude
     /// (no arm has it; the uncertainty box would overflow).
     TooLarge(f64),
     /// A quantity that must be ≥ 0 (or > 0) is not.
@@ -66,7 +67,7 @@ impl fmt::Display for Problem {
             Problem::TooLarge(v) => write!(
                 f,
                 "is {v}; values beyond ±{:e} (SI units) are not a robot",
-                super::MAX_MAGNITUDE
+                super::types::MAX_MAGNITUDE
             ),
             Problem::Negative(v) => write!(f, "is {v}, must not be negative"),
             Problem::NotPositive(v) => write!(f, "is {v}, must be strictly positive"),
@@ -99,17 +100,9 @@ impl fmt::Display for Problem {
     }
 }
 
-/// Failure to load a model file.
+/// Failure to parse or validate a model file's text.
 #[derive(Debug, thiserror::Error)]
 pub enum ModelError {
-    /// The file could not be read.
-    #[error("cannot read {path}")]
-    Io {
-        /// The path given.
-        path: String,
-        /// The OS error.
-        source: std::io::Error,
-    },
     /// The file is not valid TOML or does not match the format (unknown or
     /// missing field, wrong type); the message names the field and line.
     #[error("model file does not match the format: {0}")]
