@@ -697,12 +697,12 @@ fn a_stopping_state_must_be_on_a_commanded_plan_or_its_own_stop() {
     }
     let first = plans[0];
     // The robot executes the first plan; stopping states keep coming and
-    // the service keeps commanding stops (40 such commands, more than it
+    // the service keeps commanding stops (more such commands than it
     // remembers: those answering stopping states are not remembered).
-    const { assert!(STOP_PLAN_MEMORY < 40) };
+    let n = STOP_PLAN_MEMORY as u64 + 8;
     let mut seq = 10;
-    for k in 0..40u64 {
-        let t = first.t_star + first.t_s * k as f64 / 40.0;
+    for k in 0..n {
+        let t = first.t_star + first.t_s * k as f64 / n as f64;
         let s0 = scenario_inputs(&task, &far_human(), t, seq, 1);
         let mut s = with_state(&s0, &first.eval(t), t, Stopping);
         s.robot.seq = seq;
@@ -1091,4 +1091,34 @@ fn s_06_perception_error_adds_to_every_radius() {
         assert!((grown - 0.05).abs() < 1e-12, "zone {k} grew by {grown}");
     }
     assert!((a.min_clearance - b.min_clearance - 0.05).abs() < 1e-9);
+}
+
+/// S-13: on silence after a continue the controller executes that
+/// continue's verified plan from its `t*` (contract §9); the service
+/// remembers continue plans as it does stop plans, so a robot on one is
+/// recognised as on a commanded, verified stop (not `invalid_input`, not
+/// flagged as a fallback), and its zones are the rest of that stop.
+#[test]
+fn s_13_a_robot_on_the_last_continues_plan_is_recognised() {
+    use ssm_shm_types::RobotMode::Stopping;
+    let (model, cfg, task) = setup();
+    let mut ws = CheckWorkspace::new(&cfg);
+    let t0 = 100.9;
+    let s = scenario_inputs(&task, &far_human(), t0, 1, 1);
+    let cont = run(&model, &cfg, &mut ws, &s, t0);
+    assert_eq!(cont.action, Action::Continue as u32);
+    let plan = cont.plan;
+    // No command reached the controller; at t* it engaged that plan.
+    let t = plan.t_star + 0.4 * plan.t_s;
+    let s0 = scenario_inputs(&task, &far_human(), t, 2, 1);
+    let st = with_state(&s0, &plan.eval(t), t, Stopping);
+    let cmd = run(&model, &cfg, &mut ws, &st, t);
+    assert_accepted(&cmd, &ws, "on the last continue's plan");
+    assert_eq!(cmd.reason, Reason::RobotStopping as u32, "{:?}", ws.report);
+    assert_eq!(cmd.plan, plan, "the zones are that stop's");
+    assert_eq!(
+        cmd.flags & ssm_shm_types::FLAG_FALLBACK,
+        0,
+        "verified, not a fallback"
+    );
 }

@@ -180,17 +180,19 @@ impl InputError {
     }
 }
 
-/// How many commanded stop plans [`CommandedStops`] remembers: more than
-/// the stop commands a check rate up to 2 kHz issues between the one the
+/// How many commanded plans [`CommandedStops`] remembers: more than the
+/// commands a check rate up to 2 kHz issues between the one whose plan the
 /// controller executes and its first stopping state (`t_r` plus the round
-/// trip, 10 ms + a few periods: 12 at 1 kHz).
-pub const STOP_PLAN_MEMORY: usize = 32;
+/// trip, 10 ms + a few periods: 12 at 1 kHz, 24 at 2 kHz), twice over.
+pub const STOP_PLAN_MEMORY: usize = 64;
 
-/// The stop plans this service commanded recently, with their path ids:
-/// those of every command with action stop and a valid plan that answered
-/// a state not already stopping (a controller only takes a stop while
-/// following; which one it takes, the first it received, is not
-/// necessarily the last one sent). A fixed-capacity ring, newest first.
+/// The plans this service sent recently that a controller may execute,
+/// with their path ids: those of every command with action stop, and the
+/// verified plan of every continue (executed on silence, contract §9),
+/// that answered a state not already stopping (a controller only takes a
+/// stop while following; which one it takes, the first it received, is
+/// not necessarily the last one sent). A fixed-capacity ring, newest
+/// first.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CommandedStops {
     entries: [(u64, StopPlan); STOP_PLAN_MEMORY],

@@ -457,11 +457,13 @@ pub fn check(
         ws.last_verified = Some((cmd.path_id, cmd.plan));
     }
     // A controller takes a stop only while following (the first it
-    // receives): remember every plan it may execute. One answering a
-    // stopping state cannot be (it ignores stops while stopping, and after
-    // the stop it follows a new path id), and would crowd out the one it
-    // executes.
-    if action == Action::Stop && v.mode != RobotMode::Stopping {
+    // receives), and on silence it executes the last continue's verified
+    // plan (contract §9): remember every plan it may execute. One
+    // answering a stopping state cannot be (it ignores commands while
+    // stopping, and after the stop it follows a new path id), and would
+    // crowd out the one it executes.
+    let executable = action == Action::Stop || (d.verified && action == Action::Continue);
+    if executable && v.mode != RobotMode::Stopping {
         ws.stops.record(cmd.path_id, cmd.plan);
     }
     cmd
