@@ -52,7 +52,7 @@ fn exists(name: &str) -> bool {
 }
 
 #[test]
-fn a_channel_created_with_iceoryx2_defaults_is_refused_in_one_line() {
+fn s_20_channel_with_iceoryx2_defaults_is_refused() {
     let prefix = unique_prefix("chan_defaults");
     let dir = scratch(&prefix);
     let peer = node("ssm_channels_peer");
@@ -169,7 +169,7 @@ fn a_channel_a_peer_created_with_one_publisher_and_safe_overflow_is_used() {
 }
 
 #[test]
-fn the_ports_create_the_contract_and_refuse_what_it_forbids() {
+fn s_20_ports_create_contract_refuse_what_it_forbids() {
     let prefix = unique_prefix("chan_ports");
     let node = node("ssm_channels_ports");
 

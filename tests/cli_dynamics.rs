@@ -84,7 +84,7 @@ fn at_rest_the_band_holds_the_whole_coulomb_interval() {
 }
 
 #[test]
-fn a_larger_payload_bound_widens_the_band() {
+fn s_25_larger_payload_bound_widens_the_band() {
     let (_, small, _) = run(&["--payload-max", "0"], &format!("{MOVING}\n"));
     let (_, large, _) = run(&["--payload-max", "1.5"], &format!("{MOVING}\n"));
     let s: serde_json::Value = serde_json::from_str(small.trim()).expect("json");

@@ -56,7 +56,7 @@ fn missing_tool(why: &str) {
 }
 
 #[test]
-fn the_cpp_controller_executes_the_commanded_stops_and_finishes_the_reference_task() {
+fn s_12_cpp_controller_executes_commanded_stops() {
     if !Command::new("g++")
         .arg("--version")
         .output()

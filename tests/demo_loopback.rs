@@ -88,7 +88,7 @@ fn the_demo_runs_on_a_urdf_arm_of_six_joints() {
 }
 
 #[test]
-fn a_killed_service_makes_the_controller_stop_on_its_own() {
+fn s_13_killed_service_controller_stops_on_its_own() {
     let _one = serial();
     let (prefix, dir) = unique("kill");
     let d = dir.to_str().unwrap();
@@ -152,7 +152,7 @@ fn a_killed_service_makes_the_controller_stop_on_its_own() {
 }
 
 #[test]
-fn a_silent_tracker_means_stale_input_stops() {
+fn s_02_silent_tracker_means_stale_input_stops() {
     let _one = serial();
     let (prefix, dir) = unique("silent");
     let d = dir.to_str().unwrap();

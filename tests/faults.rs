@@ -123,7 +123,7 @@ impl Watches {
 }
 
 #[test]
-fn service_killed_mid_motion_controller_stops_and_a_new_service_takes_over() {
+fn s_13_service_killed_mid_motion_controller_stops() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let prefix = unique_prefix("fault_svc");
     let dir = scratch(&prefix);
@@ -189,7 +189,7 @@ fn service_killed_mid_motion_controller_stops_and_a_new_service_takes_over() {
 }
 
 #[test]
-fn controller_and_tracker_die_and_come_back_while_the_service_runs() {
+fn s_18_restarted_peers_are_new_sessions() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let prefix = unique_prefix("fault_peer");
     let dir = scratch(&prefix);
@@ -270,7 +270,7 @@ fn controller_and_tracker_die_and_come_back_while_the_service_runs() {
 }
 
 #[test]
-fn a_second_service_on_the_same_services_is_refused_clearly() {
+fn s_20_second_service_on_same_services_is_refused() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let prefix = unique_prefix("fault_twice");
     let dir = scratch(&prefix);
@@ -301,7 +301,7 @@ fn a_second_service_on_the_same_services_is_refused_clearly() {
 }
 
 #[test]
-fn refused_real_time_settings_are_a_warning_and_the_service_runs() {
+fn s_29_refused_realtime_settings_warn_service_runs() {
     let _serial = SERIAL.lock().unwrap_or_else(|e| e.into_inner());
     let prefix = unique_prefix("fault_rt");
     let dir = scratch(&prefix);

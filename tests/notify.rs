@@ -54,7 +54,7 @@ fn is(m: &Msg, line: &str) -> bool {
 }
 
 #[test]
-fn serve_speaks_the_notify_protocol_and_withholds_the_watchdog_when_stuck() {
+fn s_30_notify_withholds_watchdog_when_stuck() {
     let prefix = unique_prefix("notify");
     let dir = scratch(&prefix);
     let (sock, sock_path) = fake_notify_socket(&dir);

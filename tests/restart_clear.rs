@@ -36,7 +36,7 @@ fn person(x: f64, seq: u64) -> HumanState {
 }
 
 #[test]
-fn a_person_standing_in_the_zone_gets_no_restart_and_leaving_restarts_the_robot() {
+fn s_16_person_in_zone_no_restart_leaving_restarts() {
     let prefix = unique_prefix("ssmrestart");
     let dir = scratch(&prefix);
     let node = node("ssm_restart_test");

@@ -347,7 +347,7 @@ mod tests {
     }
 
     #[test]
-    fn executes_the_commanded_plan_exactly_then_rests_then_restarts_on_continue() {
+    fn s_12_executes_the_commanded_plan_exactly() {
         let law = cruise(0.0);
         let mut sut = ControllerCore::new(law, 1, 1.0, 0.5, 0.05);
         let s = law.eval(1.01);
@@ -391,7 +391,7 @@ mod tests {
     }
 
     #[test]
-    fn a_continue_that_arrives_after_the_ramp_began_is_not_a_restart() {
+    fn s_16_continue_after_ramp_began_is_no_restart() {
         let law = cruise(0.0);
         let mut sut = ControllerCore::new(law, 1, 1.0, 0.5, 0.05);
         let s = law.eval(1.0);
@@ -446,7 +446,7 @@ mod tests {
     }
 
     #[test]
-    fn silence_stops_on_the_last_verified_plan_else_own_t_wc() {
+    fn s_13_silence_stops_on_last_verified_plan_else_t_wc() {
         let law = cruise(0.0);
         let mut sut = ControllerCore::new(law, 1, 0.0, 0.3, 0.02);
         sut.tick(0.01);

@@ -63,7 +63,7 @@ fn first_answer(cfg: DriverConfig, service_t_wc: f64) -> Result<Phase, DriverErr
 }
 
 #[test]
-fn a_controller_whose_t_wc_differs_from_the_services_does_not_start_and_says_why() {
+fn s_11_differing_t_wc_does_not_start_and_says_why() {
     let cfg = DriverConfig {
         t_wc: 0.3,
         ..DriverConfig::default()
@@ -82,7 +82,7 @@ fn a_controller_whose_t_wc_differs_from_the_services_does_not_start_and_says_why
 }
 
 #[test]
-fn the_default_takes_the_services_t_wc_and_a_matching_one_starts() {
+fn s_11_default_takes_services_t_wc_matching_starts() {
     // Default: 0, the service's.
     assert_eq!(DriverConfig::default().t_wc, 0.0);
     let phase = first_answer(DriverConfig::default(), 0.42).unwrap();
@@ -97,7 +97,7 @@ fn the_default_takes_the_services_t_wc_and_a_matching_one_starts() {
 /// The controller state machine's own stop uses the last command's `t_wc`
 /// (the one the service recognises), not its constructor's.
 #[test]
-fn the_own_stop_is_the_last_commands_t_wc() {
+fn s_11_own_stop_is_the_last_commands_t_wc() {
     let law = TimingLaw::to_rest(0.0, 9.95, 10.05).unwrap();
     let mut core = ControllerCore::new(law, 1, 0.0, 0.5, 0.02);
     assert_eq!(core.t_wc(), 0.5);

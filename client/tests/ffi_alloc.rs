@@ -193,7 +193,7 @@ fn blank_stats() -> SsmStats {
 const TASK: [f64; 6] = [0.0, 0.0, 0.4, -0.3, 0.1, 0.2];
 
 #[test]
-fn set_task_and_5000_ticks_allocate_nothing_without_a_service() {
+fn s_15_waits_without_a_service_and_allocates_nothing() {
     let ctl = open(&unique_prefix("alone"), None);
     let mut sp = blank();
     let mut st = blank_stats();
@@ -431,7 +431,7 @@ fn status_text(code: i32) -> String {
 }
 
 #[test]
-fn errors_are_codes_with_messages_and_never_abort() {
+fn s_31_driver_refuses_other_clocks_never_aborts() {
     // Open.
     let mut ctl = null_mut();
     let p = CString::new(unique_prefix("errors")).unwrap();

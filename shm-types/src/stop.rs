@@ -698,7 +698,7 @@ mod tests {
     /// Issue 10, item 4: a stop engaged 0.6 ms before the end of the path
     /// (γ* = 0.998, γ̇* = 3.33/s) ran to γ = 1.0007 with t_s = 2 ms.
     #[test]
-    fn the_longest_stop_on_the_path_ends_within_it() {
+    fn s_14_longest_own_stop_ends_on_the_path() {
         let t = StopPlan::max_time_on_path(0.998, 3.33, 0.0);
         assert!(t < 0.002 && t > 0.0014, "{t}");
         let end = StopPlan::new(0.0, 0.998, 3.33, 0.0, t).eval(t).gamma;

@@ -88,7 +88,7 @@ fn check(
 }
 
 #[test]
-fn the_documented_layouts_are_the_structs() {
+fn s_19_documented_layouts_are_the_structs() {
     check(
         "RobotState",
         services::ROBOT_STATE_TYPE,

@@ -132,7 +132,7 @@ fn a_robot_at_rest_is_compliant_even_with_a_human_close() {
 }
 
 #[test]
-fn every_bad_input_is_a_typed_stop() {
+fn s_19_every_bad_input_is_a_typed_stop() {
     let (model, cfg, task) = setup();
     let t0 = 100.9;
     let good = scenario_inputs(&task, &far_human(), t0, 10, 1);
@@ -277,7 +277,7 @@ fn the_check_is_deterministic() {
 }
 
 #[test]
-fn a_stop_plan_commanded_is_the_shared_stop_law_from_the_predicted_state() {
+fn s_12_commanded_plan_is_the_shared_stop_law() {
     let (model, cfg, task) = setup();
     let mut ws = CheckWorkspace::new(&cfg);
     let t0 = 101.3;
@@ -383,7 +383,7 @@ fn assert_accepted(cmd: &ssm_shm_types::SafetyCommand, ws: &CheckWorkspace, what
 /// `q̇` = 2 rad/s on every joint, a human inside the zones: was
 /// continue/robot_at_rest.
 #[test]
-fn at_rest_with_joint_speeds_and_a_human_inside_the_zones_is_invalid_input() {
+fn s_08_at_rest_with_joint_speeds_is_invalid_input() {
     use ssm_shm_types::RobotMode::*;
     let (model, cfg, task) = setup();
     let t0 = 99.0; // the law holds γ = 0 until 100 s
@@ -418,7 +418,7 @@ fn at_rest_with_joint_speeds_and_a_human_inside_the_zones_is_invalid_input() {
 /// Measured case 2: at rest, `γ̇` claimed 0.05/s (with `q̇` consistent
 /// with it: at the path's start `q′ = 0`); and moving, `γ̇` off the law.
 #[test]
-fn a_gamma_dot_off_the_law_is_invalid_input() {
+fn s_09_gamma_dot_off_the_law_is_invalid_input() {
     use ssm_shm_types::RobotMode::*;
     let (model, cfg, task) = setup();
     let t0 = 99.0;
@@ -458,7 +458,7 @@ fn a_gamma_dot_off_the_law_is_invalid_input() {
 /// path message (a hold at one end of the path, then at the other): the
 /// robot cannot have moved that far.
 #[test]
-fn a_state_that_jumps_from_one_end_of_the_path_to_the_other_in_1_ms_is_invalid_input() {
+fn s_08_state_jumping_along_the_path_is_invalid_input() {
     let (model, cfg, task) = setup();
     let mut ws = CheckWorkspace::new(&cfg);
     let t0 = 200.0;
@@ -509,7 +509,7 @@ fn a_state_that_jumps_from_one_end_of_the_path_to_the_other_in_1_ms_is_invalid_i
 /// Measured case 4: mode stopped at γ = 0.007 while the law says 0.057
 /// (moving there: was continue/clear; or holding there).
 #[test]
-fn stopped_where_the_law_is_not_is_invalid_input() {
+fn s_16_stopped_where_the_law_is_not_is_invalid_input() {
     let (model, cfg, task) = setup();
     let t0 = 100.575;
     let s = scenario_inputs(&task, &far_human(), t0, 1, 1);
@@ -546,7 +546,7 @@ fn stopped_where_the_law_is_not_is_invalid_input() {
 
 /// Sequence numbers start at 1: 0 means "no state" in a command.
 #[test]
-fn sequence_number_zero_is_rejected() {
+fn s_18_sequence_number_zero_is_rejected() {
     let (model, cfg, task) = setup();
     let t0 = 100.9;
     let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
@@ -564,7 +564,7 @@ fn sequence_number_zero_is_rejected() {
 
 /// A rejected check computed no clearance: NaN, not "no human seen".
 #[test]
-fn a_rejected_check_claims_no_clearance() {
+fn s_01_count_zero_is_clear_rejected_claims_none() {
     let (model, cfg, task) = setup();
     let t0 = 100.9;
     let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
@@ -585,7 +585,7 @@ fn a_rejected_check_claims_no_clearance() {
 /// S_h covers the human's motion since the sample: a 300 ms old sample
 /// gives radii v_h · 0.3 s larger than a fresh one with the same capsules.
 #[test]
-fn an_old_human_sample_grows_the_zones_by_the_distance_walked_since() {
+fn s_03_human_age_grows_zones_by_distance_walked() {
     let (model, cfg, task) = setup();
     assert!(cfg.max_human_age >= 0.3);
     let t0 = 100.9;
@@ -609,7 +609,7 @@ fn an_old_human_sample_grows_the_zones_by_the_distance_walked_since() {
 /// S_r covers the robot's motion since its sample (its geometry is from
 /// the stamp): the swept distance is integrated from the stamp.
 #[test]
-fn the_swept_distance_starts_at_the_robot_state_s_stamp() {
+fn s_07_swept_distance_starts_at_robot_stamp() {
     let (model, cfg, task) = setup();
     let t0 = 100.9;
     let mut s = scenario_inputs(&task, &far_human(), t0, 1, 1);
@@ -681,7 +681,7 @@ fn the_swept_distance_starts_at_the_robot_state_s_stamp() {
 /// also when later stop commands followed (the controller executes the
 /// first one it receives); one on no plan is not.
 #[test]
-fn a_stopping_state_must_be_on_a_commanded_plan_or_its_own_stop() {
+fn s_09_stopping_state_on_commanded_plan_or_own_stop() {
     use ssm_shm_types::RobotMode::*;
     let (model, cfg, task) = setup();
     let mut ws = CheckWorkspace::new(&cfg);
@@ -788,7 +788,7 @@ fn a_stopping_state_on_the_controller_s_own_stop_is_accepted() {
 /// Each consistency check at its tolerance: 1 % inside is accepted, 1 %
 /// outside is rejected, naming the check.
 #[test]
-fn every_consistency_check_accepts_just_inside_its_tolerance_and_rejects_just_outside() {
+fn s_08_consistency_tolerances_inside_ok_outside_not() {
     use ssm_shm_types::RobotMode::*;
     let (model, cfg, task) = setup();
     let moving_t = 101.3; // cruising

@@ -83,7 +83,7 @@ fn raw_bytes_never_panic_and_stop_unless_valid() {
 
 /// One field of a valid input set set to a hostile value.
 #[test]
-fn one_field_mutated_gives_the_documented_verdict() {
+fn s_19_one_field_mutated_gives_documented_verdict() {
     run_property("one_field", one_case(), |case| check_one(&case));
 }
 

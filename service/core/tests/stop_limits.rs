@@ -119,7 +119,7 @@ fn verified_plans(
 }
 
 #[test]
-fn every_verified_plan_respects_every_limit_at_every_instant() {
+fn s_23_verified_plans_respect_every_model_limit() {
     let model = RobotModel::panda().unwrap();
     let cfg = ServiceConfig::default();
     assert_eq!(cfg.verify.limits, LimitSet::All);
@@ -151,7 +151,7 @@ fn every_verified_plan_respects_every_limit_at_every_instant() {
 }
 
 #[test]
-fn the_published_torque_only_check_admits_stops_the_robot_cannot_follow() {
+fn s_28_torque_only_admits_stops_robot_cannot_follow() {
     // The limit set "torque": the robust torque only, as published. Its
     // stops are sound for the torque at every instant, but break the
     // joint acceleration and jerk limits (the robot's motion interface
@@ -251,7 +251,7 @@ const SHIPPED: [&str; 7] = [
 /// setpoints, respects every limit of the model at every instant and ends
 /// on its path at rest.
 #[test]
-fn every_verified_brake_respects_every_limit_on_every_shipped_arm() {
+fn s_23_verified_brakes_respect_limits_on_every_arm() {
     use proptest::prelude::*;
     use proptest::test_runner::{Config, TestCaseError, TestRng, TestRunner};
     let cfg = ServiceConfig::default();

@@ -67,7 +67,7 @@ fn standing(x: f64, y: f64, seq: u64, t: f64) -> HumanState {
 /// `continue` with a 0.5 s plan that ends beyond it. Now the path message
 /// is refused when it is published, naming the joint and `γ`.
 #[test]
-fn a_path_past_a_joint_limit_is_refused_when_it_is_published() {
+fn s_10_path_past_joint_limit_refused_when_published() {
     let model = RobotModel::panda().unwrap();
     let cfg = ServiceConfig::default();
     let home = model.home;
@@ -181,7 +181,7 @@ fn a_search_out_of_work_answers_stop_with_a_verified_plan() {
 /// (the example: the zone covered 0.0235 of γ while the robot
 /// still travelled 0.109).
 #[test]
-fn the_zones_of_a_robot_on_its_own_stop_are_that_stops() {
+fn s_14_zones_of_an_own_stop_are_that_stop() {
     let model = RobotModel::panda().unwrap();
     let cfg = ServiceConfig::default();
     let task = reference_task(&model, 7, 100.0).unwrap();
@@ -273,7 +273,7 @@ fn the_zones_of_a_robot_on_its_own_stop_are_that_stops() {
 /// then that stop) must be clear. A person standing at the arm gets
 /// `danger_at_rest` and a stop at rest; one far away gets the permit.
 #[test]
-fn a_person_in_the_zone_of_a_robot_at_rest_gets_no_restart_permit() {
+fn s_17_person_in_zone_at_rest_gets_no_restart_permit() {
     let model = RobotModel::panda().unwrap();
     let cfg = ServiceConfig::default();
     let task = reference_task(&model, 7, 100.0).unwrap();

@@ -186,7 +186,7 @@ fn coulomb_band_at_rest_is_symmetric() {
 /// the extremal parameter sets of one joint: every such torque lies in
 /// all three enclosures.
 #[test]
-fn every_sampled_torque_lies_inside_every_enclosure() {
+fn s_24_sampled_torques_lie_inside_every_enclosure() {
     let model = RobotModel::panda().unwrap();
     let mut ws = DynamicsWorkspace::new();
     let mut rng = ChaCha8Rng::seed_from_u64(3);

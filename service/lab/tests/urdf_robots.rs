@@ -70,7 +70,7 @@ fn rel(a: f64, b: f64, scale: f64) -> f64 {
 }
 
 #[test]
-fn every_shipped_robot_matches_pinocchio_in_kinematics_mass_matrix_and_torques() {
+fn s_27_shipped_robots_match_pinocchio() {
     for (name, dof) in ROBOTS {
         let model = robot(name);
         let v = vectors(name);
@@ -133,7 +133,7 @@ fn every_shipped_robot_matches_pinocchio_in_kinematics_mass_matrix_and_torques()
 /// vertices) and of the extremal sets of each joint, at random states: the
 /// tightness report counts the misses.
 #[test]
-fn the_robust_enclosure_is_sound_for_every_shipped_robot() {
+fn s_24_robust_enclosure_sound_for_shipped_robots() {
     for (name, _) in ROBOTS {
         let model = robot(name);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(21);
@@ -152,7 +152,7 @@ fn the_robust_enclosure_is_sound_for_every_shipped_robot() {
 /// parameters, which the URDF carries): the same flange positions and the
 /// same torques.
 #[test]
-fn the_panda_from_its_urdf_is_the_panda_from_its_dh_table() {
+fn s_27_panda_from_urdf_is_panda_from_dh_table() {
     let urdf = robot("panda");
     let dh = load_model(format!("{ROOT}/config/panda-gaz2019.toml")).unwrap();
     assert_eq!((urdf.dof, dh.dof), (7, 7));
@@ -300,7 +300,7 @@ fn bad_robot_files_name_the_field_or_the_urdf_element_and_its_line() {
 /// section they print loads, and a mesh the fitter cannot read (COLLADA,
 /// the Kinova's) is named with its link.
 #[test]
-fn fitted_capsules_cover_the_collision_meshes() {
+fn s_26_fitted_capsules_cover_the_collision_meshes() {
     use parry3d_f64::math::Vector;
     use parry3d_f64::query::PointQuery;
     use ssm_lab::fit_capsules::{fit_capsule, fit_robot_file, stl_vertices, to_toml};

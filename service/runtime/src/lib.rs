@@ -377,7 +377,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn a_state_sent_before_a_path_switch_gets_the_previous_path() {
+    fn s_18_state_before_path_switch_gets_previous_path() {
         let msg = |id| PathMessage {
             id,
             ..Default::default()

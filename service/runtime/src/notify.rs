@@ -125,7 +125,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn pings_at_most_once_per_interval_and_only_after_a_met_deadline() {
+    fn s_30_pings_only_after_a_met_deadline() {
         let mut g = WatchdogGate::new(100, 0);
         assert!(!g.on_check(50, true), "not due yet");
         assert!(!g.on_check(120, false), "due, but the check was late");

@@ -256,7 +256,7 @@ mod tests {
     }
 
     #[test]
-    fn an_overshooting_segment_is_found_inside_it() {
+    fn s_10_overshooting_segment_is_found_inside_it() {
         let model = RobotModel::panda().unwrap();
         let mut path = JointPath::rest_to_rest(&[model.home, model.home]).unwrap();
         // q_1(s) = 2.8 + 0.5 s (1 − s): peaks at 2.925 > 2.8973 at s = 0.5.
@@ -268,7 +268,7 @@ mod tests {
     }
 
     #[test]
-    fn a_law_too_fast_for_a_joint_is_found() {
+    fn s_10_law_too_fast_for_a_joint_is_found() {
         let model = RobotModel::panda().unwrap();
         let mut to = model.home;
         to[0] += 1.0;

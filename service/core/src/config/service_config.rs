@@ -253,7 +253,7 @@ mod tests {
     use super::*;
 
     #[test]
-    fn shipped_file_is_the_default_and_valid() {
+    fn s_22_shipped_settings_are_the_default_and_valid() {
         let sut = ServiceConfig::from_toml_str(SHIPPED).unwrap();
         assert_eq!(sut, ServiceConfig::default());
         assert!((sut.period - 0.005).abs() < 1e-15);
@@ -262,7 +262,7 @@ mod tests {
     }
 
     #[test]
-    fn bad_values_name_their_field() {
+    fn s_22_bad_setting_values_name_their_field() {
         let cases = [
             ("rate_hz = 200.0", "rate_hz = -5.0", "check.rate_hz"),
             (

@@ -84,7 +84,7 @@ mod tests {
     /// Hand-derived frame origins of the Panda at q = 0 (all joint z axes
     /// in a vertical plane; see the derivation in dynamics::tests).
     #[test]
-    fn panda_frame_origins_at_zero_match_a_hand_derivation() {
+    fn s_27_panda_frame_origins_match_hand_derivation() {
         let model = RobotModel::panda().unwrap();
         let mut sut = Frames::new();
         forward_kinematics(&model, &[0.0; MAX_DOF], &mut sut);

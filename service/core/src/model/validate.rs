@@ -443,7 +443,7 @@ mod tests {
     }
 
     #[test]
-    fn shipped_panda_model_loads_with_the_published_numbers() {
+    fn s_23_shipped_panda_model_has_published_numbers() {
         let sut = RobotModel::panda().unwrap();
         assert_eq!(sut.links[4].mass, 3.587895);
         assert_eq!(
@@ -607,13 +607,13 @@ mod tests {
     }
 
     #[test]
-    fn capsule_frame_out_of_range_is_rejected() {
+    fn s_26_capsule_frame_out_of_range_is_rejected() {
         let e = load_with("b = { frame = 8, point", "b = { frame = 9, point").unwrap_err();
         assert_eq!(field_of(&e), "ssl[3].b.frame");
     }
 
     #[test]
-    fn payload_override_rejects_negative_and_nan() {
+    fn s_25_payload_box_rejects_negative_and_nan() {
         let m = RobotModel::panda().unwrap();
         assert!(m.with_payload_max(-1.0).is_err());
         assert!(m.with_payload_max(f64::NAN).is_err());
