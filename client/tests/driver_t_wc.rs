@@ -106,8 +106,15 @@ fn s_11_own_stop_is_the_last_commands_t_wc() {
     cmd.plan = StopPlan::new(0.011, 0.001, 0.1, 0.0, 0.05);
     core.on_command(&cmd, 0.001);
     assert_eq!(core.t_wc(), 0.3);
-    // The watchdog fires after the plan's t*: the own stop is t_wc = 0.3 s
-    // long (far from the end of the path, no reversal).
+    // Then a command without a plan (bad input): no verified plan covers
+    // the robot, so when the watchdog fires (its timeout after that
+    // command) the own stop is t_wc = 0.3 s long (far from the end of the
+    // path, no reversal). (Silence right after the continue would engage
+    // that continue's verified plan instead: controller.rs.)
+    let mut no_plan = continue_cmd(2, 1, 0.3);
+    no_plan.action = Action::Stop as u32;
+    no_plan.plan_valid = 0;
+    core.on_command(&no_plan, 0.002);
     let mut engaged = None;
     let mut t = 0.001;
     while engaged.is_none() && t < 1.0 {
