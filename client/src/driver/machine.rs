@@ -7,7 +7,7 @@
 //! stops and the finish, and at rest offers the restart law
 //! (`restart.rs`).
 
-use super::tick::Decision;
+use super::step::Decision;
 use super::{Driver, DriverError, Stage, restart, task::TaskSpec};
 use crate::controller;
 use ssm_shm_types::SafetyCommand;

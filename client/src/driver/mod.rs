@@ -52,7 +52,8 @@
 //! `startup.rs` or the running state machine `machine.rs` (with the
 //! restart law `restart.rs`; stop plans and the watchdog are
 //! [`ControllerCore`]'s), steps 3 and 4 the path, the state and the
-//! setpoint `publish.rs`, what a tick returns `setpoint.rs`.
+//! setpoint `publish.rs`, what a tick returns `setpoint.rs`, and what the
+//! steps hand on to each other `step.rs`.
 
 mod command;
 mod config;
@@ -62,6 +63,7 @@ mod publish;
 mod restart;
 mod setpoint;
 mod startup;
+mod step;
 mod task;
 mod tick;
 

@@ -2,7 +2,7 @@
 //! again), then the robot state (only on a path the service can have);
 //! and the setpoint returned, with the counters.
 
-use super::tick::{Decision, TickInput};
+use super::step::{Decision, TickInput};
 use super::{CommandSummary, Driver, Phase, Setpoint, Stage, task::TaskSpec};
 use ssm_shm_types::{CONTRACT_VERSION, PathMessage, RobotMode, RobotState, SafetyCommand};
 

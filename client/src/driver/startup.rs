@@ -4,7 +4,7 @@
 //! `t_wc` (or does not start, when the settings name another) and starts
 //! the task's law [`DriverConfig::start_delay`] later, under the next id.
 
-use super::tick::Decision;
+use super::step::Decision;
 use super::{Driver, DriverConfig, DriverError, Phase, Stage, task::TaskSpec};
 use crate::controller::ControllerCore;
 use ssm_shm_types::{Action, SafetyCommand};

@@ -4,39 +4,11 @@
 //! machine (`machine.rs`, with the restart law of `restart.rs`), 3 and 4
 //! the path, the state and the setpoint (`publish.rs`).
 
+use super::step::{Decision, TickInput};
 use super::{
     Driver, DriverError, MAX_CLOCK_AHEAD_NS, MAX_CLOCK_BEHIND_NS, Phase, Setpoint, startup::StartUp,
 };
-use ssm_shm_types::{SafetyCommand, TimingLaw, TimingPoint};
-
-/// What a tick was given, once checked, and the command it read.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct TickInput<'a> {
-    /// The tick's time, ns (`CLOCK_MONOTONIC`).
-    pub(super) now_ns: u64,
-    /// The newest command, if not handled at an earlier tick.
-    pub(super) fresh: Option<SafetyCommand>,
-    /// Measured joint positions (`None`: the setpoint's).
-    pub(super) measured_q: Option<&'a [f64]>,
-    /// Measured joint speeds (`None`: the setpoint's).
-    pub(super) measured_qd: Option<&'a [f64]>,
-}
-
-/// What step 2 decided: the law and id the state refers to, the timing
-/// point to execute, the phase after the tick and whether a stop engaged.
-#[derive(Debug, Clone, Copy)]
-pub(super) struct Decision {
-    /// The published law (the path message's timing).
-    pub(super) law: TimingLaw,
-    /// Its path id.
-    pub(super) id: u64,
-    /// `γ, γ̇, γ̈` now.
-    pub(super) point: TimingPoint,
-    /// Phase after this tick.
-    pub(super) phase: Phase,
-    /// A stop (commanded or own) engaged at this tick.
-    pub(super) stop_engaged: bool,
-}
+use ssm_shm_types::SafetyCommand;
 
 impl Driver {
     /// One controller tick at `now_ns` (`CLOCK_MONOTONIC`, ns; never
