@@ -4,11 +4,10 @@
 //! machine (`machine.rs`, with the restart law of `restart.rs`), 3 and 4
 //! the path, the state and the setpoint (`publish.rs`).
 
-use super::step::{Decision, TickInput};
+use super::step::TickInput;
 use super::{
-    Driver, DriverError, MAX_CLOCK_AHEAD_NS, MAX_CLOCK_BEHIND_NS, Phase, Setpoint, startup::StartUp,
+    Driver, DriverError, MAX_CLOCK_AHEAD_NS, MAX_CLOCK_BEHIND_NS, Setpoint, startup::StartUp,
 };
-use ssm_shm_types::SafetyCommand;
 
 impl Driver {
     /// One controller tick at `now_ns` (`CLOCK_MONOTONIC`, ns; never
