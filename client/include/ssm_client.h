@@ -28,7 +28,7 @@
 #define SSM_MAX_WAYPOINTS 16
 
 // The message contract's version this library speaks.
-#define SSM_CONTRACT_VERSION 2
+#define SSM_CONTRACT_VERSION 3
 
 // The result of every call; 0 is success.
 typedef enum SsmStatus {

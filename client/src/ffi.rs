@@ -42,7 +42,10 @@ pub const SSM_MAX_DOF: u32 = 8;
 /// Most waypoints of a task, start pose included.
 pub const SSM_MAX_WAYPOINTS: u32 = 16;
 /// The message contract's version this library speaks.
-pub const SSM_CONTRACT_VERSION: u32 = 2;
+pub const SSM_CONTRACT_VERSION: u32 = 3;
+// A literal for cbindgen's `#define`; the contract's value, checked.
+const _: () = assert!(SSM_CONTRACT_VERSION == ssm_shm_types::CONTRACT_VERSION);
+const _: () = assert!(SSM_MAX_DOF as usize == ssm_shm_types::MAX_DOF);
 
 /// `CLOCK_MONOTONIC` in ns (`tv_sec·10⁹ + tv_nsec`), the one clock of the
 /// contract; 0 if the clock cannot be read ([`crate::clock::monotonic_ns`]).
