@@ -1,4 +1,4 @@
-//! From files to a validated [`RobotModel`]: the model files and robot
+//! From files to a validated [`RobotModel`](ssm_core::RobotModel): the model files and robot
 //! files (URDF) of the safety service, and its settings file.
 //!
 //! The core (`ssm_core`) parses and validates text only; this crate owns

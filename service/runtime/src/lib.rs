@@ -1,5 +1,5 @@
 //! The safety service's runtime: what runs beside the robot. The thin
-//! real-time daemon around the pure [`check`] of `ssm_core` ([`serve`]),
+//! real-time daemon around the pure [`check`](ssm_core::check::check) of `ssm_core` ([`serve`]),
 //! the flight recorder and its bit-for-bit replay ([`recording`]), and
 //! their command line ([`cli`]; the binary `ssmd`, which the systemd unit
 //! runs). It stands on `ssm_shm_types`, `ssm_core`, `ssm_model` and the
@@ -17,7 +17,7 @@
 //! 2. drain the three input subscribers, keeping the newest sample of
 //!    each (buffer 1 and safe overflow: there is at most one), and the
 //!    robot's once more if its state names neither of the two paths kept;
-//! 3. run [`check`] with `now_ns` = the clock read right after the inputs
+//! 3. run [`check`](ssm_core::check::check) with `now_ns` = the clock read right after the inputs
 //!    (so every sample used was stamped at or before it);
 //! 4. publish exactly one [`SafetyCommand`](ssm_shm_types::SafetyCommand), also when inputs are missing
 //!    (a stop, never silence);

@@ -6,11 +6,11 @@
 
 use ssm_shm_types::{TimingLaw, TimingPoint, own_stop_plan, stop_point};
 
-/// Samples of the engagement-time scan of [`own_stop_engagement`] over `[t_s −
+/// Samples of the engagement-time scan of `own_stop_engagement` over `[t_s −
 /// t_wc, t_s]` (3.9 ms apart with the shipped `t_wc` = 0.5 s).
 pub const OWN_STOP_SCAN: usize = 128;
 
-/// Most roots and extrema of the `γ` residual [`own_stop_engagement`] refines: a
+/// Most roots and extrema of the `γ` residual `own_stop_engagement` refines: a
 /// bound on its time (sane laws give at most 3; a path message crafted to
 /// wiggle gets a stop, not milliseconds of search).
 pub const OWN_STOP_REFINEMENTS: usize = 8;
