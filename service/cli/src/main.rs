@@ -91,7 +91,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("ssm: error: {e:#}");
+            eprintln!("ssm: error: {}", ssm_runtime::cli::error_text(&e));
             ExitCode::from(2)
         }
     }

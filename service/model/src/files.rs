@@ -2,7 +2,7 @@
 //! thin file layer the daemon, the simulator and the tools use. Errors
 //! name the path ([`RobotFileError::Io`], [`SettingsFileError::Io`]).
 
-use crate::robot_file::{RobotFileError, is_robot_file, robot_file_model};
+use crate::robot_file::{LoadNotes, RobotFileError, is_robot_file, load_notes, read_sources};
 use ssm_core::config::{ConfigError, ServiceConfig};
 use ssm_core::model::RobotModel;
 use std::path::Path;
@@ -33,15 +33,32 @@ pub enum SettingsFileError {
 /// [`RobotModel::from_toml_str`] for a DH model file, or the other
 /// errors of a robot file.
 pub fn load_model(path: impl AsRef<Path>) -> Result<RobotModel, RobotFileError> {
+    load_model_with_notes(path).map(|(m, _)| m)
+}
+
+/// [`load_model`], and for a robot file what its loading left out
+/// ([`LoadNotes`]: joints ignored, the links beyond the tip and their
+/// mass); `None` for a DH model file.
+///
+/// # Errors
+///
+/// As [`load_model`].
+pub fn load_model_with_notes(
+    path: impl AsRef<Path>,
+) -> Result<(RobotModel, Option<LoadNotes>), RobotFileError> {
     let path = path.as_ref();
     let text = std::fs::read_to_string(path).map_err(|source| RobotFileError::Io {
         path: path.display().to_string(),
         source,
     })?;
     if is_robot_file(&text) {
-        robot_file_model(&text, path)
+        let s = read_sources(&text, path)?;
+        let urdf_path = s.urdf_path.display().to_string();
+        let model = crate::robot_file::build(&s.file, &s.urdf, &urdf_path)?;
+        let notes = load_notes(&s.file, &s.urdf, &urdf_path)?;
+        Ok((model, Some(notes)))
     } else {
-        Ok(RobotModel::from_toml_str(&text)?)
+        Ok((RobotModel::from_toml_str(&text)?, None))
     }
 }
 

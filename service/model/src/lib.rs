@@ -20,5 +20,5 @@
 pub mod files;
 pub mod robot_file;
 
-pub use files::{SettingsFileError, load_config, load_model};
-pub use robot_file::{RobotFileError, is_robot_file, load_robot_file};
+pub use files::{SettingsFileError, load_config, load_model, load_model_with_notes};
+pub use robot_file::{LoadNotes, RobotFileError, is_robot_file, load_robot_file};

@@ -225,6 +225,57 @@ pub fn chain_links(
     Ok((robot, links))
 }
 
+/// What loading a robot file did beyond building the model: what it left
+/// out, in words an integrator can check against the arm.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct LoadNotes {
+    /// Moving joints that branch off the base's links (a head, a laser):
+    /// ignored, since they cannot move the arm.
+    pub ignored_joints: Vec<String>,
+    /// Links beyond `tip_link` (a hand, cameras): their mass is not the
+    /// arm's; the payload bound must cover it.
+    pub beyond_tip: Vec<String>,
+    /// Their total mass, kg (the URDF's inertials).
+    pub mass_beyond_tip: f64,
+}
+
+/// What loading `file` (URDF `text`, read from `path`) leaves out: see
+/// [`LoadNotes`].
+///
+/// # Errors
+///
+/// As [`build`] for the chain.
+pub fn load_notes(file: &RobotFile, text: &str, path: &str) -> Result<LoadNotes, RobotFileError> {
+    let robot = parse_urdf(text, path)?;
+    let ch = chain(&robot, file, text, path)?;
+    let mut beyond: Vec<&str> = Vec::new();
+    let mut k = 0;
+    let mut frontier = vec![file.tip_link.as_str()];
+    while k < frontier.len() {
+        let at = frontier[k];
+        k += 1;
+        for j in robot.joints.iter().filter(|j| j.parent.link == at) {
+            frontier.push(j.child.link.as_str());
+            beyond.push(j.child.link.as_str());
+        }
+        if frontier.len() > robot.links.len() + 1 {
+            break; // a loop; the chain's checks name it
+        }
+    }
+    let mass = |name: &str| {
+        robot
+            .links
+            .iter()
+            .find(|l| l.name == name)
+            .map_or(0.0, |l| l.inertial.mass.value)
+    };
+    Ok(LoadNotes {
+        ignored_joints: ch.ignored.clone(),
+        mass_beyond_tip: beyond.iter().map(|n| mass(n)).sum(),
+        beyond_tip: beyond.iter().map(|n| (*n).to_owned()).collect(),
+    })
+}
+
 /// Why a robot file was not loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum RobotFileError {
@@ -540,6 +591,40 @@ struct Chain<'a> {
     /// index 0..=n where 0 is the base and k the k-th moving joint's
     /// child, transform from that body's URDF child frame to the link).
     links: Vec<(String, usize, Tf)>,
+    /// Moving joints off the base's links, ignored (they cannot move the
+    /// arm).
+    ignored: Vec<String>,
+}
+
+/// What every URDF must be before its chain is read: a tree. Link names
+/// unique, and no link the child of two joints (Pinocchio refuses both).
+fn tree_rules(robot: &urdf_rs::Robot, text: &str, path: &str) -> Result<(), RobotFileError> {
+    for (k, l) in robot.links.iter().enumerate() {
+        if robot.links[..k].iter().any(|o| o.name == l.name) {
+            return Err(element_error(
+                path,
+                text,
+                "link",
+                &l.name,
+                "is defined twice: link names must be unique (rename one)".into(),
+            ));
+        }
+        let mut parents = robot.joints.iter().filter(|j| j.child.link == l.name);
+        if let (Some(a), Some(b)) = (parents.next(), parents.next()) {
+            return Err(element_error(
+                path,
+                text,
+                "link",
+                &l.name,
+                format!(
+                    "is the child of two joints, \"{}\" and \"{}\": a URDF is a tree (one \
+                     parent joint per link)",
+                    a.name, b.name
+                ),
+            ));
+        }
+    }
+    Ok(())
 }
 
 fn chain<'a>(
@@ -550,6 +635,7 @@ fn chain<'a>(
 ) -> Result<Chain<'a>, RobotFileError> {
     let elem =
         |tag: &str, name: &str, message: String| element_error(path, text, tag, name, message);
+    tree_rules(robot, text, path)?;
     for (field, name) in [("base_link", &file.base_link), ("tip_link", &file.tip_link)] {
         if !robot.links.iter().any(|l| &l.name == name) {
             return Err(RobotFileError::Field {
@@ -587,6 +673,7 @@ fn chain<'a>(
         before: Vec::new(),
         to_tip: Tf::ID,
         links: vec![(file.base_link.clone(), 0, Tf::ID)],
+        ignored: Vec::new(),
     };
     let mut acc = Tf::ID;
     for j in &up {
@@ -596,6 +683,18 @@ fn chain<'a>(
                 acc = acc.then(&Tf::of(&j.origin));
                 out.links
                     .push((j.child.link.clone(), out.joints.len(), acc));
+            }
+            T::Revolute | T::Continuous if j.mimic.is_some() => {
+                let of = j.mimic.as_ref().map_or("", |m| m.joint.as_str());
+                return Err(elem(
+                    "joint",
+                    &j.name,
+                    format!(
+                        "mimics joint \"{of}\" (<mimic>): the check would treat it as an \
+                         independent joint; a coupled joint on the chain is not supported \
+                         (end the chain before it, or make it fixed)"
+                    ),
+                ));
             }
             T::Revolute | T::Continuous => {
                 out.before.push(acc.then(&Tf::of(&j.origin)));
@@ -632,6 +731,12 @@ fn chain<'a>(
                 continue;
             }
             if !matches!(j.joint_type, urdf_rs::JointType::Fixed) {
+                if body == 0 {
+                    // Off the base (a head, a laser on the torso): it
+                    // cannot move the arm's joints. Ignored, and said so.
+                    out.ignored.push(j.name.clone());
+                    continue;
+                }
                 return Err(elem(
                     "joint",
                     &j.name,
@@ -705,6 +810,14 @@ pub fn build(file: &RobotFile, text: &str, path: &str) -> Result<RobotModel, Rob
             continue; // fixed to the base: carries no torque
         }
         if let Some(l) = robot.links.iter().find(|l| &l.name == name) {
+            let m = l.inertial.mass.value;
+            if !(m >= 0.0 && m.is_finite()) {
+                return Err(elem(
+                    "link",
+                    name,
+                    format!("has <mass value=\"{m}\">: a mass must be finite and not negative"),
+                ));
+            }
             bodies[*body] = bodies[*body].join(&Body::of(l, tf));
         }
     }

@@ -52,7 +52,7 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("ssmd: error: {e:#}");
+            eprintln!("ssmd: error: {}", cli::error_text(&e));
             ExitCode::from(2)
         }
     }
