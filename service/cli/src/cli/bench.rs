@@ -26,8 +26,8 @@ pub struct Args {
     /// Print one JSON object (the only output format).
     #[arg(long)]
     json: bool,
-    /// Safety checks to run.
-    #[arg(long, alias = "cycles", default_value_t = 10_000)]
+    /// Safety checks to run, at least 1.
+    #[arg(long, alias = "cycles", default_value_t = 10_000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     checks: usize,
     /// Payload mass bound in kg (default: the model file's).
     #[arg(long)]

@@ -17,8 +17,8 @@ pub struct Args {
     model: Option<PathBuf>,
     /// Run this long, repeating the task forwards and backwards; without
     /// it, the demo ends when the reference task ends (10 s without
-    /// stops, more with them).
-    #[arg(long)]
+    /// stops, more with them). A positive number of seconds.
+    #[arg(long, value_parser = positive_seconds, allow_hyphen_values = true)]
     seconds: Option<f64>,
     /// Payload mass bound in kg (default: the model file's).
     #[arg(long)]
@@ -41,6 +41,29 @@ pub struct Args {
     /// channels and the Foxglove view); replay it with `ssm replay FILE`.
     #[arg(long)]
     record: Option<PathBuf>,
+}
+
+/// `--seconds`: a positive, finite number (refused here, before any
+/// process starts).
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.trim().parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        Ok(v) => Err(format!("{v} is not a positive number of seconds")),
+        Err(_) => Err(format!("`{s}` is not a number of seconds")),
+    }
+}
+
+/// What became of a child, in words.
+fn outcome(status: Option<std::process::ExitStatus>, limit: f64) -> String {
+    use std::os::unix::process::ExitStatusExt;
+    match status {
+        None => format!("did not finish within {limit:.0} s and was killed"),
+        Some(s) => match (s.code(), s.signal()) {
+            (Some(c), _) => format!("exited with code {c} (its error is printed above)"),
+            (None, Some(sig)) => format!("was killed by signal {sig}"),
+            (None, None) => "ended in an unknown way".to_owned(),
+        },
+    }
 }
 
 struct Guard(Vec<(&'static str, Child)>);
@@ -216,7 +239,8 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     anyhow::ensure!(
         status.is_some_and(|s| s.success()),
-        "the mock controller failed: {status:?}"
+        "the mock controller (ssm mock-controller) {}",
+        outcome(status, seconds + 20.0)
     );
     let svc = read_json(&args.report.join("service.json"))?;
     // The daemon writes JSON only; the picture is drawn here, offline.
@@ -224,13 +248,17 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let ctl = read_json(&args.report.join("controller.json"))?;
     let f = |v: &serde_json::Value| v.as_f64().unwrap_or(f64::NAN);
     println!();
+    let finished = if ctl["finished"].as_bool() == Some(true) {
+        format!(
+            "finished in {:.2} s (10 s without stops)",
+            f(&ctl["task_time_s"])
+        )
+    } else {
+        format!("not finished within {seconds:.0} s")
+    };
     println!(
-        "  task:        finished {}  in {:.2} s (10 s without stops), {} stops ({} by the watchdog, {} without a usable plan)",
-        ctl["finished"],
-        f(&ctl["task_time_s"]),
-        ctl["stops"],
-        ctl["watchdog_stops"],
-        ctl["unplanned_stops"]
+        "  task:        {finished}, {} stops ({} by the watchdog, {} without a usable plan)",
+        ctl["stops"], ctl["watchdog_stops"], ctl["unplanned_stops"]
     );
     println!(
         "  time lost:   stopping {:.2} s, at rest {:.2} s, restarting {:.2} s: {:.1} % of the time on the task ({:.1} / {:.1} / {:.1} %)",

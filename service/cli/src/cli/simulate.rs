@@ -56,8 +56,8 @@ pub struct Args {
     /// The experiment.
     #[arg(long, value_enum)]
     experiment: Experiment,
-    /// Runs (per case or per payload bound).
-    #[arg(long, default_value_t = 100)]
+    /// Runs (per case or per payload bound), at least 1.
+    #[arg(long, default_value_t = 100, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     sims: usize,
     /// Seed.
     #[arg(long, default_value_t = 1)]

@@ -86,6 +86,16 @@ impl Recording {
             path: path.display().to_string(),
             source,
         })?;
+        // Every MCAP file starts with its magic: anything else (a README, a
+        // truncated download) is said to be no recording at all.
+        const MCAP_MAGIC: &[u8] = b"\x89MCAP0\r\n";
+        if !buf.starts_with(MCAP_MAGIC) {
+            return Err(RecordError::Content(format!(
+                "{} is not an MCAP file (it does not start with the MCAP magic): give a \
+                 recording of `ssm record` / `ssmd record`",
+                path.display()
+            )));
+        }
         let mcap_err = |source| RecordError::Mcap {
             path: path.display().to_string(),
             source,
