@@ -47,15 +47,22 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     out.push('\n');
     out.push_str(&section);
-    std::fs::write(&args.robot_file, out)
-        .with_context(|| format!("writing {}", args.robot_file.display()))?;
-    // The file must still load.
-    ssm_model::files::load_model(&args.robot_file).with_context(|| {
+    // The whole file, capsules included, must load before a byte of it is
+    // written; then it replaces the old one in one rename (same folder),
+    // so a failure leaves the robot file as it was.
+    ssm_model::robot_file::robot_file_model(&out, &args.robot_file).with_context(|| {
         format!(
-            "loading {} with the fitted capsules",
+            "the fitted capsules do not load; {} is unchanged (print them with no --write, \
+             fix them by hand and add them)",
             args.robot_file.display()
         )
     })?;
+    let tmp = args.robot_file.with_extension("toml.fit-capsules.tmp");
+    std::fs::write(&tmp, &out).with_context(|| format!("writing {}", tmp.display()))?;
+    if let Err(e) = std::fs::rename(&tmp, &args.robot_file) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e).with_context(|| format!("replacing {}", args.robot_file.display()));
+    }
     println!(
         "{} capsules written to {}",
         caps.len(),
