@@ -3,8 +3,9 @@
 
 use crate::{node, port_error};
 use iceoryx2::prelude::*;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyComplex, PyDict, PyInt, PyString};
 use ssm_client::ports::TrackerPorts;
 use ssm_shm_types::{CONTRACT_VERSION, Capsule, HumanState, MAX_HUMAN_CAPSULES};
 
@@ -14,6 +15,100 @@ pub const MAX_RADIUS: f64 = 2.0;
 /// Largest `|coordinate|` the service accepts (`inputs.max_coordinate`,
 /// shipped 100 m).
 pub const MAX_COORDINATE: f64 = 100.0;
+
+/// How far ahead of `CLOCK_MONOTONIC` a stamp may be (the service's
+/// `inputs.max_future`, shipped 1 ms): a stamp further ahead is refused
+/// here, before it is sent (the service would refuse it, and every later
+/// sample would look older than it).
+pub const MAX_FUTURE_NS: u64 = 1_000_000;
+
+/// The type's name of `v`, for messages.
+fn type_name(v: &Bound<'_, PyAny>) -> String {
+    v.get_type()
+        .name()
+        .map_or_else(|_| "?".to_owned(), |n| n.to_string())
+}
+
+/// `stamp_ns` as a stamp: an `int` in `1 ..= 2⁶⁴ − 1` (a `bool` is no
+/// stamp), else a `TypeError`/`ValueError` naming the argument.
+pub fn stamp_arg(v: &Bound<'_, PyAny>) -> PyResult<u64> {
+    if v.is_instance_of::<PyBool>() || !v.is_instance_of::<PyInt>() {
+        return Err(PyTypeError::new_err(format!(
+            "stamp_ns must be an int (the capture time in ns of CLOCK_MONOTONIC), not {}",
+            type_name(v)
+        )));
+    }
+    let n: i128 = v.extract().map_err(|_| {
+        PyValueError::new_err(
+            "stamp_ns is out of range: give ns of CLOCK_MONOTONIC in 1 ..= 2**64 - 1",
+        )
+    })?;
+    u64::try_from(n).ok().filter(|&s| s > 0).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "stamp_ns {n} is out of range: give the capture time in ns of CLOCK_MONOTONIC \
+                 (1 ..= 2**64 - 1)"
+        ))
+    })
+}
+
+/// `capsules` as rows of 7 floats: a sequence (list, tuple, array) of
+/// sequences of 7 real numbers; a `bool` or a complex number is no
+/// coordinate. Errors name the argument and the index.
+pub fn capsules_arg(v: &Bound<'_, PyAny>) -> PyResult<Vec<[f64; 7]>> {
+    let not_rows = |what: String| {
+        PyTypeError::new_err(format!(
+            "capsules must be a sequence of rows [ax, ay, az, bx, by, bz, radius], not {what}"
+        ))
+    };
+    if v.is_instance_of::<PyDict>() || v.is_instance_of::<PyString>() {
+        return Err(not_rows(type_name(v)));
+    }
+    let rows = v.try_iter().map_err(|_| not_rows(type_name(v)))?;
+    let mut out = Vec::new();
+    for (i, row) in rows.enumerate() {
+        let row = row?;
+        if row.is_instance_of::<PyDict>() || row.is_instance_of::<PyString>() {
+            return Err(not_rows(format!("a {} as capsules[{i}]", type_name(&row))));
+        }
+        let items = row
+            .try_iter()
+            .map_err(|_| not_rows(format!("a {} as capsules[{i}]", type_name(&row))))?;
+        let mut r = [0.0; 7];
+        let mut k = 0;
+        for x in items {
+            let x = x?;
+            if k == 7 {
+                k += 1;
+                break;
+            }
+            if x.is_instance_of::<PyBool>() || x.is_instance_of::<PyComplex>() {
+                return Err(PyTypeError::new_err(format!(
+                    "capsules[{i}][{k}] is a {}: give a real number (m)",
+                    type_name(&x)
+                )));
+            }
+            r[k] = x.extract::<f64>().map_err(|_| {
+                PyTypeError::new_err(format!(
+                    "capsules[{i}][{k}] is a {}: give a real number (m)",
+                    type_name(&x)
+                ))
+            })?;
+            k += 1;
+        }
+        if k != 7 {
+            return Err(PyValueError::new_err(format!(
+                "capsules[{i}] has {} values; a capsule row is [ax, ay, az, bx, by, bz, radius]",
+                if k > 7 {
+                    "more than 7".to_owned()
+                } else {
+                    k.to_string()
+                }
+            )));
+        }
+        out.push(r);
+    }
+    Ok(out)
+}
 
 /// Why `rows` would be refused by the service, if it would.
 pub fn invalid(rows: &[[f64; 7]]) -> Option<String> {
@@ -76,18 +171,31 @@ impl Tracker {
     }
 
     /// Publish `capsules` (rows of 7 floats) stamped `stamp_ns`; returns
-    /// the sample's `seq`. Raises `ValueError` (nothing sent) for more
-    /// than 16 capsules, a non-finite value, a radius outside [0, 2] m, a
-    /// coordinate beyond ±100 m, a zero stamp or a stamp older than the
-    /// previous sample's.
-    fn publish(&mut self, capsules: Vec<[f64; 7]>, stamp_ns: u64) -> PyResult<u64> {
+    /// the sample's `seq`. Raises `TypeError` for what is not rows of 7
+    /// real numbers or not an int stamp, and `ValueError` (nothing sent)
+    /// for more than 16 capsules, a non-finite value, a radius outside
+    /// [0, 2] m, a coordinate beyond ±100 m, a stamp out of range, more
+    /// than 1 ms ahead of `CLOCK_MONOTONIC` (e.g. `time.time_ns()`), or
+    /// older than the previous sample's. A refused sample changes nothing:
+    /// the next one is judged against the last one sent.
+    fn publish(
+        &mut self,
+        capsules: &Bound<'_, PyAny>,
+        stamp_ns: &Bound<'_, PyAny>,
+    ) -> PyResult<u64> {
+        let stamp_ns = stamp_arg(stamp_ns)?;
+        let capsules = capsules_arg(capsules)?;
         if let Some(why) = invalid(&capsules) {
             return Err(PyValueError::new_err(why));
         }
-        if stamp_ns == 0 {
-            return Err(PyValueError::new_err(
-                "stamp_ns is 0; it must be the capture time in ns of CLOCK_MONOTONIC",
-            ));
+        let now = ssm_client::monotonic_ns();
+        if stamp_ns > now.saturating_add(MAX_FUTURE_NS) {
+            return Err(PyValueError::new_err(format!(
+                "stamp_ns {stamp_ns} is {:.3} s ahead of CLOCK_MONOTONIC ({now}); the service \
+                 accepts at most 1 ms: give the capture time in ns of CLOCK_MONOTONIC \
+                 (time.monotonic_ns(), not time.time_ns())",
+                (stamp_ns - now) as f64 * 1e-9
+            )));
         }
         if stamp_ns < self.stamp_ns {
             return Err(PyValueError::new_err(format!(

@@ -53,7 +53,7 @@ def test_a_bad_sample_raises_value_error_and_is_not_sent(prefix, capsules, messa
 
 def test_stamps_must_be_set_and_never_go_back(prefix):
     sut = ssm.Tracker(prefix)
-    with pytest.raises(ValueError, match="stamp_ns is 0"):
+    with pytest.raises(ValueError, match="stamp_ns 0 is out of range"):
         sut.publish([GOOD], 0)
     now = ssm.monotonic_ns()
     sut.publish([GOOD], now)
@@ -61,6 +61,35 @@ def test_stamps_must_be_set_and_never_go_back(prefix):
         sut.publish([GOOD], now - 1)
     assert sut.seq == 1
     assert sut.publish([GOOD], now) == 2  # the same stamp again is in order
+
+
+# The bad-input table of client/python/README.md ("Bad input"), row by row:
+# (capsules, stamp) -> exception and message. Nothing is sent, and the
+# next good sample is judged against the last one sent.
+BAD_INPUT = {
+    "stamp ahead (time.time_ns())": ([GOOD], lambda now: time.time_ns(), ValueError, r"ahead of CLOCK_MONOTONIC"),
+    "stamp 3 s ahead": ([GOOD], lambda now: now + 3_000_000_000, ValueError, r"3\.0\d\d s ahead"),
+    "stamp 5 ms ahead": ([GOOD], lambda now: now + 5_000_000, ValueError, r"at most 1 ms"),
+    "negative stamp": ([GOOD], lambda now: -1, ValueError, r"stamp_ns -1 is out of range"),
+    "stamp 2**64": ([GOOD], lambda now: 2**64, ValueError, r"stamp_ns 18446744073709551616 is out of range"),
+    "float stamp": ([GOOD], lambda now: float(now), TypeError, r"stamp_ns must be an int.*not float"),
+    "bool stamp": ([GOOD], lambda now: True, TypeError, r"stamp_ns must be an int.*not bool"),
+    "dict as capsules": ({"a": 1}, lambda now: now, TypeError, r"capsules must be array-like.*not dict"),
+    "complex value": ([GOOD[:2] + [0.2 + 1j] + GOOD[3:]], lambda now: now, TypeError, r"capsules\[0\]\[2\] is a complex"),
+    "True as radius": ([GOOD[:6] + [True]], lambda now: now, TypeError, r"capsules\[0\]\[6\] is a bool"),
+}
+
+
+@pytest.mark.parametrize("capsules,stamp,error,message", BAD_INPUT.values(), ids=BAD_INPUT.keys())
+def test_bad_input_names_the_argument_and_changes_nothing(prefix, capsules, stamp, error, message):
+    sut = ssm.Tracker(prefix)
+    now = ssm.monotonic_ns()
+    assert sut.publish([GOOD], now) == 1
+    with pytest.raises(error, match=message):
+        sut.publish(capsules, stamp(now))
+    assert sut.seq == 1
+    # A refused sample changes nothing: the next good stamp is accepted.
+    assert sut.publish([GOOD], ssm.monotonic_ns()) == 2
 
 
 def test_a_second_tracker_on_a_prefix_is_a_port_error(prefix):

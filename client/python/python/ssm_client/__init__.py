@@ -76,6 +76,27 @@ __all__ = [
 ]
 
 
+def _first_non_real(obj, where: str = ""):
+    """The index and type name of the first bool or complex number in a
+    nested list/tuple/array (numpy would turn True into 1.0 and drop an
+    imaginary part), else None."""
+    if isinstance(obj, (bool, np.bool_, complex, np.complexfloating)):
+        return where, type(obj).__name__
+    if isinstance(obj, np.ndarray):
+        if obj.dtype.kind in "bc":
+            first = np.argwhere(np.ones(obj.shape, dtype=bool))
+            index = "".join(f"[{i}]" for i in first[0]) if len(first) else ""
+            return where + index, obj.dtype.name
+        if obj.dtype.kind != "O":
+            return None
+    if isinstance(obj, (list, tuple, np.ndarray)):
+        for i, x in enumerate(obj):
+            found = _first_non_real(x, f"{where}[{i}]")
+            if found is not None:
+                return found
+    return None
+
+
 class Tracker(_NativeTracker):
     """The human tracker's port on ``{prefix}/ssm/human``.
 
@@ -90,7 +111,29 @@ class Tracker(_NativeTracker):
     """
 
     def publish(self, capsules, stamp_ns: int) -> int:  # type: ignore[override]
-        a = np.asarray(capsules, dtype=np.float64)
+        if isinstance(stamp_ns, (bool, np.bool_)) or not isinstance(stamp_ns, (int, np.integer)):
+            raise TypeError(
+                f"stamp_ns must be an int (the capture time in ns of CLOCK_MONOTONIC), "
+                f"not {type(stamp_ns).__name__}"
+            )
+        if isinstance(capsules, (dict, str, bytes)):
+            raise TypeError(
+                "capsules must be array-like (n, 7) rows [ax, ay, az, bx, by, bz, radius], "
+                f"not {type(capsules).__name__}"
+            )
+        bad = _first_non_real(capsules)
+        if bad is not None:
+            where, name = bad
+            raise TypeError(f"capsules{where} is a {name}: give a real number (m)")
+        raw = np.asarray(capsules)
+        if raw.dtype.kind not in "iuf" and raw.dtype.kind != "O":
+            raise TypeError(
+                f"capsules of dtype {raw.dtype}: rows of real numbers (m) expected"
+            )
+        try:
+            a = raw.astype(np.float64)
+        except (TypeError, ValueError) as e:
+            raise TypeError(f"capsules: rows of real numbers (m) expected ({e})") from None
         if a.size == 0:
             a = a.reshape(0, 7)
         if a.ndim != 2 or a.shape[1] != 7:
