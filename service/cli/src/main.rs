@@ -57,6 +57,8 @@ enum Command {
     Replay(cli::whatif::Args),
     /// Draw a serve report's compute-time histogram (DIR/service_latency.png).
     PlotLatency(cli::plot_latency::Args),
+    /// The robot-file doctor: `ssm robot check FILE` says whether the service can run it, and why not.
+    Robot(cli::robot::Args),
 }
 
 fn main() -> ExitCode {
@@ -87,12 +89,13 @@ fn main() -> ExitCode {
         Command::Record(a) => ssm_runtime::cli::record::run(&a),
         Command::Replay(a) => cli::whatif::run(&a),
         Command::PlotLatency(a) => cli::plot_latency::run(&a),
+        Command::Robot(a) => cli::robot::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("ssm: error: {}", ssm_runtime::cli::error_text(&e));
-            ExitCode::from(2)
+            ExitCode::from(cli::robot::exit_code(&e))
         }
     }
 }

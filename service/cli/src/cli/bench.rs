@@ -155,7 +155,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let mut lb_errors = 0usize;
     let every = (args.checks / args.reference_samples.max(1)).max(1);
     let mut task = reference_task_with(&model, args.seed, 100.0, args.waypoints.spread())
-        .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+        .map_err(|e| anyhow::anyhow!("scenario: {e}"))?;
     let mut task_no = 0u64;
     for n in 0..args.checks {
         let k = n % checks_per_task;
@@ -163,7 +163,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             task_no += 1;
             let t0 = 100.0 + task_no as f64 * 20.0;
             task = reference_task_with(&model, args.seed + task_no, t0, args.waypoints.spread())
-                .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+                .map_err(|e| anyhow::anyhow!("scenario: {e}"))?;
         }
         let t0 = task.timing.start() + k as f64 * cfg.period;
         let s = scenario_inputs(&task, &human, t0, n as u64 + 1, task_no + 1);

@@ -95,7 +95,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     // one of these states with continue, so the task starts on a service
     // that has all inputs (else its first command is a stale-input stop).
     let mut task = reference_task(&model, args.seed, monotonic_ns()? as f64 * 1e-9 + 1e3)
-        .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+        .map_err(|e| anyhow::anyhow!("scenario: {e}"))?;
     let t_wait = monotonic_ns()?;
     let mut seq = 0u64;
     loop {

@@ -9,6 +9,7 @@ pub mod fit_capsules;
 pub mod mock_controller;
 pub mod mock_tracker;
 pub mod plot_latency;
+pub mod robot;
 pub mod simulate;
 pub mod simulate_plots;
 pub mod task;

@@ -139,7 +139,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 args.seed,
                 &|| pb.inc(1),
             )
-            .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+            .map_err(|e| anyhow::anyhow!("scenario: {e}"))?;
             pb.finish_and_clear();
             write_robustness(
                 &args.out,
@@ -151,7 +151,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Experiment::PayloadSweep => {
             let pb = progress(SWEEP_BOUNDS.len() * args.sims);
             let runs = payload_sweep(&model, &cfg, spread, args.sims, args.seed, &|| pb.inc(1))
-                .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+                .map_err(|e| anyhow::anyhow!("scenario: {e}"))?;
             pb.finish_and_clear();
             write_sweep(
                 &args.out,

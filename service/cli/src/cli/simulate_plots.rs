@@ -124,8 +124,8 @@ fn example_trajectory(
     seed: u64,
 ) -> anyhow::Result<()> {
     let check = model.with_payload_max(1.0)?;
-    let (task, human) = run_scenario(model, spread, 1.5, seed, 0)
-        .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+    let (task, human) =
+        run_scenario(model, spread, 1.5, seed, 0).map_err(|e| anyhow::anyhow!("scenario: {e}"))?;
     let r = simulate(
         &check,
         None,

@@ -43,7 +43,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let cfg = super::load_config(&args.config)?;
     let model = super::model_for(&args.config, &cfg, args.model.as_deref(), None)?;
     let task = ssm_testkit::scenario::reference_task(&model, args.seed, 0.0)
-        .map_err(|e| anyhow::anyhow!("scenario: {e:?}"))?;
+        .map_err(|e| anyhow::anyhow!("scenario: {e}"))?;
     let what = format!(
         "ssm reference task, robot {}, seed {} ({} waypoints)",
         model.name,

@@ -131,6 +131,25 @@ pub enum TaskError {
     Path(PathError),
 }
 
+impl core::fmt::Display for TaskError {
+    fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
+        match self {
+            TaskError::NoFeasibleLeg { leg } => write!(
+                f,
+                "no feasible leg {leg} of the reference task: every draw ({MAX_LEG_DRAWS} per \
+                 waypoint, {MAX_BACKTRACKS} backtracks) broke a rule of the scenario (every \
+                 capsule above z = 0 of the base and outside the base column, the leg within \
+                 the speed, acceleration and jerk limits, and within the robust torque limits; \
+                 docs/method.md §6); check that the home pose is one the arm holds (`ssm robot \
+                 check`)"
+            ),
+            TaskError::Path(e) => write!(f, "the task's path or law: {e}"),
+        }
+    }
+}
+
+impl std::error::Error for TaskError {}
+
 fn leg_ok(a: &[f64; MAX_DOF], b: &[f64; MAX_DOF], t: f64, lim: &KinematicLimits) -> bool {
     (0..lim.dof).all(|i| {
         let d = (b[i] - a[i]).abs();
