@@ -651,7 +651,7 @@ fn a_what_if_with_the_recorded_settings_adds_and_removes_no_stop() {
     let file = shared_recording();
     let out = file.with_file_name("same");
     let (text, lines) = replay(file, &["--report", out.to_str().unwrap()]);
-    assert_eq!(num(&lines, "mismatches"), 0, "{text}");
+    assert_eq!(num(&lines, "differences from the recording"), 0, "{text}");
     assert_eq!(num(&lines, "continue to stop"), 0, "{text}");
     assert_eq!(num(&lines, "stop to continue"), 0, "{text}");
     let js = read_json(&out.join("whatif.json"));
@@ -691,7 +691,9 @@ fn a_what_if_with_a_faster_human_adds_stops_and_draws_the_cell() {
     );
     eprintln!("{text}");
     let js = read_json(&out.join("whatif.json"));
-    let mismatches = num(&lines, "mismatches");
+    // A what-if counts differences from the recording, not mismatches.
+    assert!(!lines.contains_key("mismatches"), "{text}");
+    let mismatches = num(&lines, "differences from the recording");
     assert_eq!(u(&js, &["replay", "mismatches"]), mismatches);
     let (rec_stops, wi_stops) = (
         u(&js, &["stops", "recorded"]),

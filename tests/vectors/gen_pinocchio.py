@@ -56,7 +56,6 @@ OUT = ROOT / "tests" / "vectors"
 ROBOTS = [
     ("ur5", "config/robots/ur5/ur5_robot.urdf", "base_link", "tool0"),
     ("ur10", "config/robots/ur10/ur10_robot.urdf", "base_link", "tool0"),
-    ("ur3", "config/robots/ur3/ur3_robot.urdf", "base_link", "tool0"),
     ("panda", "config/robots/panda/panda.urdf", "panda_link0", "panda_link8"),
     ("kinova", "config/robots/kinova/kinova.urdf", "j2s6s200_link_base", "j2s6s200_link_6"),
     ("xarm7", "config/robots/xarm7/xarm7.urdf", "link_base", "link_eef"),

@@ -105,6 +105,15 @@ fn read_json(p: &Path) -> anyhow::Result<serde_json::Value> {
 pub fn run(args: &Args) -> anyhow::Result<()> {
     let exe = std::env::current_exe().context("locating the ssm executable")?;
     let prefix = format!("demo{}", std::process::id());
+    if ["service.json", "controller.json"]
+        .iter()
+        .any(|f| args.report.join(f).exists())
+    {
+        println!(
+            "ssm demo: replacing the reports of an earlier run in {} (give --report DIR to keep them)",
+            args.report.display()
+        );
+    }
     std::fs::create_dir_all(&args.report)?;
     let report = args.report.to_string_lossy().into_owned();
     let config = args.config.to_string_lossy().into_owned();

@@ -171,7 +171,13 @@ fn whatif(
             cell = CellCheck::from_replayed(r, start_ns, true);
         }
     });
-    base::print_replay(&run.replay);
+    // Open loop with other settings, a changed decision is what the
+    // what-if is for: said as differences, not mismatches.
+    println!(
+        "what-if: the recorded inputs replayed open loop with {}",
+        overrides(args, s)
+    );
+    base::print_replay_as(&run.replay, "differences from the recording");
 
     let config_src = args
         .config

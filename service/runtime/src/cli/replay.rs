@@ -194,6 +194,12 @@ pub fn print_files(rec: &Recording, args: &Args) -> anyhow::Result<ReplaySetting
 
 /// The replay's lines (`mismatches: N` last).
 pub fn print_replay(r: &recording::ReplayReport) {
+    print_replay_as(r, "mismatches");
+}
+
+/// The replay's lines with the last one named `last` (`mismatches`, or
+/// for a what-if `differences from the recording`).
+pub fn print_replay_as(r: &recording::ReplayReport, last: &str) {
     for m in &r.first {
         println!(
             "mismatch: command seq {} (state {}, path {}, human {}): {}",
@@ -214,5 +220,5 @@ pub fn print_replay(r: &recording::ReplayReport) {
         r.seconds,
         r.commands as f64 / r.seconds.max(1e-9)
     );
-    println!("mismatches: {}", r.mismatches);
+    println!("{last}: {}", r.mismatches);
 }
