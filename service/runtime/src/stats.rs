@@ -122,6 +122,8 @@ pub struct Stats {
     pub rss_kib: [u64; 3],
     /// The real-time settings in force.
     pub realtime: super::RealtimeStatus,
+    /// The check period, µs (the deadline of every check).
+    pub period_us: f64,
 }
 
 /// Resident memory of this process, KiB (`VmRSS` of `/proc/self/status`),
@@ -158,6 +160,7 @@ impl Stats {
             sessions: 0,
             rss_kib: [0; 3],
             realtime: super::RealtimeStatus::default(),
+            period_us: 0.0,
         })
     }
 
@@ -195,6 +198,7 @@ impl Stats {
             rss_kib_warm: self.rss_kib[1],
             rss_kib_end: self.rss_kib[2],
             realtime: self.realtime.clone(),
+            period_us: self.period_us,
             check_us_histogram: self.check.buckets_us(),
         }
     }
@@ -235,6 +239,8 @@ pub struct ServeReport {
     pub rss_kib_end: u64,
     /// Real-time settings in force, and what was refused.
     pub realtime: super::RealtimeStatus,
+    /// The check period, µs: each check's deadline.
+    pub period_us: f64,
     /// The compute-time histogram: `[upper edge µs, count]` per bucket (40
     /// log-spaced buckets per decade, empty ones left out). The daemon
     /// draws no picture: `ssm plot-latency DIR` draws
