@@ -23,7 +23,7 @@ use std::time::Instant;
 /// Arguments.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Print one JSON object (the only output format).
+    /// Print one JSON object (every figure) instead of the table.
     #[arg(long)]
     json: bool,
     /// Safety checks to run, at least 1.
@@ -369,6 +369,98 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         },
         "torque_rate_limit": cfg.verify.check_torque_rate,
     });
-    println!("{out}");
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&out)?);
+    } else {
+        print!("{}", table(&out, &model.name));
+    }
     Ok(())
+}
+
+/// The figures a person reads first, as a table (`--json` has them all).
+fn table(v: &serde_json::Value, robot: &str) -> String {
+    use std::fmt::Write as _;
+    let f = |x: &serde_json::Value| {
+        x.as_f64()
+            .map_or_else(|| "–".to_owned(), |x| format!("{x:.1}"))
+    };
+    let r = |x: &serde_json::Value| {
+        x.as_f64()
+            .map_or_else(|| "–".to_owned(), |x| format!("{x:.3}"))
+    };
+    let pct = |x: &serde_json::Value| {
+        x.as_f64()
+            .map_or_else(|| "–".to_owned(), |x| format!("{:.2} %", 100.0 * x))
+    };
+    let us = |c: &serde_json::Value| {
+        format!(
+            "{} / {} / {} / {}",
+            f(&c["p50"]),
+            f(&c["p99"]),
+            f(&c["p999"]),
+            f(&c["max"])
+        )
+    };
+    let o = &v["other_limits"];
+    let q = &v["sqp_baseline"];
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "ssm bench: {} checks of the reference scenario ({} moving), {robot}, stop law {}, payload ≤ {} kg",
+        v["checks"],
+        v["moving_checks"],
+        v["stop_law"].as_str().unwrap_or("?"),
+        v["payload_max_kg"]
+    );
+    let _ = writeln!(t);
+    let _ = writeln!(
+        t,
+        "| | limits {} (the settings') | limits {} (same inputs) | SQP baseline (paper) |",
+        v["limits"].as_str().unwrap_or("?"),
+        o["limits"].as_str().unwrap_or("?")
+    );
+    let _ = writeln!(t, "|---|---|---|---|");
+    let _ = writeln!(
+        t,
+        "| check time p50 / p99 / p99.9 / max, µs | {} | {} | {} |",
+        us(&v["check_us"]),
+        us(&o["check_us"]),
+        us(&q["check_us"])
+    );
+    let _ = writeln!(
+        t,
+        "| stop time mean / max, ms | {} / {} | {} / {} | {} / – |",
+        f(&v["stop_time_ms"]["mean"]),
+        f(&v["stop_time_ms"]["max"]),
+        f(&o["stop_time_ms"]["mean"]),
+        f(&o["stop_time_ms"]["max"]),
+        f(&q["stop_time_ms"]["mean"])
+    );
+    let _ = writeln!(
+        t,
+        "| stop ÷ time-optimal lower bound, mean / p99 / max | {} / {} / {} | {} / {} / {} | – |",
+        r(&v["lower_bound_ratio"]["mean"]),
+        r(&v["lower_bound_ratio"]["p99"]),
+        r(&v["lower_bound_ratio"]["max"]),
+        r(&o["lower_bound_ratio"]["mean"]),
+        r(&o["lower_bound_ratio"]["p99"]),
+        r(&o["lower_bound_ratio"]["max"])
+    );
+    let _ = writeln!(
+        t,
+        "| verifications per check p50 / max | {} / {} | {} / {} | – |",
+        v["verifications_per_check"]["p50"],
+        v["verifications_per_check"]["max"],
+        o["verifications_per_check"]["p50"],
+        o["verifications_per_check"]["max"]
+    );
+    let _ = writeln!(
+        t,
+        "| moving checks without a verified stop | {} | – | {} unverified |",
+        pct(&v["no_verified_stop_fraction"]),
+        pct(&q["unverified_fraction"])
+    );
+    let _ = writeln!(t);
+    let _ = writeln!(t, "every figure: --json");
+    t
 }
