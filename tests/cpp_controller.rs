@@ -148,7 +148,7 @@ fn s_12_cpp_controller_executes_commanded_stops() {
     // The walking human made the service command stops; the controller
     // executed them (each engaged stop is counted) and resumed.
     assert!(svc["reasons"]["danger"].as_u64().unwrap() > 0, "{svc}");
-    assert!(rep["stops"].as_u64().unwrap() >= 1, "{rep}");
+    assert!(rep["stops_executed"].as_u64().unwrap() >= 1, "{rep}");
     assert!(svc["checks"].as_u64().unwrap() > 1000, "{svc}");
     // Every state it sent, in every phase, is what it claims, on a path
     // the service has.

@@ -43,7 +43,7 @@ fn the_demo_stops_for_the_human_resumes_and_finishes_the_task() {
     // The walking human made the service command stops, the controller
     // executed them and resumed (it finished).
     assert!(svc["reasons"]["danger"].as_u64().unwrap() > 0, "{svc}");
-    assert!(ctl["stops"].as_u64().unwrap() > 0, "{ctl}");
+    assert!(ctl["stops_executed"].as_u64().unwrap() > 0, "{ctl}");
     assert!(svc["checks"].as_u64().unwrap() > 1000);
     // Every state the controller sent, in every phase (following,
     // stopping, at rest, restarting), is what it claims.
@@ -82,7 +82,7 @@ fn the_demo_runs_on_a_urdf_arm_of_six_joints() {
     let svc = read_json(&dir.join("service.json"));
     assert!(svc["checks"].as_u64().unwrap() > 800, "{svc}");
     assert!(svc["reasons"]["danger"].as_u64().unwrap() > 0, "{svc}");
-    assert!(ctl["stops"].as_u64().unwrap() > 0, "{ctl}");
+    assert!(ctl["stops_executed"].as_u64().unwrap() > 0, "{ctl}");
     assert_eq!(svc["reasons"]["invalid_input"], 0, "{svc}");
     assert_eq!(svc["reasons"]["unknown_path"], 0, "{svc}");
 }

@@ -86,7 +86,7 @@ int main(int argc, char** argv) {
   ssm_controller_close(ctl);
   std::sort(cost_us.begin(), cost_us.end());
   std::printf(
-      "{\"finished\": %s, \"task_time_s\": %.3f, \"stops\": %u, \"watchdog_stops\": %u, "
+      "{\"finished\": %s, \"task_time_s\": %.3f, \"stops_executed\": %u, \"watchdog_stops\": %u, "
       "\"unplanned_stops\": %u, \"ticks\": %zu, \"tick_us\": {\"p50\": %.2f, \"p99\": %.2f, "
       "\"p999\": %.2f, \"max\": %.2f}, \"round_trip_us\": {\"p50\": %.1f, \"p99\": %.1f, \"max\": %.1f}}\n",
       sp.finished ? "true" : "false", sp.finished ? st.last_task_time_s : -1.0, st.stops,

@@ -185,7 +185,7 @@ impl Stats {
             check_us: self.check.summary(),
             input_age_us: self.input_age.summary(),
             jitter_us: self.jitter.summary(),
-            stops: self.stops,
+            stop_commands: self.stops,
             reasons: Reason::ALL
                 .iter()
                 .map(|r| (r.name().to_owned(), self.reasons[*r as usize]))
@@ -220,7 +220,7 @@ pub struct ServeReport {
     /// Lateness of the check's start after its tick, µs.
     pub jitter_us: Percentiles,
     /// Stop commands.
-    pub stops: u64,
+    pub stop_commands: u64,
     /// Commands per reason name (every reason, zeros included).
     pub reasons: std::collections::BTreeMap<String, u64>,
     /// Commands that could not be sent.
@@ -296,7 +296,7 @@ mod tests {
         });
         let r = st.report();
         assert_eq!(r.checks, 1);
-        assert_eq!(r.stops, 1);
+        assert_eq!(r.stop_commands, 1);
         assert_eq!(r.reasons["stale_input"], 1);
         assert_eq!(r.reasons.len(), Reason::ALL.len());
         let v = serde_json::to_value(&r).unwrap();

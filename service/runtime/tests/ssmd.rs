@@ -48,7 +48,7 @@ fn ssmd_serve_without_peers_stops_every_check_and_writes_json() {
     let v: serde_json::Value = serde_json::from_str(&text).unwrap();
     assert_eq!(v["checks"].as_u64(), Some(40), "{v}");
     // No robot, path or human: every command a stop, for stale input.
-    assert_eq!(v["stops"].as_u64(), Some(40), "{v}");
+    assert_eq!(v["stop_commands"].as_u64(), Some(40), "{v}");
     assert_eq!(v["reasons"]["stale_input"].as_u64(), Some(40), "{v}");
     let hist = v["check_us_histogram"].as_array().unwrap();
     let counted: u64 = hist.iter().map(|b| b[1].as_u64().unwrap()).sum();

@@ -267,7 +267,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     println!(
         "  task:        {finished}, {} stops ({} by the watchdog, {} without a usable plan)",
-        ctl["stops"], ctl["watchdog_stops"], ctl["unplanned_stops"]
+        ctl["stops_executed"], ctl["watchdog_stops"], ctl["unplanned_stops"]
     );
     println!(
         "  time lost:   stopping {:.2} s, at rest {:.2} s, restarting {:.2} s: {:.1} % of the time on the task ({:.1} / {:.1} / {:.1} %)",
@@ -281,7 +281,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     );
     println!(
         "  service:     {} checks, {} deadline misses, {} stop commands",
-        svc["checks"], svc["deadline_misses"], svc["stops"]
+        svc["checks"], svc["deadline_misses"], svc["stop_commands"]
     );
     let p = |v: &serde_json::Value| {
         format!(

@@ -280,7 +280,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     let report = serde_json::json!({
         "task_time_s": task_time,
         "finished": task_time.is_some(),
-        "stops": stops,
+        "stops_executed": stops,
         "time_nominal_s": pt.nominal,
         "time_stopping_s": pt.stop,
         "time_at_rest_s": pt.rest,

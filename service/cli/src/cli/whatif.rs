@@ -212,7 +212,7 @@ fn whatif(
     let tt = &report.task_time;
     println!("what-if: {}", overrides(args, s));
     println!(
-        "stop checks: recorded {}, what-if {}",
+        "stop commands: recorded {}, what-if {}",
         st.recorded, st.what_if
     );
     println!("continue to stop: {}", st.continue_to_stop);
