@@ -382,10 +382,113 @@ pub fn load_robot_file(path: impl AsRef<Path>) -> Result<RobotModel, RobotFileEr
 
 /// Parse the URDF `text` (read from `path`).
 fn parse_urdf(text: &str, path: &str) -> Result<urdf_rs::Robot, RobotFileError> {
-    urdf_rs::read_from_string(text).map_err(|e| RobotFileError::Urdf {
-        path: path.to_owned(),
-        message: e.to_string(),
+    urdf_rs::read_from_string(text).map_err(|e| {
+        locate_urdf_error(text, path).unwrap_or_else(|| RobotFileError::Urdf {
+            path: path.to_owned(),
+            message: e.to_string(),
+        })
     })
+}
+
+/// The joint types a URDF may name.
+const JOINT_TYPES: [&str; 7] = [
+    "revolute",
+    "continuous",
+    "prismatic",
+    "fixed",
+    "floating",
+    "planar",
+    "spherical",
+];
+
+/// The value of attribute `attr` in the tag text `tag` (`<limit a="1" …`).
+fn attribute<'t>(tag: &'t str, attr: &str) -> Option<&'t str> {
+    for q in ['"', '\''] {
+        let key = format!(" {attr}={q}");
+        if let Some(i) = tag.find(&key) {
+            let rest = &tag[i + key.len()..];
+            return rest.find(q).map(|e| &rest[..e]);
+        }
+    }
+    None
+}
+
+/// The element and line of what urdf-rs refused, found by reading the
+/// text again (its messages, serde's, name neither): an empty or non-XML
+/// text, an unknown joint type, a mass or limit that is no number, a
+/// `<limit>` without `effort` or `velocity`. `None` if none of these.
+fn locate_urdf_error(text: &str, path: &str) -> Option<RobotFileError> {
+    if !text.contains("<robot") {
+        return Some(RobotFileError::Urdf {
+            path: path.to_owned(),
+            message: "not a URDF: no <robot> element (is it XML at all?)".into(),
+        });
+    }
+    let line_at = |at: usize| text[..at].matches('\n').count() + 1;
+    let mut at = 0;
+    // The enclosing <joint>/<link> of a tag, by its name, for messages.
+    let mut owner: (&str, &str) = ("robot", "");
+    while let Some(i) = text[at..].find('<') {
+        let start = at + i;
+        let end = text[start..].find('>').map_or(text.len(), |e| start + e);
+        let tag = &text[start..end];
+        at = end.max(start + 1);
+        let elem = |kind: &str, name: &str, message: String| RobotFileError::Element {
+            path: path.to_owned(),
+            element: format!("{kind} \"{name}\""),
+            line: line_at(start),
+            message,
+        };
+        if tag.starts_with("<joint ") || tag.starts_with("<joint\t") {
+            owner = ("joint", attribute(tag, "name").unwrap_or(""));
+            if let Some(t) = attribute(tag, "type")
+                && !JOINT_TYPES.contains(&t)
+            {
+                return Some(elem(
+                    "joint",
+                    owner.1,
+                    format!(
+                        "has type=\"{t}\"; a URDF joint is one of {}",
+                        JOINT_TYPES.join(", ")
+                    ),
+                ));
+            }
+        } else if tag.starts_with("<link ") || tag.starts_with("<link\t") {
+            owner = ("link", attribute(tag, "name").unwrap_or(""));
+        } else if tag.starts_with("<mass ") {
+            if let Some(v) = attribute(tag, "value")
+                && v.trim().parse::<f64>().is_err()
+            {
+                return Some(elem(
+                    owner.0,
+                    owner.1,
+                    format!("has <mass value=\"{v}\">: give a number in kg, no unit"),
+                ));
+            }
+        } else if tag.starts_with("<limit ") {
+            for a in ["effort", "velocity", "lower", "upper"] {
+                if let Some(v) = attribute(tag, a)
+                    && v.trim().parse::<f64>().is_err()
+                {
+                    return Some(elem(
+                        owner.0,
+                        owner.1,
+                        format!("has <limit {a}=\"{v}\">: give a number in SI units, no unit"),
+                    ));
+                }
+            }
+            for a in ["effort", "velocity"] {
+                if attribute(tag, a).is_none() {
+                    return Some(elem(
+                        owner.0,
+                        owner.1,
+                        format!("has a <limit> without {a}=: the URDF format requires it"),
+                    ));
+                }
+            }
+        }
+    }
+    None
 }
 
 /// The error about the URDF element `<tag name="name">` of `text` (read

@@ -172,3 +172,45 @@ fn a_negative_mass_is_reported_as_given() {
         "{message}"
     );
 }
+
+/// The URDF's own errors, which urdf-rs reports in serde's words ("custom:
+/// missing field velocity", "No elements found"), name the element and
+/// its line.
+#[test]
+fn urdf_format_errors_name_the_element_and_its_line() {
+    let (file, urdf) = ur5();
+    let at = |pat: &str| line_of(&urdf, pat);
+    let cases = [
+        (
+            urdf.replacen("<mass value=\"8.393\"/>", "<mass value=\"8.393kg\"/>", 1),
+            "link \"upper_arm_link\"",
+            at("<mass value=\"8.393\"/>"),
+            "no unit",
+        ),
+        (
+            urdf.replacen(
+                "name=\"elbow_joint\" type=\"revolute\"",
+                "name=\"elbow_joint\" type=\"revolut\"",
+                1,
+            ),
+            "joint \"elbow_joint\"",
+            at("<joint name=\"elbow_joint\""),
+            "type=\"revolut\"",
+        ),
+        (
+            urdf.replacen(" velocity=\"3.15\"/>", "/>", 1),
+            "joint \"shoulder_pan_joint\"",
+            at("velocity=\"3.15\"/>"),
+            "without velocity=",
+        ),
+    ];
+    for (bad, element, line, words) in cases {
+        assert_ne!(bad, urdf, "test edit not found: {words}");
+        let (e, l, m) = element_error(build(&file, &bad, "ur5.urdf").unwrap_err());
+        assert_eq!((e.as_str(), l), (element, line), "{m}");
+        assert!(m.contains(words), "{m}");
+    }
+    // Not XML at all.
+    let e = build(&file, "this is no URDF", "ur5.urdf").unwrap_err();
+    assert!(e.to_string().contains("no <robot> element"), "{e}");
+}
