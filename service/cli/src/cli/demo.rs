@@ -110,7 +110,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .any(|f| args.report.join(f).exists())
     {
         println!(
-            "ssm demo: replacing the reports of an earlier run in {} (give --report DIR to keep them)",
+            "ssm demo: replacing the reports of an earlier run in {} (give another --report DIR to keep them)",
             args.report.display()
         );
     }
@@ -134,11 +134,19 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .as_ref()
         .map(|m| vec!["--model".into(), m.to_string_lossy().into_owned()])
         .unwrap_or_default();
+    // Each child's log goes to DIR/<name>.log: the summary below stays a
+    // summary, and a failure can quote its child's last line.
+    let log_of = |name: &str| args.report.join(format!("{name}.log"));
+    let log_file = |name: &str| -> anyhow::Result<std::fs::File> {
+        let p = log_of(name);
+        std::fs::File::create(&p).with_context(|| format!("creating {}", p.display()))
+    };
     let spawn = |name: &str, extra: &[String]| -> anyhow::Result<Child> {
         Command::new(&exe)
             .arg(name)
             .args(["--prefix", &prefix])
             .args(extra)
+            .stderr(log_file(name)?)
             .spawn()
             .with_context(|| format!("starting ssm {name}"))
     };
@@ -221,6 +229,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .args(["--prefix", &prefix])
         .args(&ctl_args)
         .stdout(std::process::Stdio::null())
+        .stderr(log_file("mock-controller")?)
         .spawn()
         .context("starting ssm mock-controller")?;
     let status = wait_for(&mut controller, Duration::from_secs_f64(seconds + 20.0))?;
@@ -246,11 +255,23 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             let _ = r.wait();
         }
     }
-    anyhow::ensure!(
-        status.is_some_and(|s| s.success()),
-        "the mock controller (ssm mock-controller) {}",
-        outcome(status, seconds + 20.0)
-    );
+    if !status.is_some_and(|s| s.success()) {
+        let log = log_of("mock-controller");
+        let last = std::fs::read_to_string(&log)
+            .ok()
+            .and_then(|t| {
+                t.lines()
+                    .rev()
+                    .find(|l| !l.trim().is_empty())
+                    .map(str::to_owned)
+            })
+            .unwrap_or_default();
+        anyhow::bail!(
+            "the mock controller (ssm mock-controller) {}: {last} (log: {})",
+            outcome(status, seconds + 20.0).replace(" (its error is printed above)", ""),
+            log.display()
+        );
+    }
     let svc = read_json(&args.report.join("service.json"))?;
     // The daemon writes JSON only; the picture is drawn here, offline.
     super::plot_latency::draw(&args.report)?;
@@ -298,7 +319,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "  round trip:  {}  (state published -> command answering it, polled at 1 kHz)",
         p(&ctl["round_trip_us"])
     );
-    println!("  reasons:     {}", svc["reasons"]);
+    let reasons: Vec<String> = svc["reasons"]
+        .as_object()
+        .map(|m| {
+            m.iter()
+                .filter(|(_, n)| n.as_u64().is_some_and(|n| n > 0))
+                .map(|(k, n)| format!("{k} {n}"))
+                .collect()
+        })
+        .unwrap_or_default();
+    println!("  reasons:     {} (the rest 0)", reasons.join(", "));
     println!(
         "  memory:      service resident {} KiB after setup, {} KiB at the first summary, {} KiB at the end",
         svc["rss_kib_setup"], svc["rss_kib_warm"], svc["rss_kib_end"]
@@ -306,6 +336,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     println!(
         "  reports:     {}/service.json, service_latency.png, controller.json",
         args.report.display()
+    );
+    println!(
+        "  logs:        {}/serve.log, mock-tracker.log, mock-controller.log{}",
+        args.report.display(),
+        if args.record.is_some() {
+            ", record.log"
+        } else {
+            ""
+        }
     );
     Ok(())
 }
