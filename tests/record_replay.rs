@@ -428,8 +428,9 @@ impl Drop for TinyFs {
 /// failure, since `.ci/run` installs what the tests need; elsewhere the
 /// test says so and skips.
 fn missing_tool(why: &str) {
+    let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && v != "false");
     assert!(
-        std::env::var_os("CI").is_none(),
+        !ci,
         "{why}; CI is set, so this test fails instead of skipping (install the tool)"
     );
     eprintln!("skipped: {why}");
