@@ -126,6 +126,12 @@ pub enum TaskError {
     NoFeasibleLeg {
         /// Leg index.
         leg: usize,
+        /// Of the last waypoint's draws, those beyond the speed,
+        /// acceleration or jerk limits of a leg of the task's duration.
+        kinematic: usize,
+        /// Those the scenario's rules refused (floor, base column, robust
+        /// torque: the acceptance of the caller).
+        rules: usize,
     },
     /// Path or law construction failed.
     Path(PathError),
@@ -134,14 +140,19 @@ pub enum TaskError {
 impl core::fmt::Display for TaskError {
     fn fmt(&self, f: &mut core::fmt::Formatter<'_>) -> core::fmt::Result {
         match self {
-            TaskError::NoFeasibleLeg { leg } => write!(
+            TaskError::NoFeasibleLeg {
+                leg,
+                kinematic,
+                rules,
+            } => write!(
                 f,
-                "no feasible leg {leg} of the reference task: every draw ({MAX_LEG_DRAWS} per \
-                 waypoint, {MAX_BACKTRACKS} backtracks) broke a rule of the scenario (every \
-                 capsule above z = 0 of the base and outside the base column, the leg within \
-                 the speed, acceleration and jerk limits, and within the robust torque limits; \
-                 docs/method.md §6); check that the home pose is one the arm holds (`ssm robot \
-                 check`)"
+                "no feasible leg {leg} of the reference task: of the last {} draws, {kinematic} \
+                 broke the speed, acceleration or jerk limits of a leg and {rules} a rule of the \
+                 scenario (every capsule above z = 0 of the base and outside the base column, \
+                 and within the robust torque limits; docs/method.md §6), after \
+                 {MAX_BACKTRACKS} backtracks; check that the home pose is one the arm holds \
+                 (`ssm robot check`)",
+                kinematic + rules
             ),
             TaskError::Path(e) => write!(f, "the task's path or law: {e}"),
         }
@@ -292,6 +303,7 @@ pub fn random_task<R: Rng + ?Sized>(
         let leg = waypoints.len() - 1;
         let from = waypoints[leg];
         let mut found = None;
+        let (mut kinematic, mut rules) = (0, 0);
         for _ in 0..MAX_LEG_DRAWS {
             let to: [f64; MAX_DOF] = core::array::from_fn(|i| {
                 let (lo, hi) = spread.interval(lim, start, &from, i, leg_duration);
@@ -301,9 +313,13 @@ pub fn random_task<R: Rng + ?Sized>(
                     0.5 * (lim.q_min[i] + lim.q_max[i])
                 }
             });
-            if leg_ok(&from, &to, leg_duration, lim) && accept(&from, &to) {
+            if !leg_ok(&from, &to, leg_duration, lim) {
+                kinematic += 1;
+            } else if accept(&from, &to) {
                 found = Some(to);
                 break;
+            } else {
+                rules += 1;
             }
         }
         match found {
@@ -312,7 +328,13 @@ pub fn random_task<R: Rng + ?Sized>(
                 backtracks += 1;
                 waypoints.pop();
             }
-            None => return Err(TaskError::NoFeasibleLeg { leg }),
+            None => {
+                return Err(TaskError::NoFeasibleLeg {
+                    leg,
+                    kinematic,
+                    rules,
+                });
+            }
         }
     }
     Task::new(waypoints, lim.dof, leg_duration, t0).map_err(TaskError::Path)
@@ -486,6 +508,18 @@ mod tests {
             |_, _| false,
         )
         .unwrap_err();
-        assert_eq!(e, TaskError::NoFeasibleLeg { leg: 0 });
+        // Every draw kinematically fine was refused by the (always-false)
+        // rules, and the message counts both.
+        let TaskError::NoFeasibleLeg {
+            leg,
+            kinematic,
+            rules,
+        } = e
+        else {
+            panic!("{e}")
+        };
+        assert_eq!((leg, kinematic + rules), (0, MAX_LEG_DRAWS));
+        assert!(rules > 0, "{e}");
+        assert!(e.to_string().contains(&format!("{rules} a rule")), "{e}");
     }
 }
