@@ -10,7 +10,7 @@
 
 mod common;
 
-use common::{Proc, read_json, scratch, shipped_config, unique_prefix};
+use common::{Proc, missing_tool, read_json, scratch, shipped_config, unique_prefix};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -42,18 +42,6 @@ impl Drop for Kill {
             let _ = self.0.wait();
         }
     }
-}
-
-/// A tool this test needs is missing: under CI (`CI` set) that is a
-/// failure, since `.ci/run` installs what the tests need; elsewhere the
-/// test says so and skips.
-fn missing_tool(why: &str) {
-    let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && v != "false");
-    assert!(
-        !ci,
-        "{why}; CI is set, so this test fails instead of skipping (install the tool)"
-    );
-    eprintln!("skipped: {why}");
 }
 
 #[test]

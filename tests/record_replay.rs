@@ -6,7 +6,7 @@
 
 mod common;
 
-use common::{Proc, read_json, recorder, scratch, shipped_config, unique_prefix};
+use common::{Proc, missing_tool, read_json, recorder, scratch, shipped_config, unique_prefix};
 use mcap::read::Options;
 use ssm_runtime::recording::{self, meta};
 use std::collections::BTreeMap;
@@ -422,18 +422,6 @@ impl Drop for TinyFs {
     fn drop(&mut self) {
         let _ = Command::new("umount").arg(&self.0).status();
     }
-}
-
-/// A tool this test needs is missing: under CI (`CI` set) that is a
-/// failure, since `.ci/run` installs what the tests need; elsewhere the
-/// test says so and skips.
-fn missing_tool(why: &str) {
-    let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && v != "false");
-    assert!(
-        !ci,
-        "{why}; CI is set, so this test fails instead of skipping (install the tool)"
-    );
-    eprintln!("skipped: {why}");
 }
 
 #[test]

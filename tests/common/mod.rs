@@ -27,3 +27,15 @@ pub fn recorder(
 ) -> Proc {
     ssm_testkit::procs::recorder::<Ssm>(dir, tag, prefix, out, first, extra)
 }
+
+/// A tool this test needs is missing: under CI (`CI` set) that is a
+/// failure, since `.ci/run` installs what the tests need; elsewhere the
+/// test says so and skips.
+pub fn missing_tool(why: &str) {
+    let ci = std::env::var("CI").is_ok_and(|v| !v.is_empty() && v != "0" && v != "false");
+    assert!(
+        !ci,
+        "{why}; CI is set, so this test fails instead of skipping (install the tool)"
+    );
+    eprintln!("skipped: {why}");
+}

@@ -2,7 +2,10 @@
 //! thin file layer the daemon, the simulator and the tools use. Errors
 //! name the path ([`RobotFileError::Io`], [`SettingsFileError::Io`]).
 
-use crate::robot_file::{LoadNotes, RobotFileError, is_robot_file, load_notes, read_sources};
+use crate::robot_file::{
+    LoadNotes, RobotFileError, build_with_notes, is_robot_file, read, read_sources,
+    robot_file_model,
+};
 use ssm_core::config::{ConfigError, ServiceConfig};
 use ssm_core::model::RobotModel;
 use std::path::Path;
@@ -33,7 +36,13 @@ pub enum SettingsFileError {
 /// [`RobotModel::from_toml_str`] for a DH model file, or the other
 /// errors of a robot file.
 pub fn load_model(path: impl AsRef<Path>) -> Result<RobotModel, RobotFileError> {
-    load_model_with_notes(path).map(|(m, _)| m)
+    let path = path.as_ref();
+    let text = read(path)?;
+    if is_robot_file(&text) {
+        robot_file_model(&text, path)
+    } else {
+        Ok(RobotModel::from_toml_str(&text)?)
+    }
 }
 
 /// [`load_model`], and for a robot file what its loading left out
@@ -47,15 +56,11 @@ pub fn load_model_with_notes(
     path: impl AsRef<Path>,
 ) -> Result<(RobotModel, Option<LoadNotes>), RobotFileError> {
     let path = path.as_ref();
-    let text = std::fs::read_to_string(path).map_err(|source| RobotFileError::Io {
-        path: path.display().to_string(),
-        source,
-    })?;
+    let text = read(path)?;
     if is_robot_file(&text) {
         let s = read_sources(&text, path)?;
-        let urdf_path = s.urdf_path.display().to_string();
-        let model = crate::robot_file::build(&s.file, &s.urdf, &urdf_path)?;
-        let notes = load_notes(&s.file, &s.urdf, &urdf_path)?;
+        let (model, notes) =
+            build_with_notes(&s.file, &s.urdf, &s.urdf_path.display().to_string())?;
         Ok((model, Some(notes)))
     } else {
         Ok((RobotModel::from_toml_str(&text)?, None))

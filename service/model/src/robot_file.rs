@@ -246,8 +246,11 @@ pub struct LoadNotes {
 ///
 /// As [`build`] for the chain.
 pub fn load_notes(file: &RobotFile, text: &str, path: &str) -> Result<LoadNotes, RobotFileError> {
-    let robot = parse_urdf(text, path)?;
-    let ch = chain(&robot, file, text, path)?;
+    build_with_notes(file, text, path).map(|(_, n)| n)
+}
+
+/// [`LoadNotes`] of the parsed URDF `robot` and its `chain`.
+fn notes_of(robot: &urdf_rs::Robot, ch: &Chain<'_>, file: &RobotFile) -> LoadNotes {
     let mut beyond: Vec<&str> = Vec::new();
     let mut k = 0;
     let mut frontier = vec![file.tip_link.as_str()];
@@ -269,11 +272,11 @@ pub fn load_notes(file: &RobotFile, text: &str, path: &str) -> Result<LoadNotes,
             .find(|l| l.name == name)
             .map_or(0.0, |l| l.inertial.mass.value)
     };
-    Ok(LoadNotes {
+    LoadNotes {
         ignored_joints: ch.ignored.clone(),
         mass_beyond_tip: beyond.iter().map(|n| mass(n)).sum(),
         beyond_tip: beyond.iter().map(|n| (*n).to_owned()).collect(),
-    })
+    }
 }
 
 /// Why a robot file was not loaded.
@@ -508,7 +511,8 @@ pub fn element_error(
     }
 }
 
-fn read(path: &Path) -> Result<String, RobotFileError> {
+/// The text of the file at `path` (an error naming it).
+pub(crate) fn read(path: &Path) -> Result<String, RobotFileError> {
     std::fs::read_to_string(path).map_err(|source| RobotFileError::Io {
         path: path.display().to_string(),
         source,
@@ -863,8 +867,34 @@ fn chain<'a>(
 ///
 /// See [`RobotFileError`].
 pub fn build(file: &RobotFile, text: &str, path: &str) -> Result<RobotModel, RobotFileError> {
+    build_with_notes(file, text, path).map(|(m, _)| m)
+}
+
+/// [`build`], and what the loading left out ([`LoadNotes`]), from one
+/// parse of the URDF.
+///
+/// # Errors
+///
+/// See [`RobotFileError`].
+pub fn build_with_notes(
+    file: &RobotFile,
+    text: &str,
+    path: &str,
+) -> Result<(RobotModel, LoadNotes), RobotFileError> {
     let robot = parse_urdf(text, path)?;
     let ch = chain(&robot, file, text, path)?;
+    let model = model_of(&robot, &ch, file, text, path)?;
+    Ok((model, notes_of(&robot, &ch, file)))
+}
+
+/// The model of the parsed URDF `robot` and its chain `ch`.
+fn model_of(
+    robot: &urdf_rs::Robot,
+    ch: &Chain<'_>,
+    file: &RobotFile,
+    text: &str,
+    path: &str,
+) -> Result<RobotModel, RobotFileError> {
     let n = ch.joints.len();
     let max = ssm_shm_types::MAX_DOF;
     if n == 0 || n > max {
@@ -1085,7 +1115,7 @@ pub fn build(file: &RobotFile, text: &str, path: &str) -> Result<RobotModel, Rob
         ssl,
         home: file.home.clone(),
     };
-    RobotModel::from_raw(&raw).map_err(|e| rename(e, &ch, text, path))
+    RobotModel::from_raw(&raw).map_err(|e| rename(e, ch, text, path))
 }
 
 /// A model error about `joints[k].…` said of the URDF element it came from.

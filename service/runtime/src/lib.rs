@@ -54,7 +54,9 @@ pub use error::DaemonError;
 pub use notify::{Notifier, WatchdogGate};
 pub use ports::{Input, Output, Ports, open_latest};
 pub use realtime::{RealtimeStatus, apply_realtime};
-pub use stats::{Latency, Percentiles, ServeReport, Stats, resident_kib, write_report};
+pub use stats::{
+    BUCKETS_PER_DECADE, Latency, Percentiles, ServeReport, Stats, resident_kib, write_report,
+};
 
 pub use serve::serve;
 

@@ -10,6 +10,11 @@ use std::path::Path;
 /// Largest recordable value, ns (60 s); larger values are clamped.
 const MAX_NS: u64 = 60_000_000_000;
 
+/// Buckets per decade of [`Latency::buckets_us`] (log-spaced): what
+/// `service.json`'s `check_us_histogram` holds, and how `ssm plot-latency`
+/// reads it.
+pub const BUCKETS_PER_DECADE: f64 = 40.0;
+
 /// A latency histogram: ns, 3 significant digits, 1 ns … 60 s.
 #[derive(Debug, Clone)]
 pub struct Latency(Histogram<u64>);
@@ -61,7 +66,7 @@ impl Latency {
     pub fn buckets_us(&self) -> Vec<(f64, u64)> {
         // Aggregate the histogram's fine buckets into 40 log-spaced bins
         // per decade, so that the plot shows a distribution, not noise.
-        let per_decade = 40.0_f64;
+        let per_decade = BUCKETS_PER_DECADE;
         let mut out: Vec<(f64, u64)> = Vec::new();
         for v in self.0.iter_recorded() {
             let us = v.value_iterated_to() as f64 / 1000.0;

@@ -59,7 +59,7 @@ fn outcome(status: Option<std::process::ExitStatus>, limit: f64) -> String {
     match status {
         None => format!("did not finish within {limit:.0} s and was killed"),
         Some(s) => match (s.code(), s.signal()) {
-            (Some(c), _) => format!("exited with code {c} (its error is printed above)"),
+            (Some(c), _) => format!("exited with code {c}"),
             (None, Some(sig)) => format!("was killed by signal {sig}"),
             (None, None) => "ended in an unknown way".to_owned(),
         },
@@ -268,7 +268,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             .unwrap_or_default();
         anyhow::bail!(
             "the mock controller (ssm mock-controller) {}: {last} (log: {})",
-            outcome(status, seconds + 20.0).replace(" (its error is printed above)", ""),
+            outcome(status, seconds + 20.0),
             log.display()
         );
     }

@@ -75,15 +75,13 @@ pub fn draw(dir: &Path) -> anyhow::Result<Option<PathBuf>> {
     Ok(Some(png))
 }
 
-/// Buckets per decade of the daemon's histogram (`Latency::buckets_us`).
-const PER_DECADE: f64 = 40.0;
-
 /// The daemon lists only the buckets that hold a value, each by its upper
 /// edge; a bar spans from the previous listed edge. An empty bucket
 /// `(edge, 0)` is put before each listed one whose lower neighbour is not
-/// listed, so that each bar is its own bucket, 1/40 of a decade wide.
+/// listed, so that each bar is its own bucket
+/// (1/[`BUCKETS_PER_DECADE`](ssm_runtime::BUCKETS_PER_DECADE) of a decade).
 fn with_lower_edges(listed: &[(f64, u64)]) -> Vec<(f64, u64)> {
-    let step = 10f64.powf(1.0 / PER_DECADE);
+    let step = 10f64.powf(1.0 / ssm_runtime::BUCKETS_PER_DECADE);
     let mut out: Vec<(f64, u64)> = Vec::with_capacity(2 * listed.len());
     for &(hi, c) in listed {
         let lo = hi / step;

@@ -114,7 +114,7 @@ impl<'a> Serving<'a> {
         stats.realtime = apply_realtime(&cfg.realtime);
         stats.period_us = period_ns as f64 / 1000.0;
         stats.rss_kib[0] = resident_kib();
-        let mut notifier = Notifier::from_env(monotonic_ns().map_err(DaemonError::Clock)?);
+        let mut notifier = Notifier::from_env(clock(monotonic_ns())?);
         let names = ssm_shm_types::services::service_name(&opts.prefix, "ssm/*");
         tracing::info!(
             services = %names,
