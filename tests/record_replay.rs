@@ -566,6 +566,8 @@ fn shared_recording() -> &'static Path {
                 "--seconds",
                 "5",
                 "--repeat",
+                "--report",
+                dir.to_str().unwrap(),
             ],
             &[],
         );
@@ -659,6 +661,18 @@ fn a_what_if_with_the_recorded_settings_adds_and_removes_no_stop() {
         f(&js, &["task_time", "recorded_s"])
     );
     assert!(f(&js, &["task_time", "recorded_s"]) > 3.0, "{js}");
+    // One task time: the replay's is the controller's own (from the
+    // path's start to its end), up to the stamp's rounding.
+    let ctl = read_json(&file.with_file_name("controller.json"));
+    assert_eq!(js["task_time"]["finished"], true, "{js}");
+    let (replayed, counted) = (
+        f(&js, &["task_time", "recorded_s"]),
+        ctl["task_time_s"].as_f64().unwrap(),
+    );
+    assert!(
+        (replayed - counted).abs() < 1e-6,
+        "replay {replayed} s, controller {counted} s"
+    );
     decoded_png(&out.join("timeline.png"));
 }
 

@@ -34,6 +34,7 @@ mod sample_torque;
 pub mod sampling;
 pub mod sim;
 pub mod sqp;
+pub mod stopping;
 pub mod tightness;
 pub mod time_optimal;
 

@@ -32,6 +32,11 @@
 //! b = { link = "forearm_link", point = [0.0, 0.0, 0.0] }
 //! ```
 //!
+//! Optional: `gravity = [x, y, z]` in the base frame (default `[0, 0,
+//! −9.81]`: a side or hanging mount turns it) and `[mount]` (`kind =
+//! "surface" | "body"`, `floor_height`, `body = { a, b, radius }`): what
+//! the reference scenario keeps the arm clear of (docs/robots.md).
+//!
 //! The chain: the bodies are the links on the path from `base_link` to
 //! `tip_link`; fixed joints on it are merged into their parent body, and
 //! fixed side branches of its links into those links (they move with
@@ -151,6 +156,8 @@ pub struct RobotFile {
     pub tip_link: String,
     /// Gravity in the base frame (default `[0, 0, −9.81]`).
     pub gravity: Option<[f64; 3]>,
+    /// How the base is mounted (default: on a surface, on the floor).
+    pub mount: Option<ssm_core::model::raw::RawMount>,
     /// Home pose, one value per joint, rad (within the limits).
     pub home: Vec<f64>,
     /// Limits the URDF lacks.
@@ -1114,6 +1121,7 @@ fn model_of(
         payload: file.payload,
         ssl,
         home: file.home.clone(),
+        mount: file.mount,
     };
     RobotModel::from_raw(&raw).map_err(|e| rename(e, ch, text, path))
 }

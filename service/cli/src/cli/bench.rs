@@ -110,7 +110,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         &super::model_named_by(&args.config, args.model.is_some()),
         args.payload_max,
     )?;
-    let human = HumanModel::default();
+    let human = HumanModel {
+        floor: ssm_testkit::scenario::FloorFrame::of(&model),
+        ..HumanModel::default()
+    };
     let checks_per_task = (10.0 / cfg.period).round() as usize;
     let mut ws = CheckWorkspace::new(&cfg);
     // The same inputs checked under the other limit set, for comparison.

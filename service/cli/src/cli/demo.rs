@@ -205,7 +205,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         "mock-tracker",
         spawn(
             "mock-tracker",
-            &["--seconds".into(), (seconds + 15.0).to_string()],
+            &["--seconds".into(), (seconds + 15.0).to_string()]
+                .into_iter()
+                .chain(model_arg.iter().cloned())
+                .collect::<Vec<_>>(),
         )?,
     ));
     let mut ctl_args = vec![

@@ -23,6 +23,10 @@ pub struct Args {
     /// Lateral offset of the walking line from the robot base, m.
     #[arg(long, default_value_t = 0.5)]
     distance: f64,
+    /// Robot model or robot file whose mount says where the floor is (the
+    /// human walks on it); without it, on the base's own `xy` plane.
+    #[arg(long)]
+    model: Option<std::path::PathBuf>,
 }
 
 /// Run the subcommand.
@@ -37,9 +41,16 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         .context("creating the iceoryx2 node")?;
     let name = ssm_shm_types::services::service_name(&args.prefix, ssm_shm_types::services::HUMAN);
     let ports = TrackerPorts::open(&node, &args.prefix)?;
+    let floor = match &args.model {
+        Some(m) => ssm_testkit::scenario::FloorFrame::of(
+            &ssm_model::files::load_model(m).with_context(|| format!("--model {}", m.display()))?,
+        ),
+        None => ssm_testkit::scenario::FloorFrame::BASE,
+    };
     let human = HumanModel {
         start: [-1.0, args.distance],
         end: [1.0, args.distance],
+        floor,
         ..HumanModel::default()
     };
     let period = (1e9 / args.rate_hz) as u64;

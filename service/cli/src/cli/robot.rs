@@ -36,6 +36,10 @@ pub struct CheckArgs {
     /// Payload mass bound in kg instead of the file's.
     #[arg(long)]
     payload_max: Option<f64>,
+    /// Service settings whose stop law, limit set, `t_wc` and work budget
+    /// the stop search uses.
+    #[arg(long, default_value = "config/service.toml")]
+    config: PathBuf,
     /// Poses sampled over the joint ranges for the gravity check.
     #[arg(long, default_value_t = 2000, value_parser = clap::builder::RangedU64ValueParser::<usize>::new().range(1..))]
     samples: usize,
@@ -151,6 +155,22 @@ fn check(a: &CheckArgs) -> anyhow::Result<()> {
             "the model file"
         }
     );
+    let g = model.gravity;
+    let _ = writeln!(
+        out,
+        "  mount: {}, the floor {} m below the base origin, gravity [{}, {}, {}] m/s² in the base frame",
+        match model.mount.kind {
+            ssm_core::model::MountKind::Surface =>
+                "on a surface (the arm stays on z >= 0 of the base, out of the base column)"
+                    .to_string(),
+            ssm_core::model::MountKind::Body { radius, .. } =>
+                format!("on a body (the arm stays out of its capsule, radius {radius} m)"),
+        },
+        model.mount.floor_height,
+        g[0],
+        g[1],
+        g[2]
+    );
     let l = &model.limits;
     let _ = writeln!(
         out,
@@ -236,6 +256,7 @@ fn check(a: &CheckArgs) -> anyhow::Result<()> {
             100.0 * beyond[i] as f64 / a.samples as f64
         );
     }
+    fastest_stops(a, &model, &mut out, &mut problems)?;
     // The reference scenario (the demo's and the bench's tasks).
     match ssm_testkit::scenario::reference_task(&model, 1, 100.0) {
         Ok(t) => {
@@ -260,6 +281,117 @@ fn check(a: &CheckArgs) -> anyhow::Result<()> {
             println!("  problem: {p}");
         }
         Err(NotFit(problems.len()).into())
+    }
+}
+
+/// Per joint, the fastest single-axis move from home (either direction)
+/// for which the check finds a verified stop.
+fn fastest_stops(
+    a: &CheckArgs,
+    model: &RobotModel,
+    out: &mut String,
+    problems: &mut Vec<String>,
+) -> anyhow::Result<()> {
+    use ssm_lab::stopping::fastest_verified_speed;
+    let settings = ssm_model::files::load_config(&a.config)
+        .with_context(|| format!("--config {}", a.config.display()))?
+        .check;
+    let _ = writeln!(
+        out,
+        "\n  fastest verified stop from home ({} law, limits \"{}\", t_wc {} s, work budget {}; \
+         each joint alone, both directions, the slower one; within 1 % of q̇ max counts as q̇ max):",
+        settings.search.law.name(),
+        settings.verify.limits.name(),
+        settings.search.t_wc,
+        settings.search.work_budget
+    );
+    let _ = writeln!(
+        out,
+        "  joint | speed rad/s | of q̇ max | stop ms | stop rad | tool m | binds"
+    );
+    for j in 0..model.dof {
+        let mut slowest: Option<ssm_lab::stopping::FastestSpeed> = None;
+        for dir in [1.0, -1.0] {
+            // A joint at its range end cannot move that way: skip it.
+            let Ok(f) = fastest_verified_speed(model, &settings, &model.home, j, dir) else {
+                continue;
+            };
+            if slowest.is_none_or(|s| f.speed < s.speed) {
+                slowest = Some(f);
+            }
+        }
+        let Some(f) = slowest else {
+            let _ = writeln!(out, "  {:>5} | no room to move from home", j + 1);
+            continue;
+        };
+        let top = model.limits.qd_max[j];
+        match &f.stop {
+            Some(s) => {
+                let binds = s.binding.map_or("-".to_string(), |b| {
+                    format!(
+                        "joint {} {} ({:.0} %)",
+                        b.joint + 1,
+                        b.limit.name(),
+                        100.0 * b.ratio
+                    )
+                });
+                let _ = writeln!(
+                    out,
+                    "  {:>5} | {:>11.3} | {:>6.1} % | {:>7.1} | {:>8.3} | {:>6.3} | {binds}",
+                    j + 1,
+                    f.speed,
+                    100.0 * f.speed / top,
+                    1e3 * s.outcome.t_s,
+                    s.joint_distance,
+                    s.tool_distance
+                );
+            }
+            None => {
+                let _ = writeln!(out, "  {:>5} | none found", j + 1);
+            }
+        }
+        let why = f.above.map_or(String::new(), |s| {
+            let reason = s.outcome.fallback.map_or("", stop_failure);
+            match s.violation {
+                Some(v) => format!(
+                    "{reason}: the longest stop breaks joint {}'s {} ({:.0} % of its limit)",
+                    v.joint + 1,
+                    v.limit.name(),
+                    100.0 * v.ratio
+                ),
+                None => reason.to_string(),
+            }
+        });
+        if f.stop.is_none() {
+            problems.push(format!(
+                "joint {}: the check finds no verified stop from home even at {:.4} rad/s ({why}): \
+                 the service would stop the robot at every check; check the effort limits, the \
+                 home pose, the payload bound and [limits]",
+                j + 1,
+                top / 1024.0
+            ));
+        } else if f.speed < 0.99 * top {
+            let _ = writeln!(
+                out,
+                "        above {:.3} rad/s: {why}; the service answers stop to a faster move of joint {} \
+                 from home (fix: limit the task's speed there, or give the arm's own [limits], a \
+                 longer t_wc or a larger work budget)",
+                f.speed,
+                j + 1
+            );
+        }
+    }
+    Ok(())
+}
+
+fn stop_failure(e: ssm_core::stop::StopTimeError) -> &'static str {
+    use ssm_core::stop::StopTimeError as E;
+    match e {
+        E::NoneVerified => "no stop within t_wc verifies",
+        E::WorstCaseInfeasible => "even the longest stop within t_wc breaks a limit",
+        E::ReversalBound => "every stop would reverse along the path",
+        E::PathEnd => "the joint's range ends before it can stop",
+        E::Budget => "the work budget runs out before a stop verifies",
     }
 }
 

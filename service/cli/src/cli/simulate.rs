@@ -146,6 +146,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 &cases,
                 args.waypoints.label(),
                 cfg.verify.limits.name(),
+                args.param_sets,
             )?;
         }
         Experiment::PayloadSweep => {
@@ -198,6 +199,7 @@ fn write_robustness(
     cases: &[RobustnessCase],
     waypoints: &str,
     limits: &str,
+    param_sets: usize,
 ) -> anyhow::Result<()> {
     let js: Vec<serde_json::Value> = cases
         .iter()
@@ -251,7 +253,7 @@ fn write_robustness(
         }
     }
     csv.flush()?;
-    super::simulate_plots::robustness_plot(out, cases)?;
+    super::simulate_plots::robustness_plot(out, cases, param_sets, limits)?;
     for (c, v) in cases.iter().zip(&js) {
         println!(
             "{:8} sims {:4}  violating {:4} ({:5.1} %)  max |tau|/tau_max median {:.3} max {:.3}",

@@ -5,25 +5,38 @@ use ssm_core::RobotModel;
 use ssm_core::config::ServiceConfig;
 use ssm_core::dynamics::{DynamicsWorkspace, inverse_dynamics, robust_torque_bounds};
 use ssm_lab::report::{
-    BoxPanel, SeriesPanel, TrajectoryFigure, box_plot, box_plots_grid, trajectory_figure,
+    BoxPanel, SeriesPanel, TrajectoryFigure, box_plot_with_line, box_plots_grid, trajectory_figure,
 };
 use ssm_lab::sim::experiments::{RobustnessCase, SWEEP_BOUNDS, SweepRun, run_scenario};
 use ssm_lab::sim::{SimOptions, simulate};
 use ssm_testkit::scenario::Spread;
 use std::path::Path;
 
-/// Box plot of the robustness cases.
-pub fn robustness_plot(out: &Path, cases: &[RobustnessCase]) -> anyhow::Result<()> {
+/// Box plot of the robustness cases, with the limit (ratio 1) drawn.
+pub fn robustness_plot(
+    out: &Path,
+    cases: &[RobustnessCase],
+    param_sets: usize,
+    limits: &str,
+) -> anyhow::Result<()> {
     let groups: Vec<(String, Vec<f64>)> = cases
         .iter()
-        .map(|c| (c.name.clone(), c.max_torque_ratios.clone()))
+        .map(|c| {
+            (
+                format!("{} ({} runs)", c.name, c.sims),
+                c.max_torque_ratios.clone(),
+            )
+        })
         .collect();
     let path = out.join("max_torque_ratio.png");
-    box_plot(
+    box_plot_with_line(
         &path,
-        "Largest |torque| / limit per run, 100 parameter sets from the box",
-        "max |tau_i| / tau_max,i",
+        &format!(
+            "Largest |torque| / limit per run over {param_sets} parameter sets from the box (stops verified against limits \"{limits}\")"
+        ),
+        "max over joints, time, parameter sets of |tau_i| / tau_max,i",
         &groups,
+        Some((1.0, "torque limit (ratio 1)")),
     )
     .with_context(|| format!("writing {}", path.display()))
 }
@@ -75,12 +88,12 @@ pub fn sweep_plots(
     }
     panels.push(BoxPanel {
         title: "task time vs payload bound [kg]".into(),
-        y_label: "T-TIME [s]".into(),
+        y_label: "task time [s]".into(),
         groups: by_bound(runs, |r| r.task_time_s),
     });
     panels.push(BoxPanel {
         title: "stops vs payload bound [kg]".into(),
-        y_label: "R-STOPS".into(),
+        y_label: "stops per run".into(),
         groups: by_bound(runs, |r| f64::from(r.stops)),
     });
     panels.push(time_panel(runs, "stopping, at rest or restarting", |r| {

@@ -221,8 +221,15 @@ fn whatif(
     println!("episodes added: {}", ep.added);
     println!("episodes removed: {}", ep.removed);
     println!(
-        "task time: {:.2} s recorded, {:.2} s estimated ({:+.2} s; an estimate, open loop: the motion after a changed decision is not simulated)",
-        tt.recorded_s, tt.estimated_s, tt.delta_s
+        "task time: {:.2} s recorded{}, {:.2} s estimated ({:+.2} s; an estimate, open loop: the motion after a changed decision is not simulated)",
+        tt.recorded_s,
+        if tt.finished {
+            " (from the path's start to its end, as the demo counts it)"
+        } else {
+            " (the task did not finish in the recording: its span)"
+        },
+        tt.estimated_s,
+        tt.delta_s
     );
     println!(
         "largest radius p50/p99/max: recorded {}, what-if {}",

@@ -19,6 +19,6 @@ pub use param_sample::ParamSample;
 pub use robot_model::RobotModel;
 pub use types::{
     FramePoint, Friction, JointLimits, JointPlacement, LinkInertia, MAX_BODIES, MAX_FRAMES,
-    MAX_MAGNITUDE, ParamBox, PayloadBound, SslSpec,
+    MAX_MAGNITUDE, Mount, MountKind, ParamBox, PayloadBound, SslSpec,
 };
 pub use validate::rpy_matrix;

@@ -36,6 +36,49 @@ pub struct RawModel {
     /// Home pose (one value per joint, rad, within the position limits),
     /// where demos and scenarios start.
     pub home: Vec<f64>,
+    /// How the base is mounted (default: on a surface, on the floor);
+    /// what the reference scenario keeps the arm clear of.
+    #[serde(default)]
+    pub mount: Option<RawMount>,
+}
+
+/// The `[mount]` section.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RawMount {
+    /// `"surface"` (default) or `"body"`.
+    #[serde(default)]
+    pub kind: RawMountKind,
+    /// Height of the base origin above the floor along `−gravity`, m
+    /// (default 0).
+    #[serde(default)]
+    pub floor_height: f64,
+    /// The body (for `kind = "body"`): a capsule in the base frame.
+    #[serde(default)]
+    pub body: Option<RawBody>,
+}
+
+/// What the base is fixed to.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq, Eq, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum RawMountKind {
+    /// A floor, wall or ceiling.
+    #[default]
+    Surface,
+    /// A link of a body (torso, mast).
+    Body,
+}
+
+/// A body capsule in the base frame.
+#[derive(Debug, Clone, Copy, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct RawBody {
+    /// One end of the axis, m.
+    pub a: [f64; 3],
+    /// The other end, m.
+    pub b: [f64; 3],
+    /// Radius, m.
+    pub radius: f64,
 }
 
 /// The point an inertia tensor is taken about (axes: the link frame's).

@@ -6,7 +6,7 @@ use super::checks::non_negative;
 use super::error::ModelError;
 use super::param_sample::ParamSample;
 use super::types::{
-    Friction, JointLimits, JointPlacement, LinkInertia, MAX_BODIES, MAX_FRAMES, ParamBox,
+    Friction, JointLimits, JointPlacement, LinkInertia, MAX_BODIES, MAX_FRAMES, Mount, ParamBox,
     PayloadBound, SslSpec,
 };
 use crate::scalar::{Interval, V3};
@@ -42,6 +42,9 @@ pub struct RobotModel {
     pub ssl: Vec<SslSpec>,
     /// Home pose, rad (zero beyond `dof`): where demos and scenarios start.
     pub home: [f64; MAX_DOF],
+    /// How the base is mounted: what scenarios keep the arm clear of and
+    /// where their human walks (the check does not use it).
+    pub mount: Mount,
     /// The uncertainty box (links and payload) mapped onto barycentric
     /// parameters; derived from `uncertainty` and `payload` by
     /// [`Self::rebuild`] only ([`Self::bary`] outside the crate).

@@ -119,6 +119,48 @@ pub struct ParamBox {
     pub friction: [Friction<Interval>; MAX_DOF],
 }
 
+/// How the chain's base is mounted, and where the floor is: what the
+/// reference scenario keeps the arm clear of and where its human walks.
+/// The check does not use it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Mount {
+    /// What the base is fixed to.
+    pub kind: MountKind,
+    /// Height of the base origin above the floor along `−gravity`, m
+    /// (0: the base stands on the floor).
+    pub floor_height: f64,
+}
+
+impl Default for Mount {
+    /// On a surface, on the floor.
+    fn default() -> Self {
+        Self {
+            kind: MountKind::Surface,
+            floor_height: 0.0,
+        }
+    }
+}
+
+/// What the chain's base is fixed to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum MountKind {
+    /// Bolted to a surface (a floor, a wall, a ceiling: gravity says
+    /// which) that the base's z axis points away from: the arm stays on
+    /// the `z ≥ 0` side of the base and out of its base column.
+    Surface,
+    /// The chain starts at a link of a body (a torso, a mast): no
+    /// mounting plane; the arm stays out of the body, a capsule given in
+    /// the base frame.
+    Body {
+        /// One end of the body's axis, base frame, m.
+        a: [f64; 3],
+        /// The other end, m.
+        b: [f64; 3],
+        /// Radius, m.
+        radius: f64,
+    },
+}
+
 /// Payload bounds: a point mass in `[0, mass_max]` with its centre in the
 /// box `[com_min, com_max]` of the flange frame.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -7,8 +7,8 @@ use super::error::{ModelError, Problem};
 use super::raw::{InertiaReference, RawDh, RawFramePoint, RawModel, RawOrigin, RawRelative};
 use super::robot_model::RobotModel;
 use super::types::{
-    FramePoint, Friction, JointLimits, JointPlacement, LinkInertia, MAX_BODIES, MAX_FRAMES,
-    ParamBox, PayloadBound, SslSpec,
+    FramePoint, Friction, JointLimits, JointPlacement, LinkInertia, MAX_BODIES, MAX_FRAMES, Mount,
+    MountKind, ParamBox, PayloadBound, SslSpec,
 };
 use crate::scalar::{Interval, M3, V3};
 use ssm_shm_types::{MAX_DOF, MAX_SSL};
@@ -197,6 +197,7 @@ impl RobotModel {
             ));
         }
         finite_all("gravity", &raw.gravity)?;
+        let mount = mount(raw.mount.as_ref())?;
 
         // Relative uncertainty per link: defaults, then overrides.
         let u = &raw.uncertainty;
@@ -413,12 +414,49 @@ impl RobotModel {
             },
             ssl,
             home,
+            mount,
             bary: BaryBox::new(&[LinkInertia::zero(); MAX_BODIES]),
             tables: BoxTables::new(&[LinkInertia::zero(); MAX_BODIES]),
         };
         model.rebuild();
         Ok(model)
     }
+}
+
+/// The `[mount]` section, validated (none: on a surface, on the floor).
+fn mount(raw: Option<&super::raw::RawMount>) -> Result<Mount> {
+    use super::raw::RawMountKind;
+    let Some(m) = raw else {
+        return Ok(Mount::default());
+    };
+    let floor_height = non_negative("mount.floor_height", m.floor_height)?;
+    let kind = match (m.kind, &m.body) {
+        (RawMountKind::Surface, None) => MountKind::Surface,
+        (RawMountKind::Surface, Some(_)) => {
+            return Err(ModelError::invalid(
+                "mount.body",
+                Problem::Other(
+                    "is given for kind = \"surface\": give kind = \"body\", or drop it".into(),
+                ),
+            ));
+        }
+        (RawMountKind::Body, None) => {
+            return Err(ModelError::invalid(
+                "mount.body",
+                Problem::Other("is missing: kind = \"body\" needs body = { a, b, radius } (the body's capsule, base frame)".into()),
+            ));
+        }
+        (RawMountKind::Body, Some(b)) => {
+            finite_all("mount.body.a", &b.a)?;
+            finite_all("mount.body.b", &b.b)?;
+            MountKind::Body {
+                a: b.a,
+                b: b.b,
+                radius: positive("mount.body.radius", b.radius)?,
+            }
+        }
+    };
+    Ok(Mount { kind, floor_height })
 }
 
 #[cfg(test)]

@@ -98,7 +98,9 @@ pub struct Curvature {
     /// `sup |τ̈_i|` over the parameter box, N m/s².
     pub torque: [f64; MAX_DOF],
     /// `2 β_c,i` where the stop may change the sign of `q̇_i` somewhere
-    /// (`q′_i` over its `γ` holds 0), else 0; [`Self::switch`] says where.
+    /// (`q′_i` over its `γ` holds 0 and is not identically 0: a joint the
+    /// stretch does not move stands still), else 0; [`Self::switch`] says
+    /// where.
     pub coulomb_switch: [f64; MAX_DOF],
     path_sups: [[f64; 6]; MAX_DOF],
     geometry: Geometry,
@@ -328,7 +330,12 @@ pub fn curvature(
         out.path_sups[i] = core::array::from_fn(|n| pb[n][i].mag());
         let f = &model.uncertainty.friction[i];
         out.viscous[i] = f.viscous.mag();
-        if pb[1][i].mid.abs() <= pb[1][i].rad {
+        // A joint the stretch does not move (`q′_i` identically 0 over
+        // it: its box is exactly [0, 0]) stands still at every instant
+        // (`q̇_i = q′_i γ̇ = 0`): every point's own static band
+        // `[−β_c, β_c]` covers it, and its Coulomb term cannot switch.
+        let held = pb[1][i].mid == 0.0 && pb[1][i].rad == 0.0;
+        if !held && pb[1][i].mid.abs() <= pb[1][i].rad {
             out.coulomb_switch[i] = 2.0 * f.coulomb.mag();
         }
     }
@@ -361,6 +368,59 @@ pub fn curvature(
 mod tests {
     use super::*;
     use crate::stop::joint_state;
+
+    /// A joint the path holds (its `q′` identically 0) stands still through
+    /// the stop: no Coulomb switch is charged for it, and its torque at
+    /// every sampled instant and parameter set lies within the band its
+    /// points are evaluated with (the static Coulomb band included).
+    #[test]
+    fn a_held_joint_charges_no_coulomb_switch_and_stays_within_its_point_band() {
+        let model = RobotModel::panda().unwrap();
+        let q0 = model.home;
+        // Joint 1 turns, the others are held.
+        let coeffs: Vec<[f64; 6]> = (0..model.dof)
+            .map(|j| [q0[j], if j == 0 { 1.0 } else { 0.0 }, 0.0, 0.0, 0.0, 0.0])
+            .collect();
+        let path = JointPath::new(&[0.0, 1.0], &[coeffs]).unwrap();
+        let plan = StopPlan::new(0.0, 0.0, 0.8, 0.0, 0.3);
+        let mut ws = BetweenWorkspace::default();
+        let curv = curvature(&model, &mut ws, &path, &plan);
+        assert!(curv.coulomb_switch[0] == 0.0, "joint 1 moves one way");
+        for i in 1..model.dof {
+            assert_eq!(curv.coulomb_switch[i], 0.0, "held joint {i}");
+        }
+        // Independent: sampled parameter sets at 200 instants; a held
+        // joint's torque stays within the robust band at that instant.
+        let mut dws = crate::dynamics::DynamicsWorkspace::new();
+        // The nominal set with the static Coulomb force at either end of
+        // its band, on every joint.
+        let samples: Vec<crate::model::ParamSample> = [1.0, -1.0]
+            .iter()
+            .map(|s| {
+                let mut p = model.nominal_parameters();
+                p.stiction = [*s; MAX_DOF];
+                p
+            })
+            .collect();
+        for k in 0..=200 {
+            let tp = plan.eval(plan.t_s * k as f64 / 200.0);
+            let js = joint_state(&path, &tp);
+            let band =
+                crate::dynamics::robust_torque_bounds(&model, &mut dws, &js.q, &js.qd, &js.qdd);
+            for p in &samples {
+                let known = model.with_known_parameters(p);
+                let tau =
+                    crate::dynamics::inverse_dynamics(&known, &mut dws, &js.q, &js.qd, &js.qdd);
+                for i in 1..model.dof {
+                    assert!(js.qd[i] == 0.0);
+                    assert!(
+                        tau[i] >= band[i].lo - 1e-9 && tau[i] <= band[i].hi + 1e-9,
+                        "joint {i}"
+                    );
+                }
+            }
+        }
+    }
 
     /// The margins bound the rise between points 1 ms apart, checked on a
     /// dense scan of the same stops (20 points per millisecond), and the

@@ -20,8 +20,8 @@ use plotters::prelude::*;
 
 use super::PlotError;
 use super::common::{
-    Area, FIGURE_TEXT, INK, PANEL_TEXT, Typography, canvas, color, fmt_tick, min_max, plot_range,
-    text, text_width, tick_label_width, titled,
+    Area, FIGURE_TEXT, INK, LIMIT_RED, PANEL_TEXT, Typography, canvas, color, fmt_tick, min_max,
+    plot_range, text, text_width, tick_label_width, titled,
 };
 use super::error::drawing;
 
@@ -134,11 +134,41 @@ pub fn box_plot(
     y_label: &str,
     groups: &[(String, Vec<f64>)],
 ) -> Result<(), PlotError> {
+    box_plot_with_line(path, title, y_label, groups, None)
+}
+
+/// [`box_plot`] with a horizontal reference line `(value, label)` (e.g. a
+/// limit) drawn across the chart in red and kept in view.
+///
+/// # Errors
+///
+/// As [`box_plot`]; [`PlotError::BadArgument`] for a non-finite line.
+pub fn box_plot_with_line(
+    path: &Path,
+    title: &str,
+    y_label: &str,
+    groups: &[(String, Vec<f64>)],
+    line: Option<(f64, &str)>,
+) -> Result<(), PlotError> {
     let stats = group_stats("box plot", groups)?;
-    let y = y_range("box plot", &stats)?;
+    if let Some((v, label)) = line
+        && !v.is_finite()
+    {
+        return Err(PlotError::BadArgument(format!(
+            "box plot: line \"{label}\" at {v}"
+        )));
+    }
+    let y = match line {
+        Some((v, _)) => {
+            let (lo, hi) = min_max(stats.iter().flat_map(|(_, s)| [s.min, s.max]).chain([v]))
+                .ok_or_else(|| PlotError::EmptyData("box plot: no groups".into()))?;
+            plot_range("box plot", lo, hi, 0.06)?
+        }
+        None => y_range("box plot", &stats)?,
+    };
     let root = canvas(path, BOX_PLOT_SIZE)?;
     let body = titled(&root, title, FIGURE_TEXT.title)?;
-    draw_boxes(&body, "", y_label, &stats, y, FIGURE_TEXT)?;
+    draw_boxes(&body, "", y_label, &stats, y, FIGURE_TEXT, line)?;
     root.present().map_err(drawing)
 }
 
@@ -172,7 +202,15 @@ pub fn box_plots_grid(path: &Path, title: &str, panels: &[BoxPanel]) -> Result<(
     let cells = body.split_evenly((rows, cols));
     for ((panel, (stats, y)), cell) in panels.iter().zip(&stats).zip(&cells) {
         let cell = cell.margin(4, 4, 4, 4);
-        draw_boxes(&cell, &panel.title, &panel.y_label, stats, *y, PANEL_TEXT)?;
+        draw_boxes(
+            &cell,
+            &panel.title,
+            &panel.y_label,
+            stats,
+            *y,
+            PANEL_TEXT,
+            None,
+        )?;
     }
     root.present().map_err(drawing)
 }
@@ -241,6 +279,7 @@ fn draw_boxes(
     groups: &[(String, BoxStats)],
     (y0, y1): (f64, f64),
     ty: Typography,
+    line: Option<(f64, &str)>,
 ) -> Result<(), PlotError> {
     let n = groups.len();
 
@@ -304,6 +343,26 @@ fn draw_boxes(
         .draw()
         .map_err(drawing)?;
 
+    if let Some((v, label)) = line {
+        chart
+            .draw_series([PathElement::new(
+                vec![(-0.5, v), (n as f64 - 0.5, v)],
+                LIMIT_RED.stroke_width(2),
+            )])
+            .map_err(drawing)?
+            .label(label)
+            .legend(|(x, y)| {
+                PathElement::new(vec![(x, y), (x + 24, y)], LIMIT_RED.stroke_width(2))
+            });
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.85))
+            .border_style(INK)
+            .label_font(text(ty.tick))
+            .draw()
+            .map_err(drawing)?;
+    }
     // Boxes half a slot wide, but at most 150 px.
     let (plot_w, _) = chart.plotting_area().dim_in_pixel();
     let slot_px = f64::from(plot_w) / n as f64;

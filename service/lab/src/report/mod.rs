@@ -29,8 +29,8 @@ mod time_series;
 mod timeline;
 
 pub use box_plot::{
-    BOX_PLOT_SIZE, BoxPanel, BoxStats, GRID_PANEL_SIZE, box_plot, box_plots_grid,
-    box_plots_grid_size, quartiles,
+    BOX_PLOT_SIZE, BoxPanel, BoxStats, GRID_PANEL_SIZE, box_plot, box_plot_with_line,
+    box_plots_grid, box_plots_grid_size, quartiles,
 };
 pub use cell_view::{CELL_VIEW_SIZE, CellCapsule, CellLayer, CellView, cell_view};
 pub use error::PlotError;

@@ -10,7 +10,7 @@ use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
 use ssm_core::config::ServiceConfig;
 use ssm_core::model::RobotModel;
-use ssm_testkit::scenario::{HumanModel, Task, TaskError};
+use ssm_testkit::scenario::{FloorFrame, HumanModel, Task, TaskError};
 use ssm_testkit::scenario::{Spread, reference_task_with};
 
 /// Seed of run `i` of an experiment seeded `seed`.
@@ -36,6 +36,7 @@ pub fn run_scenario(
     let mut rng = ChaCha8Rng::seed_from_u64(s ^ 0x5EED_F4A1);
     let human = HumanModel {
         phase: rng.random_range(0.0..10.0),
+        floor: FloorFrame::of(&m),
         ..HumanModel::default()
     };
     Ok((task, human))

@@ -338,8 +338,15 @@ pub struct EpisodeCounts {
 /// The task-time estimate (see the module documentation).
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct TaskTime {
-    /// From the first to the last recorded check, s.
+    /// The recorded task time, s: as the demo's controller counts it
+    /// ([`TASK_TIME`]) if the recorded robot finished its first path,
+    /// else from the first to the last recorded check.
     pub recorded_s: f64,
+    /// The recorded robot finished its first path (`recorded_s` is the
+    /// task time, not the recording's span).
+    pub finished: bool,
+    /// What `recorded_s` measures.
+    pub definition: &'static str,
     /// The estimate with the what-if settings, s.
     pub estimated_s: f64,
     /// `estimated_s − recorded_s`.
@@ -405,6 +412,25 @@ const METHOD: &str = "an estimate, open loop: the recorded duration, plus one ch
     follows and moves again); the robot's motion after a changed decision is not simulated \
     (braking and restarting after an added stop are not counted)";
 
+/// The task time, one definition for the demo's controller
+/// (`controller.json`'s `task_time_s`) and the replay.
+pub const TASK_TIME: &str = "from the start of the first path's timing law to the first robot \
+    state on that path at its end (gamma >= 1 - 1e-12), s";
+
+/// The recorded task time ([`TASK_TIME`]) relative to the first check at
+/// `start_ns`: `(task time, end of the task since the first check)`, if
+/// the recorded robot finished its first path.
+pub fn recorded_task(rec: &Recording, start_ns: u64) -> Option<(f64, f64)> {
+    let first = rec.path.first()?;
+    let start = first.msg.timing.start();
+    let end = rec
+        .robot
+        .iter()
+        .find(|r| r.msg.path_id == first.msg.id && r.msg.gamma >= 1.0 - 1e-12)?;
+    let end_s = ns_to_s(end.msg.stamp_ns);
+    Some((end_s - start, end_s - ns_to_s(start_ns)))
+}
+
 /// The stop check of a pair in the recorded run.
 pub fn recorded_stop(c: &CheckPair) -> bool {
     c.following && is_stop(&c.recorded)
@@ -445,20 +471,28 @@ pub fn whatif_report(
             ..*r
         })
         .collect();
-    let recorded_s = checks.last().map_or(0.0, |c| c.t);
+    let span = checks.last().map_or(0.0, |c| c.t);
+    let task = recorded_task(rec, run.start_ns);
+    let (recorded_s, until) = task.unwrap_or((span, span));
     // Each continue → stop flip: the robot would stand for that check's
     // period; each stop → continue flip outside a removed episode: it would
     // move for that period; a removed episode: its recorded standstill.
+    // Only what happens before the recorded task ends counts.
+    let in_task = |e: &&Episode| checks.get(e.first).is_some_and(|c| c.t <= until);
     let in_removed = |i: usize| removed.iter().any(|e| e.first <= i && i <= e.last);
     let (mut to_stop, mut to_continue) = (0usize, 0usize);
-    for (i, c) in checks.iter().enumerate() {
+    for (i, c) in checks.iter().enumerate().take_while(|(_, c)| c.t <= until) {
         let (r, w) = (recorded_stop(c), whatif_stop(c));
         to_stop += usize::from(!r && w);
         to_continue += usize::from(r && !w && !in_removed(i));
     }
     let added_standing_s = to_stop as f64 * run.period;
     let removed_standing_s = to_continue as f64 * run.period
-        + removed.iter().filter_map(|e| e.standstill_s).sum::<f64>();
+        + removed
+            .iter()
+            .filter(in_task)
+            .filter_map(|e| e.standstill_s)
+            .sum::<f64>();
     let estimated_s = (recorded_s + added_standing_s - removed_standing_s).max(0.0);
     WhatIfReport {
         files: rec
@@ -499,6 +533,12 @@ pub fn whatif_report(
         },
         task_time: TaskTime {
             recorded_s,
+            finished: task.is_some(),
+            definition: if task.is_some() {
+                TASK_TIME
+            } else {
+                "the recorded robot did not finish its first path: from the first to the last recorded check, s"
+            },
             estimated_s,
             delta_s: estimated_s - recorded_s,
             added_standing_s,

@@ -27,6 +27,75 @@ pub struct HumanModel {
     pub cycle: f64,
     /// Time offset into the cycle, s.
     pub phase: f64,
+    /// The floor it walks on, in the base frame (the base's own `xy` plane
+    /// by default).
+    pub floor: FloorFrame,
+}
+
+/// The floor the human walks on, in the base frame: its axes (`x`, `y`
+/// along the floor, `up` against gravity) and the point under the base
+/// origin. Line positions and heights of the human are given in it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FloorFrame {
+    /// Along the floor, m per m.
+    pub x: [f64; 3],
+    /// Along the floor, `up × x`.
+    pub y: [f64; 3],
+    /// Against gravity.
+    pub up: [f64; 3],
+    /// The floor point under the base origin, base frame, m.
+    pub origin: [f64; 3],
+}
+
+impl FloorFrame {
+    /// The base's own frame: the base stands on the floor, `z` up.
+    pub const BASE: Self = Self {
+        x: [1.0, 0.0, 0.0],
+        y: [0.0, 1.0, 0.0],
+        up: [0.0, 0.0, 1.0],
+        origin: [0.0, 0.0, 0.0],
+    };
+
+    /// The floor of a model's mount: normal to gravity, `floor_height`
+    /// below the base origin; `x` is the base's `x` laid on the floor (its
+    /// `y` if `x` is vertical). [`Self::BASE`] for a base on the floor with
+    /// gravity along `−z`.
+    pub fn of(model: &ssm_core::RobotModel) -> Self {
+        let up = super::reference::up(model);
+        let h = model.mount.floor_height;
+        if up == [0.0, 0.0, 1.0] && h == 0.0 {
+            return Self::BASE;
+        }
+        let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+        let flat = |v: [f64; 3]| {
+            let d = dot(v, up);
+            let w = [v[0] - d * up[0], v[1] - d * up[1], v[2] - d * up[2]];
+            let n = dot(w, w).sqrt();
+            (n > 1e-6).then(|| [w[0] / n, w[1] / n, w[2] / n])
+        };
+        let x = flat([1.0, 0.0, 0.0])
+            .or_else(|| flat([0.0, 1.0, 0.0]))
+            .unwrap_or([1.0, 0.0, 0.0]);
+        let y = [
+            up[1] * x[2] - up[2] * x[1],
+            up[2] * x[0] - up[0] * x[2],
+            up[0] * x[1] - up[1] * x[0],
+        ];
+        Self {
+            x,
+            y,
+            up,
+            origin: [-h * up[0], -h * up[1], -h * up[2]],
+        }
+    }
+
+    /// A point `(x, y)` on the floor, `z` above it, in the base frame.
+    pub fn point(&self, x: f64, y: f64, z: f64) -> [f64; 3] {
+        if *self == Self::BASE {
+            return [x, y, z];
+        }
+        core::array::from_fn(|i| self.origin[i] + x * self.x[i] + y * self.y[i] + z * self.up[i])
+    }
 }
 
 impl Default for HumanModel {
@@ -39,6 +108,7 @@ impl Default for HumanModel {
             accel_time: 1.0,
             cycle: 10.0,
             phase: 0.0,
+            floor: FloorFrame::BASE,
         }
     }
 }
@@ -106,7 +176,10 @@ pub fn walking_human(h: &HumanModel, t: f64) -> [Capsule; 6] {
     let ([x, y], heading) = h.pose(t);
     let (s, c) = heading.sin_cos();
     // Body frame: forward f = (c, s), left l = (−s, c).
-    let p = |fwd: f64, left: f64, z: f64| [x + c * fwd - s * left, y + s * fwd + c * left, z];
+    let p = |fwd: f64, left: f64, z: f64| {
+        h.floor
+            .point(x + c * fwd - s * left, y + s * fwd + c * left, z)
+    };
     let cap = |a: [f64; 3], b: [f64; 3], radius: f64| Capsule { a, b, radius };
     [
         cap(p(0.0, 0.0, 1.58), p(0.0, 0.0, 1.70), 0.10),

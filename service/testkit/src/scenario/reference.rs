@@ -28,10 +28,12 @@ use ssm_core::model::RobotModel;
 use ssm_core::scalar::V3;
 use ssm_core::zones::segment_distance;
 
+use super::rules::{Refusals, Rule};
 use crate::scenario::{
     HumanModel, KinematicLimits, Spread, Task, TaskError, joint_range_acceptance, random_task,
     walking_human,
 };
+use ssm_core::model::MountKind;
 use ssm_shm_types::{
     CONTRACT_VERSION, HumanState, MAX_DOF, PathMessage, RobotMode, RobotState, TimingPoint,
 };
@@ -47,16 +49,55 @@ pub const BASE_COLUMN_RADIUS: f64 = 0.10;
 /// Points of a leg (both ends included) at which [`leg_clear`] checks.
 pub const CLEARANCE_POINTS: usize = 21;
 
-/// Whether the capsules at `q` are above the floor (`z ≥ 0` everywhere;
-/// for those attached at the shoulder their axis, and none for those on
-/// the base and the first link) and, but for those attached at or below the shoulder (an end on frame
-/// 0, 1 or 2), out of the base column (from the base up to frame 1's
-/// origin: the Panda's shoulder). `frames` is a buffer.
+/// Whether the capsules at `q` pass the scenario's rules
+/// ([`pose_refusal`] finds none). `frames` is a buffer.
 pub fn pose_clear(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; MAX_DOF]) -> bool {
+    pose_refusal(model, frames, q).is_none()
+}
+
+/// "Up" in the base frame: against gravity (`+z` without gravity).
+pub fn up(model: &RobotModel) -> [f64; 3] {
+    let g = model.gravity;
+    let n = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+    if n > 0.0 {
+        [-g[0] / n, -g[1] / n, -g[2] / n]
+    } else {
+        [0.0, 0.0, 1.0]
+    }
+}
+
+/// The first rule of the scenario the capsules at `q` break, by the
+/// model's mount ([`ssm_core::model::Mount`]):
+///
+/// * a base on a surface: every capsule on the `z ≥ 0` side of the base
+///   (for those attached at the shoulder their axis, and none for those
+///   on the base and the first link, which only turn about the base), and
+///   out of the base column (from the base up to frame 1's origin: the
+///   Panda's shoulder) but for those attached at or below the shoulder
+///   (an end on frame 0, 1 or 2);
+/// * a base on a body: every capsule but those on the base and the first
+///   link out of the body's capsule;
+/// * both: above the floor, `floor_height` below the base origin against
+///   gravity, with the same margins (for a base on the floor with gravity
+///   along `−z` that is the first rule itself).
+///
+/// `frames` is a buffer.
+pub fn pose_refusal(
+    model: &RobotModel,
+    frames: &mut Frames<f64>,
+    q: &[f64; MAX_DOF],
+) -> Option<Rule> {
     forward_kinematics(model, q, frames);
     let ends = ssl_end_points(model, frames);
     let (foot, shoulder) = (V3::zero(), frames.pos[1]);
-    ends.iter().zip(&model.ssl).all(|((a, b), s)| {
+    let up = up(model);
+    let floor = model.mount.floor_height;
+    let surface = matches!(model.mount.kind, MountKind::Surface);
+    // On a surface, on the floor, gravity along −z: the floor is the
+    // mounting plane (one rule, counted as the floor).
+    let floor_is_mount = surface && floor == 0.0 && up == [0.0, 0.0, 1.0];
+    let height = |p: &V3<f64>| p.0[0] * up[0] + p.0[1] * up[1] + p.0[2] * up[2];
+    for ((a, b), s) in ends.iter().zip(&model.ssl) {
         // A capsule attached at or below the shoulder (frames 0 to 2) is
         // part of the column itself: its axis stays above the floor (its
         // housing may reach down to the mounting plane); a capsule on the
@@ -64,23 +105,54 @@ pub fn pose_clear(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; MAX_DO
         // base.
         let at_shoulder = s.a.frame.min(s.b.frame) <= 2;
         let on_base = s.a.frame.max(s.b.frame) <= 1;
-        let floor_margin = if at_shoulder { 0.0 } else { s.radius };
-        let above = on_base || a.0[2].min(b.0[2]) - floor_margin >= 0.0;
-        above
-            && (at_shoulder
-                || segment_distance(a, b, &foot, &shoulder).0 >= s.radius + BASE_COLUMN_RADIUS)
-    })
+        let margin = if at_shoulder { 0.0 } else { s.radius };
+        match model.mount.kind {
+            MountKind::Surface => {
+                if !(on_base || a.0[2].min(b.0[2]) - margin >= 0.0) {
+                    return Some(if floor_is_mount {
+                        Rule::Floor
+                    } else {
+                        Rule::MountingPlane
+                    });
+                }
+                if !at_shoulder
+                    && segment_distance(a, b, &foot, &shoulder).0 < s.radius + BASE_COLUMN_RADIUS
+                {
+                    return Some(Rule::BaseColumn);
+                }
+            }
+            MountKind::Body {
+                a: ba,
+                b: bb,
+                radius,
+            } => {
+                if !on_base && segment_distance(a, b, &V3(ba), &V3(bb)).0 < s.radius + radius {
+                    return Some(Rule::Body);
+                }
+            }
+        }
+        if !floor_is_mount && !on_base && height(a).min(height(b)) - margin < -floor {
+            return Some(Rule::Floor);
+        }
+    }
+    None
 }
 
 /// Whether the straight joint-space leg `from → to` passes
 /// [`pose_clear`] at [`CLEARANCE_POINTS`] evenly spaced points.
 pub fn leg_clear(model: &RobotModel, from: &[f64; MAX_DOF], to: &[f64; MAX_DOF]) -> bool {
+    leg_refusal(model, from, to).is_none()
+}
+
+/// The first rule a point of the straight joint-space leg `from → to`
+/// breaks ([`pose_refusal`] at [`CLEARANCE_POINTS`] evenly spaced points).
+pub fn leg_refusal(model: &RobotModel, from: &[f64; MAX_DOF], to: &[f64; MAX_DOF]) -> Option<Rule> {
     let mut frames = Frames::new();
     let n = CLEARANCE_POINTS.max(2) - 1;
-    (0..=n).all(|k| {
+    (0..=n).find_map(|k| {
         let s = k as f64 / n as f64;
         let q = core::array::from_fn(|i| from[i] + (to[i] - from[i]) * s);
-        pose_clear(model, &mut frames, &q)
+        pose_refusal(model, &mut frames, &q)
     })
 }
 
@@ -107,7 +179,20 @@ pub fn leg_torque_feasible(
     to: &[f64; MAX_DOF],
     t: f64,
 ) -> bool {
-    (0..=40).all(|n| {
+    leg_torque_excess(model, ws, from, to, t).is_none()
+}
+
+/// The first joint (0-based) whose robust torque exceeds its limit at one
+/// of 41 points of the rest-to-rest quintic leg `from → to` of duration
+/// `t`.
+pub fn leg_torque_excess(
+    model: &RobotModel,
+    ws: &mut DynamicsWorkspace,
+    from: &[f64; MAX_DOF],
+    to: &[f64; MAX_DOF],
+    t: f64,
+) -> Option<usize> {
+    (0..=40).find_map(|n| {
         let s = n as f64 / 40.0;
         let (p, v, a) = (
             10.0 * s.powi(3) - 15.0 * s.powi(4) + 6.0 * s.powi(5),
@@ -118,7 +203,7 @@ pub fn leg_torque_feasible(
         let qd = core::array::from_fn(|i| (to[i] - from[i]) * v);
         let qdd = core::array::from_fn(|i| (to[i] - from[i]) * a);
         let b = robust_torque_bounds(model, ws, &q, &qd, &qdd);
-        (0..model.dof).all(|i| b[i].lo.abs().max(b[i].hi.abs()) <= model.limits.tau_max[i])
+        (0..model.dof).find(|&i| b[i].lo.abs().max(b[i].hi.abs()) > model.limits.tau_max[i])
     })
 }
 
@@ -149,9 +234,34 @@ pub fn reference_task_with(
         }
         s => s,
     };
-    random_task(&mut rng, &lim, &model.home, 5, 2.0, spread, t0, |a, b| {
-        leg_clear(model, a, b) && leg_torque_feasible(model, &mut ws, a, b, 2.0)
-    })
+    if let Some(rule) = pose_refusal(model, &mut Frames::new(), &model.home) {
+        return Err(TaskError::HomeRefused { rule });
+    }
+    // The refusals of the leg being drawn (reset when its start changes:
+    // on a failure they are the failing leg's).
+    let mut refused = Refusals::default();
+    let mut leg_from = None;
+    let drawn = random_task(&mut rng, &lim, &model.home, 5, 2.0, spread, t0, |a, b| {
+        if leg_from != Some(*a) {
+            leg_from = Some(*a);
+            refused = Refusals::default();
+        }
+        let rule = leg_refusal(model, a, b).or_else(|| {
+            leg_torque_excess(model, &mut ws, a, b, 2.0).map(|joint| Rule::Torque { joint })
+        });
+        if let Some(r) = rule {
+            refused.add(r);
+        }
+        rule.is_none()
+    });
+    match drawn {
+        Err(TaskError::NoFeasibleLeg { leg, kinematic, .. }) => Err(TaskError::NoClearLeg {
+            leg,
+            kinematic,
+            refused,
+        }),
+        other => other,
+    }
 }
 
 /// Messages at a check time, open loop (the robot follows its nominal law).
@@ -289,5 +399,92 @@ mod tests {
             assert!((0..model.dof).all(|i| (w[i] - READY_POSE[i]).abs() <= 1.0));
         }
         assert_ne!(task, reference_task(&model, 3, 0.0).unwrap());
+    }
+
+    /// The Panda from its DH file with another gravity and `[mount]`.
+    fn mounted(gravity: &str, mount: &str) -> RobotModel {
+        let text = include_str!("../../../../config/panda.toml")
+            .replace("gravity = [0.0, 0.0, -9.81]", gravity);
+        RobotModel::from_toml_str(&format!("{text}\n{mount}")).unwrap()
+    }
+
+    #[test]
+    fn a_hanging_arm_and_a_wall_arm_get_tasks_and_the_human_walks_on_their_floor() {
+        // Hanging from a ceiling 2.2 m above the floor: gravity along +z of
+        // the base, the arm on the base's z >= 0 side (below the ceiling).
+        let hanging = mounted(
+            "gravity = [0.0, 0.0, 9.81]",
+            "[mount]\nfloor_height = 2.2\n",
+        );
+        let task = reference_task(&hanging, 1, 0.0).unwrap();
+        let mut frames = Frames::new();
+        for w in &task.waypoints {
+            assert!(pose_clear(&hanging, &mut frames, w));
+        }
+        // The human's head is below the base by 2.2 − 1.70 m, its feet on
+        // the floor: in the base frame, z = 2.2 − height.
+        let floor = crate::scenario::FloorFrame::of(&hanging);
+        let h = HumanModel {
+            floor,
+            ..HumanModel::default()
+        };
+        let head = walking_human(&h, 0.0)[0];
+        assert!((head.b[2] - (2.2 - 1.70)).abs() < 1e-12, "{:?}", head.b);
+        // The same walk on the floor of the floor-mounted arm is the old one.
+        let base = walking_human(&HumanModel::default(), 0.0)[0];
+        assert_eq!(base.b[2], 1.70);
+        assert_eq!(
+            crate::scenario::FloorFrame::of(&RobotModel::panda().unwrap()),
+            crate::scenario::FloorFrame::BASE
+        );
+        // On a wall: gravity along −x of the base, the floor 1 m below.
+        let wall = mounted(
+            "gravity = [-9.81, 0.0, 0.0]",
+            "[mount]\nfloor_height = 1.0\n",
+        );
+        assert!(reference_task(&wall, 2, 0.0).is_ok());
+        // Every waypoint above that floor: x > −1 m less the capsule radii.
+        let t = reference_task(&wall, 2, 0.0).unwrap();
+        for w in &t.waypoints {
+            forward_kinematics(&wall, w, &mut frames);
+            for ((a, b), c) in ssl_end_points(&wall, &frames).iter().zip(&wall.ssl) {
+                let low = a.0[0].min(b.0[0]);
+                assert!(low > -1.0 - c.radius, "{low}");
+            }
+        }
+    }
+
+    #[test]
+    fn a_home_below_the_floor_and_an_arm_without_room_say_which_rule() {
+        // On a wall with gravity along +x of the base and the floor at the
+        // base: the ready pose reaches forward (+x), through that floor.
+        let wall = mounted(
+            "gravity = [9.81, 0.0, 0.0]",
+            "[mount]\nfloor_height = 0.0\n",
+        );
+        let e = reference_task(&wall, 1, 0.0).unwrap_err();
+        assert_eq!(e, TaskError::HomeRefused { rule: Rule::Floor }, "{e}");
+        assert!(
+            e.to_string().contains("the home pose is below the floor"),
+            "{e}"
+        );
+        // A body mount whose body swallows the whole arm's reach: every
+        // draw is refused, and the line names the rule with its count.
+        let body = mounted(
+            "gravity = [0.0, 0.0, -9.81]",
+            "[mount]\nkind = \"body\"\nbody = { a = [0.6, 0.0, 0.0], b = [0.6, 0.0, 1.2], radius = 0.35 }\n",
+        );
+        match reference_task(&body, 1, 0.0) {
+            Err(TaskError::NoClearLeg { refused, .. }) => {
+                assert!(refused.body > 0, "{refused:?}");
+                let text = reference_task(&body, 1, 0.0).unwrap_err().to_string();
+                assert!(
+                    text.contains(&format!("{} in the body it is mounted on", refused.body)),
+                    "{text}"
+                );
+            }
+            Err(TaskError::HomeRefused { rule }) => assert_eq!(rule, Rule::Body),
+            other => panic!("{other:?}"),
+        }
     }
 }

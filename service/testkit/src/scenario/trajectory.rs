@@ -14,6 +14,7 @@
 //! (the reference: arbitrary points of the joint space) or near the start
 //! pose.
 
+use super::rules::{Refusals, Rule};
 use rand::{Rng, RngExt};
 use ssm_shm_types::{JointPath, MAX_DOF, PathError, TimingLaw};
 
@@ -133,6 +134,22 @@ pub enum TaskError {
         /// torque: the acceptance of the caller).
         rules: usize,
     },
+    /// The reference scenario's leg `leg` could not be drawn: the counts
+    /// of the last waypoint's draws, by the rule each broke.
+    NoClearLeg {
+        /// Leg index.
+        leg: usize,
+        /// Draws beyond the kinematic limits of a leg.
+        kinematic: usize,
+        /// Draws refused by the scenario's rules, per rule.
+        refused: Refusals,
+    },
+    /// The start pose (the model's home) itself breaks a rule of the
+    /// scenario: every leg from it would.
+    HomeRefused {
+        /// The rule.
+        rule: Rule,
+    },
     /// Path or law construction failed.
     Path(PathError),
 }
@@ -153,6 +170,25 @@ impl core::fmt::Display for TaskError {
                  {MAX_BACKTRACKS} backtracks; check that the home pose is one the arm holds \
                  (`ssm robot check`)",
                 kinematic + rules
+            ),
+            TaskError::NoClearLeg {
+                leg,
+                kinematic,
+                refused,
+            } => write!(
+                f,
+                "no feasible leg {leg} of the reference task: of the last {} draws, {kinematic} \
+                 broke the speed, acceleration or jerk limits of a 2 s leg; refused: {refused} \
+                 (the scenario's rules: docs/robots.md, \"The reference scenario\"; `ssm robot \
+                 check` says which home and mount the arm needs)",
+                kinematic + refused.total()
+            ),
+            TaskError::HomeRefused { rule } => write!(
+                f,
+                "the home pose is {}: every leg of the reference task from it would be; choose \
+                 another home, or describe the mount ([mount] kind, floor_height, body: \
+                 docs/robots.md)",
+                rule.describe()
             ),
             TaskError::Path(e) => write!(f, "the task's path or law: {e}"),
         }
