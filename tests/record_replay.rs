@@ -662,17 +662,18 @@ fn a_what_if_with_the_recorded_settings_adds_and_removes_no_stop() {
     );
     assert!(f(&js, &["task_time", "recorded_s"]) > 3.0, "{js}");
     // One task time: the replay's is the controller's own (from the
-    // path's start to its end), up to the stamp's rounding.
+    // path's start to its end), up to the stamp's rounding. This 5 s
+    // recording ends before the first 10 s task does: both say so (the
+    // times themselves are compared in whatif.rs's unit test).
     let ctl = read_json(&file.with_file_name("controller.json"));
-    assert_eq!(js["task_time"]["finished"], true, "{js}");
-    let (replayed, counted) = (
-        f(&js, &["task_time", "recorded_s"]),
-        ctl["task_time_s"].as_f64().unwrap(),
-    );
-    assert!(
-        (replayed - counted).abs() < 1e-6,
-        "replay {replayed} s, controller {counted} s"
-    );
+    assert_eq!(js["task_time"]["finished"], ctl["finished"], "{js}\n{ctl}");
+    if let Some(counted) = ctl["task_time_s"].as_f64() {
+        let replayed = f(&js, &["task_time", "recorded_s"]);
+        assert!(
+            (replayed - counted).abs() < 1e-6,
+            "replay {replayed} s, controller {counted} s"
+        );
+    }
     decoded_png(&out.join("timeline.png"));
 }
 

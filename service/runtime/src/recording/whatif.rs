@@ -582,6 +582,54 @@ mod tests {
     }
 
     #[test]
+    fn the_task_time_runs_from_the_path_s_start_to_its_end_as_the_controller_counts_it() {
+        use crate::recording::read::Recorded;
+        use ssm_shm_types::{PathMessage, RobotState, TimingLaw};
+        let mut rec = Recording::default();
+        let timing = TimingLaw::to_rest(100.0, 110.0, 110.1).unwrap();
+        rec.path.push(Recorded {
+            log_time: 0,
+            msg: PathMessage {
+                id: 7,
+                timing,
+                ..Default::default()
+            },
+        });
+        // Robot states every 0.5 s; γ reaches 1 at 112.5 s (after stops).
+        for k in 0..30u64 {
+            let t = 99.0 + 0.5 * k as f64;
+            rec.robot.push(Recorded {
+                log_time: 0,
+                msg: RobotState {
+                    path_id: 7,
+                    stamp_ns: (t * 1e9) as u64,
+                    gamma: ((t - 100.0) / 12.5).clamp(0.0, 1.0),
+                    ..Default::default()
+                },
+            });
+        }
+        // A state of another path at its end does not count.
+        rec.robot.insert(
+            0,
+            Recorded {
+                log_time: 0,
+                msg: RobotState {
+                    path_id: 6,
+                    stamp_ns: 99_000_000_000,
+                    gamma: 1.0,
+                    ..Default::default()
+                },
+            },
+        );
+        let (task, end) = recorded_task(&rec, 99_000_000_000).unwrap();
+        assert!((task - 12.5).abs() < 1e-9, "{task}");
+        assert!((end - 13.5).abs() < 1e-9, "{end}");
+        // Without a state at the end: none (the report then uses the span).
+        rec.robot.retain(|r| r.msg.gamma < 1.0);
+        assert!(recorded_task(&rec, 0).is_none());
+    }
+
+    #[test]
     fn spread_takes_nearest_ranks_and_skips_non_finite_values() {
         let sut = Spread::of((1..=100).map(f64::from).chain([f64::NAN]));
         assert_eq!(sut.n, 100);
