@@ -32,9 +32,9 @@ pub fn robustness_plot(
     box_plot_with_line(
         &path,
         &format!(
-            "Largest |torque| / limit per run over {param_sets} parameter sets from the box (stops verified against limits \"{limits}\")"
+            "Largest |torque| / limit per run: {param_sets} parameter sets, limits \"{limits}\""
         ),
-        "max over joints, time, parameter sets of |tau_i| / tau_max,i",
+        "max |tau_i| / tau_max,i (joints, time, parameter sets)",
         &groups,
         Some((1.0, "torque limit (ratio 1)")),
     )

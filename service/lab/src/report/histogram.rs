@@ -142,7 +142,7 @@ pub fn latency_histogram(
         .axis_desc_style(text(ty.desc))
         .x_label_formatter(&x_fmt)
         .y_label_formatter(&y_fmt)
-        .x_desc("latency [µs]")
+        .x_desc("time [µs], log scale")
         .y_desc("count (log scale)")
         .draw()
         .map_err(drawing)?;

@@ -339,7 +339,7 @@ pub struct EpisodeCounts {
 #[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct TaskTime {
     /// The recorded task time, s: as the demo's controller counts it
-    /// ([`TASK_TIME`]) if the recorded robot finished its first path,
+    /// (`TASK_TIME`) if the recorded robot finished its first path,
     /// else from the first to the last recorded check.
     pub recorded_s: f64,
     /// The recorded robot finished its first path (`recorded_s` is the
