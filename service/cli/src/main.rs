@@ -59,6 +59,8 @@ enum Command {
     PlotLatency(cli::plot_latency::Args),
     /// The robot-file doctor: `ssm robot check FILE` says whether the service can run it, and why not.
     Robot(cli::robot::Args),
+    /// The stopping-performance table of a robot file (category 1), with S_p and speed limits.
+    StoppingReport(cli::stopping_report::Args),
 }
 
 fn main() -> ExitCode {
@@ -90,6 +92,7 @@ fn main() -> ExitCode {
         Command::Replay(a) => cli::whatif::run(&a),
         Command::PlotLatency(a) => cli::plot_latency::run(&a),
         Command::Robot(a) => cli::robot::run(&a),
+        Command::StoppingReport(a) => cli::stopping_report::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -12,6 +12,7 @@ pub mod plot_latency;
 pub mod robot;
 pub mod simulate;
 pub mod simulate_plots;
+pub mod stopping_report;
 pub mod task;
 pub mod tightness;
 pub mod whatif;

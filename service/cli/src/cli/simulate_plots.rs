@@ -215,6 +215,7 @@ fn example_trajectory(
         shaded_label: Some("stop".into()),
         markers,
         marker_label: Some("waypoint reached".into()),
+        x_label: None,
     };
     let path = out.join("example_trajectory.png");
     trajectory_figure(&path, &spec).with_context(|| format!("writing {}", path.display()))

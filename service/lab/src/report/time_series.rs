@@ -59,6 +59,9 @@ pub struct TrajectoryFigure {
     pub markers: Vec<f64>,
     /// Legend label of the markers, shown in the top panel (none if `None`).
     pub marker_label: Option<String>,
+    /// The x axis's description (`"time [s]"` if `None`): the axis need not
+    /// be time (e.g. a speed).
+    pub x_label: Option<String>,
 }
 
 /// Width of a [`trajectory_figure`] image in pixels.
@@ -291,7 +294,7 @@ fn draw_panel(
         (t0, t1),
         (y0, y1),
         p.y_label.as_str(),
-        (last, "time [s]", BAND),
+        (last, spec.x_label.as_deref().unwrap_or("time [s]"), BAND),
         12,
         Y_TICKS,
         (layout.legend_w, layout.y_area),
@@ -423,6 +426,7 @@ mod tests {
             shaded_label: Some("stop phase".into()),
             markers: vec![0.0, 2.0, 3.5, 6.0],
             marker_label: Some("waypoint".into()),
+            x_label: None,
         }
     }
 

@@ -24,9 +24,22 @@
 mod axis_move;
 mod axis_stop;
 mod fastest;
+mod inverse;
+mod monotone;
 mod peaks;
+mod replay;
+mod separation;
+mod table;
 
 pub use axis_move::{AxisMove, AxisMoveError, MAX_SPAN, axis_move};
 pub use axis_stop::{AxisStop, axis_stop};
 pub use fastest::{FastestSpeed, fastest_verified_speed};
+pub use inverse::{DISTANCES, STEPS, SeparationConstants, SpeedLimit, separation_at, speed_limits};
+pub use monotone::{MonotoneBreak, monotone_breaks, tolerance};
 pub use peaks::{Binding, Peaks, peaks};
+pub use replay::{ReplayCheck, replay_stop};
+pub use separation::{Separation, separation};
+pub use table::{
+    EXTENSION_TOLERANCE, LEVELS, Row, TOP_SPEED, TableSpec, draw_poses, extension_poses, lever,
+    service_stop, stopping_table,
+};
