@@ -2,7 +2,8 @@
 //! costs: stop time, the joint's angle, the tool's travel, the binding
 //! limit.
 
-use super::{AxisMove, Binding, peaks};
+use super::axis_move::AxisMove;
+use super::peaks::{Binding, peaks};
 use ssm_core::RobotModel;
 use ssm_core::config::CheckSettings;
 use ssm_core::kinematics::{Frames, forward_kinematics};
@@ -94,7 +95,7 @@ fn tool_travel(model: &RobotModel, path: &JointPath, outcome: &SearchOutcome) ->
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
-    use super::super::axis_move;
+    use super::super::axis_move::axis_move;
     use super::*;
     use ssm_core::config::ServiceConfig;
 

@@ -1,7 +1,8 @@
 //! The largest speed of a single-axis move at which the check finds a
 //! verified stop.
 
-use super::{AxisMoveError, AxisStop, axis_move, axis_stop};
+use super::axis_move::{AxisMoveError, axis_move};
+use super::axis_stop::{AxisStop, axis_stop};
 use ssm_core::RobotModel;
 use ssm_core::config::CheckSettings;
 use ssm_shm_types::MAX_DOF;

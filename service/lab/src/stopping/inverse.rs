@@ -1,7 +1,9 @@
 //! The inverse table: the largest tool speed whose protective separation
 //! distance stays within a given distance.
 
-use super::{Separation, axis_move, separation, service_stop};
+use super::axis_move::axis_move;
+use super::separation::{Separation, separation};
+use super::table::service_stop;
 use ssm_core::RobotModel;
 use ssm_core::config::CheckSettings;
 use ssm_shm_types::MAX_DOF;
@@ -79,7 +81,7 @@ pub fn speed_limits(
     let top = model.limits.qd_max[j];
     let scan: Vec<(f64, Option<f64>)> = (1..=STEPS)
         .map(|i| {
-            let v = top * (i as f64 / STEPS as f64).min(super::TOP_SPEED);
+            let v = top * (i as f64 / STEPS as f64).min(super::table::TOP_SPEED);
             (
                 v,
                 separation_at(model, settings, pose, j, lever, v, k).map(|s| s.s_p),

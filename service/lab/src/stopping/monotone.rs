@@ -1,7 +1,7 @@
 //! The stop time must not fall as speed, extension or payload rises
 //! (within the search's resolution); where it does, say why.
 
-use super::Row;
+use super::table::Row;
 use ssm_core::config::CheckSettings;
 
 /// A row whose stop is shorter than its neighbour's one level lower.

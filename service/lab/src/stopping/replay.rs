@@ -3,7 +3,7 @@
 //! nominal parameters and for vertices of the uncertainty box (payload up
 //! to its bound), and the kinematic peaks; a verified stop breaks none.
 
-use super::peaks;
+use super::peaks::peaks;
 use crate::sample_torque::sample_torque;
 use crate::sampling::sample_params;
 use rand::SeedableRng;

@@ -19,7 +19,10 @@
 //! ([`Row::within_budget`]): the service itself answers `stop` to that
 //! motion.
 
-use super::{AxisStop, Binding, ReplayCheck, axis_move, axis_stop, replay_stop};
+use super::axis_move::{AxisMove, axis_move};
+use super::axis_stop::{AxisStop, axis_stop};
+use super::peaks::Binding;
+use super::replay::{ReplayCheck, replay_stop};
 use rand::{RngExt, SeedableRng};
 use ssm_core::RobotModel;
 use ssm_core::config::CheckSettings;
@@ -178,7 +181,7 @@ pub fn draw_poses(model: &RobotModel, n: usize, seed: u64) -> Vec<[f64; MAX_DOF]
 pub fn service_stop(
     model: &RobotModel,
     settings: &CheckSettings,
-    mv: &super::AxisMove,
+    mv: &AxisMove,
 ) -> (AxisStop, bool) {
     let first = axis_stop(model, settings, mv);
     let out_of_budget = first.outcome.fallback == Some(StopTimeError::Budget)

@@ -61,7 +61,7 @@ impl FloorFrame {
     /// `y` if `x` is vertical). [`Self::BASE`] for a base on the floor with
     /// gravity along `−z`.
     pub fn of(model: &ssm_core::RobotModel) -> Self {
-        let up = super::reference::up(model);
+        let up = super::rules::up(model);
         let h = model.mount.floor_height;
         if up == [0.0, 0.0, 1.0] && h == 0.0 {
             return Self::BASE;

@@ -28,10 +28,10 @@ use ssm_core::model::RobotModel;
 use ssm_core::scalar::V3;
 use ssm_core::zones::segment_distance;
 
-use super::rules::{Refusals, Rule};
-use crate::scenario::{
-    HumanModel, KinematicLimits, Spread, Task, TaskError, joint_range_acceptance, random_task,
-    walking_human,
+use super::human::{HumanModel, walking_human};
+use super::rules::{Refusals, Rule, up};
+use super::trajectory::{
+    KinematicLimits, Spread, Task, TaskError, joint_range_acceptance, random_task,
 };
 use ssm_core::model::MountKind;
 use ssm_shm_types::{
@@ -53,17 +53,6 @@ pub const CLEARANCE_POINTS: usize = 21;
 /// ([`pose_refusal`] finds none). `frames` is a buffer.
 pub fn pose_clear(model: &RobotModel, frames: &mut Frames<f64>, q: &[f64; MAX_DOF]) -> bool {
     pose_refusal(model, frames, q).is_none()
-}
-
-/// "Up" in the base frame: against gravity (`+z` without gravity).
-pub fn up(model: &RobotModel) -> [f64; 3] {
-    let g = model.gravity;
-    let n = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
-    if n > 0.0 {
-        [-g[0] / n, -g[1] / n, -g[2] / n]
-    } else {
-        [0.0, 0.0, 1.0]
-    }
 }
 
 /// The first rule of the scenario the capsules at `q` break, by the

@@ -1,7 +1,19 @@
 //! The rules of the reference scenario a drawn leg can break, and their
 //! counts: what a task that cannot be drawn says.
 
+use ssm_core::RobotModel;
 use ssm_shm_types::MAX_DOF;
+
+/// "Up" in the base frame: against gravity (`+z` without gravity).
+pub fn up(model: &RobotModel) -> [f64; 3] {
+    let g = model.gravity;
+    let n = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+    if n > 0.0 {
+        [-g[0] / n, -g[1] / n, -g[2] / n]
+    } else {
+        [0.0, 0.0, 1.0]
+    }
+}
 
 /// A rule of the reference scenario.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
