@@ -200,3 +200,84 @@ fn screenshot_not_blank(page: &std::path::Path, shot: &std::path::Path) {
     assert!(colours.len() > 20, "{} colours", colours.len());
     assert!((white as f64) < 0.99 * f64::from(w * h), "blank page");
 }
+
+/// With `[brakes]` in the robot file every row gets a category-0 stop,
+/// computed from that data, which follows its equations and grows with the
+/// speed; a bad `[brakes]` is refused naming the field.
+#[test]
+fn brakes_add_a_category_0_column_computed_from_the_integrator_s_data() {
+    let dir = std::env::temp_dir().join(format!("ssm_stopping_brakes_{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = std::fs::read_to_string(format!("{ROOT}/config/robots/ur5.toml"))
+        .unwrap()
+        .replace(
+            "urdf = \"ur5/ur5_robot.urdf\"",
+            &format!("urdf = \"{ROOT}/config/robots/ur5/ur5_robot.urdf\""),
+        )
+        + "\n[brakes]\ndelay = 0.05\ntorque = [300.0, 300.0, 200.0, 60.0, 60.0, 60.0]\n";
+    let robot = dir.join("ur5.toml");
+    std::fs::write(&robot, &file).unwrap();
+    let out = dir.join("report");
+    let run = |robot: &std::path::Path| {
+        Command::new(env!("CARGO_BIN_EXE_ssm"))
+            .args(["stopping-report", "--model", robot.to_str().unwrap()])
+            .args(["--joints", "1,2", "--poses", "32", "--replay-sets", "2"])
+            .args(["--out", out.to_str().unwrap()])
+            .current_dir(ROOT)
+            .output()
+            .unwrap()
+    };
+    let r = run(&robot);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let js: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("stopping.json")).unwrap()).unwrap();
+    let rows = js["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 54);
+    let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
+    for row in rows {
+        let c = &row["category0"];
+        assert!(c["source"].as_str().unwrap().contains("[brakes]"), "{c}");
+        let s = &c["stop"];
+        let (v, lever) = (f(row, "speed_rad_s"), f(row, "lever_m"));
+        let tau = 300.0; // joints 1 and 2 of the [brakes] above
+        let m = s["inertia"].as_array().unwrap();
+        let (m_lo, m_hi) = (m[0].as_f64().unwrap(), m[1].as_f64().unwrap());
+        let g = f(s, "load");
+        let (a_g, alpha) = (g / m_lo, (tau - g) / m_hi);
+        let v1 = v + a_g * 0.05;
+        let t = 0.05 + v1 / alpha;
+        let angle = v * 0.05 + 0.5 * a_g * 0.05 * 0.05 + v1 * v1 / (2.0 * alpha);
+        assert!((f(s, "t_s") - t).abs() < 1e-9, "{s}");
+        assert!((f(s, "angle") - angle).abs() < 1e-9, "{s}");
+        assert!((f(s, "tool_distance") - lever * angle).abs() < 1e-9, "{s}");
+        assert!(f(s, "t_s") > 0.05);
+    }
+    // Faster: a longer category-0 stop at the same pose and payload.
+    for a in rows {
+        for b in rows {
+            if a["joint"] == b["joint"]
+                && a["extension_pct"] == b["extension_pct"]
+                && a["payload_pct"] == b["payload_pct"]
+                && f(b, "speed_pct") > f(a, "speed_pct")
+            {
+                assert!(f(&b["category0"]["stop"], "t_s") > f(&a["category0"]["stop"], "t_s"));
+            }
+        }
+    }
+    let md = std::fs::read_to_string(out.join("stopping.md")).unwrap();
+    assert!(
+        md.contains("computed from the integrator's `[brakes]` data"),
+        "{md}"
+    );
+    // A negative delay is refused, naming the field.
+    std::fs::write(&robot, file.replace("delay = 0.05", "delay = -1.0")).unwrap();
+    let r = run(&robot);
+    assert!(!r.status.success());
+    assert!(
+        String::from_utf8_lossy(&r.stderr).contains("brakes.delay[0]"),
+        "{}",
+        String::from_utf8_lossy(&r.stderr)
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

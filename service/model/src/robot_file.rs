@@ -35,7 +35,10 @@
 //! Optional: `gravity = [x, y, z]` in the base frame (default `[0, 0,
 //! −9.81]`: a side or hanging mount turns it) and `[mount]` (`kind =
 //! "surface" | "body"`, `floor_height`, `body = { a, b, radius }`): what
-//! the reference scenario keeps the arm clear of (docs/robots.md).
+//! the reference scenario keeps the arm clear of (docs/robots.md);
+//! `[brakes]` (`delay`, `torque`, one value or one per joint): the
+//! integrator's brake data for the stopping report's category 0
+//! (docs/stopping.md). The check uses neither.
 //!
 //! The chain: the bodies are the links on the path from `base_link` to
 //! `tip_link`; fixed joints on it are merged into their parent body, and
@@ -108,6 +111,45 @@ pub struct FileLimits {
     pub tau_rate_max: Option<PerJoint>,
 }
 
+/// `[brakes]`: the integrator's brake data, for the category-0 column of
+/// `ssm stopping-report` (the check does not use it).
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FileBrakes {
+    /// From the stop signal until the brake's torque acts, s.
+    pub delay: PerJoint,
+    /// The brake's torque (dynamic, the least it guarantees), N m.
+    pub torque: PerJoint,
+}
+
+/// The `[brakes]` of a robot file's text, per joint `(delay s, torque N m)`
+/// for `n` joints, validated (finite, delay ≥ 0, torque > 0); `None` if
+/// the file has none.
+pub fn read_brakes(text: &str, n: usize) -> Result<Option<Vec<(f64, f64)>>, RobotFileError> {
+    let file: RobotFile =
+        toml::from_str(text).map_err(|e| RobotFileError::Format(e.to_string()))?;
+    let Some(b) = file.brakes else {
+        return Ok(None);
+    };
+    let delay = b.delay.get("brakes.delay", n)?;
+    let torque = b.torque.get("brakes.torque", n)?;
+    for (i, (d, t)) in delay.iter().zip(&torque).enumerate() {
+        if !(d.is_finite() && *d >= 0.0) {
+            return Err(RobotFileError::Field {
+                field: format!("brakes.delay[{i}]"),
+                message: format!("is {d}: a delay is a finite number of seconds >= 0"),
+            });
+        }
+        if !(t.is_finite() && *t > 0.0) {
+            return Err(RobotFileError::Field {
+                field: format!("brakes.torque[{i}]"),
+                message: format!("is {t}: a brake torque is a finite number of N m > 0"),
+            });
+        }
+    }
+    Ok(Some(delay.into_iter().zip(torque).collect()))
+}
+
 /// `[friction]`: overrides the URDF's `<dynamics>`.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -158,6 +200,8 @@ pub struct RobotFile {
     pub gravity: Option<[f64; 3]>,
     /// How the base is mounted (default: on a surface, on the floor).
     pub mount: Option<ssm_core::model::raw::RawMount>,
+    /// The integrator's brake data (for the stopping report's category 0).
+    pub brakes: Option<FileBrakes>,
     /// Home pose, one value per joint, rad (within the limits).
     pub home: Vec<f64>,
     /// Limits the URDF lacks.

@@ -6,8 +6,9 @@
 
 use anyhow::Context;
 use ssm_lab::stopping::{
-    DISTANCES, EXTENSION_TOLERANCE, LEVELS, Row, SeparationConstants, SpeedLimit, TableSpec,
-    draw_poses, extension_poses, monotone_breaks, separation, speed_limits, stopping_table,
+    Brake, Category0, Category0Error, DISTANCES, EXTENSION_TOLERANCE, LEVELS, Row,
+    SeparationConstants, SpeedLimit, TableSpec, category0, draw_poses, extension_poses,
+    monotone_breaks, separation, speed_limits, stopping_table,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -112,6 +113,36 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
     // Inputs and their hashes.
     let text = std::fs::read_to_string(&args.model)?;
+    // Category 0, where the robot file gives [brakes].
+    let brakes = if ssm_model::is_robot_file(&text) {
+        ssm_model::robot_file::read_brakes(&text, model.dof)
+            .with_context(|| format!("--model {}: [brakes]", args.model.display()))?
+    } else {
+        None
+    };
+    let cat0: Vec<Option<Result<Category0, Category0Error>>> = rows
+        .iter()
+        .map(|r| {
+            let &(delay, torque) = brakes.as_ref()?.get(r.joint)?;
+            let m = model.with_payload_max(r.payload).ok()?;
+            Some(category0(
+                &m,
+                &r.pose,
+                r.joint,
+                r.speed,
+                r.lever,
+                Brake { delay, torque },
+            ))
+        })
+        .collect();
+    let cat0_json = |c: &Option<Result<Category0, Category0Error>>| match c {
+        None => serde_json::Value::Null,
+        Some(Ok(c)) => serde_json::json!({
+            "source": "computed from the integrator's [brakes] data (rigid arm, the other joints held by their brakes); not verified by the check",
+            "stop": c,
+        }),
+        Some(Err(e)) => serde_json::json!({"error": e.to_string()}),
+    };
     let mut inputs = serde_json::json!({
         "robot_file": {"path": args.model.display().to_string(), "sha256": sha256_file(&args.model)?},
         "settings": {"path": args.config.display().to_string(), "sha256": sha256_file(&args.config)?},
@@ -145,8 +176,10 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     };
     let row_json: Vec<serde_json::Value> = rows
         .iter()
-        .map(|r| {
+        .zip(&cat0)
+        .map(|(r, c0)| {
             serde_json::json!({
+                "category0": cat0_json(c0),
                 "joint": r.joint + 1,
                 "speed_pct": (100.0 * r.levels[0]).round(),
                 "extension_pct": (100.0 * r.levels[1]).round(),
@@ -194,9 +227,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
 
     // CSV, one line per row.
     let mut csv = String::from(
-        "joint,speed_pct,extension_pct,payload_pct,speed_rad_s,lever_m,payload_kg,verified,within_work_budget,stop_time_ms,joint_distance_rad,tool_distance_m,tool_speed_m_s,binding_joint,binding_limit,binding_pct,s_h_m,s_r_m,b_m,c_m,z_d_m,z_r_m,s_p_m,replay_nominal_torque_ratio,replay_box_torque_ratio,replay_kinematic_ratio,replay_within_limits\n",
+        "joint,speed_pct,extension_pct,payload_pct,speed_rad_s,lever_m,payload_kg,verified,within_work_budget,stop_time_ms,joint_distance_rad,tool_distance_m,tool_speed_m_s,binding_joint,binding_limit,binding_pct,s_h_m,s_r_m,b_m,c_m,z_d_m,z_r_m,s_p_m,replay_nominal_torque_ratio,replay_box_torque_ratio,replay_kinematic_ratio,replay_within_limits,cat0_stop_ms,cat0_angle_rad,cat0_tool_m\n",
     );
-    for r in &rows {
+    for (r, c0) in rows.iter().zip(&cat0) {
+        let c0 = match c0 {
+            Some(Ok(c)) => format!("{:.2},{:.4},{:.4}", 1e3 * c.t_s, c.angle, c.tool_distance),
+            _ => ",,".to_string(),
+        };
         let s = sp_of(r);
         let (bj, bl, bp) = r.binding().map_or((String::new(), "", String::new()), |b| {
             (
@@ -207,7 +244,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         });
         let _ = writeln!(
             csv,
-            "{},{:.0},{:.0},{:.0},{:.4},{:.4},{:.3},{},{},{:.2},{:.4},{:.4},{:.4},{bj},{bl},{bp},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{}",
+            "{},{:.0},{:.0},{:.0},{:.4},{:.4},{:.3},{},{},{:.2},{:.4},{:.4},{:.4},{bj},{bl},{bp},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{:.4},{},{c0}",
             r.joint + 1,
             100.0 * r.levels[0],
             100.0 * r.levels[1],
@@ -263,10 +300,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     for &j in &joints {
         let _ = writeln!(
             md,
-            "## Joint {}\n\n| speed % | ext. % | payload % | speed rad/s | lever m | stop ms | joint rad | tool m | binds | S_p m | replay |\n|---|---|---|---|---|---|---|---|---|---|---|",
+            "## Joint {}\n\n| speed % | ext. % | payload % | speed rad/s | lever m | stop ms | joint rad | tool m | binds | S_p m | replay | cat. 0 ms / rad ([brakes]) |\n|---|---|---|---|---|---|---|---|---|---|---|---|",
             j + 1
         );
-        for r in rows.iter().filter(|r| r.joint == j) {
+        for (r, c0) in rows.iter().zip(&cat0).filter(|(r, _)| r.joint == j) {
+            let c0 = match c0 {
+                None => "-".to_string(),
+                Some(Ok(c)) => format!("{:.1} / {:.3}", 1e3 * c.t_s, c.angle),
+                Some(Err(e)) => e.to_string(),
+            };
             let stop = if !r.verified() {
                 r.stop.violation.map_or("none verified".to_string(), |v| {
                     format!(
@@ -291,7 +333,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             });
             let _ = writeln!(
                 md,
-                "| {:.0} | {:.0} | {:.0} | {:.3} | {:.3} | {stop} | {:.3} | {:.3} | {binds} | {} | {} |",
+                "| {:.0} | {:.0} | {:.0} | {:.3} | {:.3} | {stop} | {:.3} | {:.3} | {binds} | {} | {} | {c0} |",
                 100.0 * r.levels[0],
                 100.0 * r.levels[1],
                 100.0 * r.levels[2],
@@ -371,6 +413,15 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
             );
         }
     }
+    let _ = writeln!(
+        md,
+        "- Category 0: {}",
+        if brakes.is_some() {
+            "computed from the integrator's `[brakes]` data (delay, torque per joint): drives cut, the brake acting after its delay; a rigid arm with the other joints held by their brakes, the joint's inertia and static load robust over the box, friction left out. Computed, not verified by the check."
+        } else {
+            "the robot file has no `[brakes]` section (delay and torque per joint): no category-0 column."
+        }
+    );
     let _ = writeln!(
         md,
         "- Levels: {:?} % of the speed limit (the top one 99.9 %: a state exactly at the limit leaves the check's between-point margin no room), of the reach, of the payload bound.",

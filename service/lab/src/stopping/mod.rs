@@ -23,6 +23,7 @@
 
 mod axis_move;
 mod axis_stop;
+mod brakes;
 mod fastest;
 mod inverse;
 mod monotone;
@@ -33,6 +34,7 @@ mod table;
 
 pub use axis_move::{AxisMove, AxisMoveError, MAX_SPAN, axis_move};
 pub use axis_stop::{AxisStop, axis_stop};
+pub use brakes::{Brake, Category0, Category0Error, category0};
 pub use fastest::{FastestSpeed, fastest_verified_speed};
 pub use inverse::{DISTANCES, STEPS, SeparationConstants, SpeedLimit, separation_at, speed_limits};
 pub use monotone::{MonotoneBreak, monotone_breaks, tolerance};
