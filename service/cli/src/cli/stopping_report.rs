@@ -514,7 +514,7 @@ fn charts(
         let panels: Vec<SeriesPanel> = curves
             .iter()
             .map(|(j, per)| SeriesPanel {
-                y_label: format!("joint {} {what} [{unit}]", j + 1),
+                y_label: format!("joint {} [{unit}]", j + 1),
                 // A payload level with a speed of no verified stop is left
                 // out of the chart (the table says which).
                 series: per
@@ -543,7 +543,9 @@ fn charts(
             continue;
         }
         let spec = TrajectoryFigure {
-            title: format!("{what} against speed: 100 % extension, category 1"),
+            title: format!(
+                "{what} [{unit}] against speed, per joint (100 % extension, category 1)"
+            ),
             t: CHART_SPEEDS.to_vec(),
             panels,
             x_label: Some("speed [% of the joint's limit]".into()),
