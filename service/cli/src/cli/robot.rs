@@ -8,9 +8,8 @@
 //! 1 not fit, 2 not loadable).
 
 use anyhow::Context;
-use rand::{RngExt, SeedableRng};
 use ssm_core::RobotModel;
-use ssm_core::dynamics::{DynamicsWorkspace, inverse_dynamics, robust_torque_bounds};
+use ssm_core::dynamics::{DynamicsWorkspace, inverse_dynamics};
 use ssm_shm_types::MAX_DOF;
 use std::fmt::Write as _;
 use std::path::PathBuf;
@@ -66,9 +65,7 @@ fn gravity(
 ) -> ([f64; MAX_DOF], [f64; MAX_DOF]) {
     let zero = [0.0; MAX_DOF];
     let nominal = inverse_dynamics(model, ws, q, &zero, &zero);
-    let band = robust_torque_bounds(model, ws, q, &zero, &zero);
-    let worst = core::array::from_fn(|i| band[i].lo.abs().max(band[i].hi.abs()));
-    (nominal, worst)
+    (nominal, ssm_lab::stopping::static_load(model, ws, q))
 }
 
 fn check(a: &CheckArgs) -> anyhow::Result<()> {
@@ -219,21 +216,9 @@ fn check(a: &CheckArgs) -> anyhow::Result<()> {
             ));
         }
     }
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
     let mut peak = [0.0f64; MAX_DOF];
     let mut beyond = [0usize; MAX_DOF];
-    for _ in 0..a.samples {
-        let q: [f64; MAX_DOF] = core::array::from_fn(|i| {
-            if i < n {
-                let (lo, hi) = (
-                    l.q_min[i].max(-std::f64::consts::PI),
-                    l.q_max[i].min(std::f64::consts::PI),
-                );
-                lo + (hi - lo) * rng.random::<f64>()
-            } else {
-                0.0
-            }
-        });
+    for q in ssm_lab::stopping::draw_poses(&model, a.samples, 1) {
         let (_, w) = gravity(&model, &mut ws, &q);
         for i in 0..n {
             peak[i] = peak[i].max(w[i] / l.tau_max[i]);

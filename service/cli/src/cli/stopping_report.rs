@@ -8,7 +8,7 @@ use anyhow::Context;
 use ssm_lab::stopping::{
     Brake, Category0, Category0Error, DISTANCES, EXTENSION_TOLERANCE, LEVELS, Row,
     SeparationConstants, SpeedLimit, TableSpec, category0, draw_poses, extension_poses,
-    monotone_breaks, separation, speed_limits, stopping_table,
+    monotone_breaks, speed_limits, stopping_table,
 };
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -100,12 +100,20 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         z_d: settings.perception_error,
         z_r: 0.0,
     };
+    // Per joint, the pose of 100 % extension and its lever: the inverse
+    // table's and the charts'.
     let drawn = draw_poses(&model, spec.poses, spec.seed);
-    let mut limits: Vec<SpeedLimit> = Vec::new();
-    for &j in &joints {
-        let [.., full] = extension_poses(&model, &drawn, j);
-        limits.extend(speed_limits(&model, &settings, &full.0, j, full.1, &k));
-    }
+    let full: Vec<(usize, [f64; ssm_shm_types::MAX_DOF], f64)> = joints
+        .iter()
+        .map(|&j| {
+            let [.., (pose, lever, _)] = extension_poses(&model, &drawn, j);
+            (j, pose, lever)
+        })
+        .collect();
+    let limits: Vec<SpeedLimit> = full
+        .iter()
+        .flat_map(|(j, pose, lever)| speed_limits(&model, &settings, pose, *j, *lever, &k))
+        .collect();
     let breaks = monotone_breaks(&rows, &settings);
     let elapsed = started.elapsed().as_secs_f64();
     std::fs::create_dir_all(&args.out)
@@ -163,15 +171,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         });
     }
     let sp_of = |r: &Row| {
-        separation(
-            settings.human_speed,
-            settings.reaction_time,
+        k.of(
+            &settings,
             r.stop.outcome.t_s,
             r.tool_speed,
             r.stop.tool_distance,
-            k.c,
-            k.z_d,
-            k.z_r,
         )
     };
     let row_json: Vec<serde_json::Value> = rows
@@ -428,7 +432,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         LEVELS.map(|x| (100.0 * x).round())
     );
     std::fs::write(args.out.join("stopping.md"), &md)?;
-    let charts = charts(&model, &settings, &drawn, &joints, &args.out)?;
+    let charts = charts(&model, &settings, &full, &args.out)?;
     let html = html_page(&model.name, &md, &charts)?;
     std::fs::write(args.out.join("stopping.html"), html)?;
     println!(
@@ -467,23 +471,21 @@ const CHART_SPEEDS: [f64; 10] = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0,
 fn charts(
     model: &ssm_core::RobotModel,
     settings: &ssm_core::config::CheckSettings,
-    drawn: &[[f64; ssm_shm_types::MAX_DOF]],
-    joints: &[usize],
+    full: &[(usize, [f64; ssm_shm_types::MAX_DOF], f64)],
     out: &Path,
 ) -> anyhow::Result<Vec<PathBuf>> {
     use ssm_lab::report::{SeriesPanel, TrajectoryFigure, trajectory_figure};
-    use ssm_lab::stopping::{axis_move, service_stop};
+    use ssm_lab::stopping::{axis_move, level_speed, service_stop};
     // Per joint, per payload level: (stop ms, joint rad, tool m) per speed.
     let mut curves: Vec<(usize, Vec<[Vec<f64>; 3]>)> = Vec::new();
-    for &j in joints {
-        let [.., full] = extension_poses(model, drawn, j);
+    for &(j, pose, _) in full {
         let mut per_payload = Vec::new();
         for p in LEVELS {
             let m = model.with_payload_max(p * model.payload.mass_max)?;
             let mut c: [Vec<f64>; 3] = [Vec::new(), Vec::new(), Vec::new()];
             for pct in CHART_SPEEDS {
-                let v = (pct / 100.0).min(ssm_lab::stopping::TOP_SPEED) * m.limits.qd_max[j];
-                let (t, d, tool) = match axis_move(&m, &full.0, j, 1.0, v) {
+                let v = level_speed(&m, j, pct / 100.0);
+                let (t, d, tool) = match axis_move(&m, &pose, j, 1.0, v) {
                     Ok(mv) => {
                         let (s, _) = service_stop(&m, settings, &mv);
                         if s.outcome.verified {

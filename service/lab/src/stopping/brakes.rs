@@ -22,6 +22,8 @@ use ssm_core::RobotModel;
 use ssm_core::dynamics::{DynamicsWorkspace, robust_torque_bounds};
 use ssm_shm_types::MAX_DOF;
 
+use super::static_load::static_load;
+
 /// A joint's brake.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Brake {
@@ -73,17 +75,6 @@ pub enum Category0Error {
     },
 }
 
-fn static_load(
-    model: &RobotModel,
-    ws: &mut DynamicsWorkspace,
-    q: &[f64; MAX_DOF],
-    j: usize,
-) -> f64 {
-    let zero = [0.0; MAX_DOF];
-    let b = robust_torque_bounds(model, ws, q, &zero, &zero);
-    b[j].lo.abs().max(b[j].hi.abs())
-}
-
 /// The category-0 stop of joint `j` at `speed` (rad/s, toward its upper
 /// end) through `pose`, the flange `lever` m from the joint's axis.
 pub fn category0(
@@ -130,13 +121,13 @@ pub fn category0(
     };
     // The load at the pose, then over the travel that load gives (half as
     // much again), and the stop with the largest.
-    let first = stop(static_load(model, &mut ws, pose, j))?;
+    let first = stop(static_load(model, &mut ws, pose)[j])?;
     let reach = 1.5 * first.angle;
     let g = (0..=16)
         .map(|k| {
             let mut q = *pose;
             q[j] = (pose[j] + reach * k as f64 / 16.0).min(model.limits.q_max[j]);
-            static_load(model, &mut ws, &q, j)
+            static_load(model, &mut ws, &q)[j]
         })
         .fold(first.load, f64::max);
     stop(g)

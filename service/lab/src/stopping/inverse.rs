@@ -3,7 +3,7 @@
 
 use super::axis_move::axis_move;
 use super::separation::{Separation, separation};
-use super::table::service_stop;
+use super::table::{level_speed, service_stop};
 use ssm_core::RobotModel;
 use ssm_core::config::CheckSettings;
 use ssm_shm_types::MAX_DOF;
@@ -41,6 +41,23 @@ pub struct SeparationConstants {
     pub z_r: f64,
 }
 
+impl SeparationConstants {
+    /// `S_p` of a stop of `t_s` s over which the tool travels `b` m, from
+    /// `v_r` m/s, with the settings' `v_h` and `t_r`.
+    pub fn of(&self, settings: &CheckSettings, t_s: f64, v_r: f64, b: f64) -> Separation {
+        separation(
+            settings.human_speed,
+            settings.reaction_time,
+            t_s,
+            v_r,
+            b,
+            self.c,
+            self.z_d,
+            self.z_r,
+        )
+    }
+}
+
 /// `S_p` of joint `j` turning at `speed` through `pose` (lever `lever`):
 /// the check's stop (unlimited budget where the check's runs out).
 pub fn separation_at(
@@ -55,15 +72,11 @@ pub fn separation_at(
     let mv = axis_move(model, pose, j, 1.0, speed).ok()?;
     let (stop, _) = service_stop(model, settings, &mv);
     stop.outcome.verified.then(|| {
-        separation(
-            settings.human_speed,
-            settings.reaction_time,
+        k.of(
+            settings,
             stop.outcome.t_s,
             speed * lever,
             stop.tool_distance,
-            k.c,
-            k.z_d,
-            k.z_r,
         )
     })
 }
@@ -78,10 +91,9 @@ pub fn speed_limits(
     lever: f64,
     k: &SeparationConstants,
 ) -> Vec<SpeedLimit> {
-    let top = model.limits.qd_max[j];
     let scan: Vec<(f64, Option<f64>)> = (1..=STEPS)
         .map(|i| {
-            let v = top * (i as f64 / STEPS as f64).min(super::table::TOP_SPEED);
+            let v = level_speed(model, j, i as f64 / STEPS as f64);
             (
                 v,
                 separation_at(model, settings, pose, j, lever, v, k).map(|s| s.s_p),

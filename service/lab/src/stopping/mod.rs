@@ -30,6 +30,7 @@ mod monotone;
 mod peaks;
 mod replay;
 mod separation;
+mod static_load;
 mod table;
 
 pub use axis_move::{AxisMove, AxisMoveError, MAX_SPAN, axis_move};
@@ -41,7 +42,8 @@ pub use monotone::{MonotoneBreak, monotone_breaks, tolerance};
 pub use peaks::{Binding, Peaks, peaks};
 pub use replay::{ReplayCheck, replay_stop};
 pub use separation::{Separation, separation};
+pub use static_load::static_load;
 pub use table::{
-    EXTENSION_TOLERANCE, LEVELS, Row, TOP_SPEED, TableSpec, draw_poses, extension_poses, lever,
-    service_stop, stopping_table,
+    EXTENSION_TOLERANCE, LEVELS, Row, TOP_SPEED, TableSpec, draw_poses, extension_poses,
+    level_speed, lever, service_stop, stopping_table,
 };

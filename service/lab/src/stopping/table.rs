@@ -23,10 +23,11 @@ use super::axis_move::{AxisMove, axis_move};
 use super::axis_stop::{AxisStop, axis_stop};
 use super::peaks::Binding;
 use super::replay::{ReplayCheck, replay_stop};
+use super::static_load::static_load;
 use rand::{RngExt, SeedableRng};
 use ssm_core::RobotModel;
 use ssm_core::config::CheckSettings;
-use ssm_core::dynamics::{DynamicsWorkspace, robust_torque_bounds};
+use ssm_core::dynamics::DynamicsWorkspace;
 use ssm_core::kinematics::{Frames, forward_kinematics};
 use ssm_core::stop::StopTimeError;
 use ssm_shm_types::MAX_DOF;
@@ -39,6 +40,12 @@ pub const LEVELS: [f64; 3] = [1.0 / 3.0, 2.0 / 3.0, 1.0];
 /// (the speed may only fall, but the margin is added both ways), so the
 /// table's top speed is 99.9 % of the limit.
 pub const TOP_SPEED: f64 = 0.999;
+
+/// Joint `j`'s speed at `share` of its limit, the top at [`TOP_SPEED`],
+/// rad/s.
+pub fn level_speed(model: &RobotModel, j: usize, share: f64) -> f64 {
+    share.min(TOP_SPEED) * model.limits.qd_max[j]
+}
 
 /// Within this share of the reach a drawn pose counts as at its level.
 pub const EXTENSION_TOLERANCE: f64 = 0.05;
@@ -121,7 +128,6 @@ pub fn extension_poses(
 ) -> [([f64; MAX_DOF], f64, f64); 3] {
     let mut frames = Frames::new();
     let mut ws = DynamicsWorkspace::new();
-    let zero = [0.0; MAX_DOF];
     let l = &model.limits;
     let mid = 0.5 * (l.q_min[j] + l.q_max[j]);
     let scored: Vec<([f64; MAX_DOF], f64, f64)> = drawn
@@ -130,8 +136,7 @@ pub fn extension_poses(
             let mut q = *q;
             q[j] = mid;
             let lv = lever(model, &mut frames, &q, j);
-            let b = robust_torque_bounds(model, &mut ws, &q, &zero, &zero);
-            let load = b[j].lo.abs().max(b[j].hi.abs()) / l.tau_max[j];
+            let load = static_load(model, &mut ws, &q)[j] / l.tau_max[j];
             (q, lv, load)
         })
         .collect();
@@ -211,7 +216,7 @@ pub fn stopping_table(model: &RobotModel, settings: &CheckSettings, spec: &Table
                     continue;
                 };
                 for (si, s) in LEVELS.iter().enumerate() {
-                    let speed = s.min(TOP_SPEED) * model.limits.qd_max[j];
+                    let speed = level_speed(model, j, *s);
                     let Ok(mv) = axis_move(&m, pose, j, 1.0, speed) else {
                         continue;
                     };

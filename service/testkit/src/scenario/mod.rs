@@ -17,8 +17,8 @@ mod trajectory;
 pub use human::{FloorFrame, HumanModel, walking_human};
 pub use reference::{
     BASE_COLUMN_RADIUS, CLEARANCE_POINTS, REFERENCE_SPREAD, ScenarioInputs, kinematic_limits,
-    leg_clear, leg_refusal, leg_torque_excess, leg_torque_feasible, pose_clear, pose_refusal,
-    reference_task, reference_task_with, scenario_inputs,
+    leg_clear, leg_refusal, leg_torque_excess, pose_clear, pose_refusal, reference_task,
+    reference_task_with, scenario_inputs,
 };
 pub use rules::{Refusals, Rule, up};
 /// The restart law (in the client: a controller at rest publishes it).

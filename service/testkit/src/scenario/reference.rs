@@ -158,19 +158,6 @@ pub fn kinematic_limits(model: &RobotModel) -> KinematicLimits {
     }
 }
 
-/// Whether the rest-to-rest quintic leg `from → to` of duration `t` keeps
-/// the robust torque (the model's box and payload bound) within the limits
-/// at 41 points.
-pub fn leg_torque_feasible(
-    model: &RobotModel,
-    ws: &mut DynamicsWorkspace,
-    from: &[f64; MAX_DOF],
-    to: &[f64; MAX_DOF],
-    t: f64,
-) -> bool {
-    leg_torque_excess(model, ws, from, to, t).is_none()
-}
-
 /// The first joint (0-based) whose robust torque exceeds its limit at one
 /// of 41 points of the rest-to-rest quintic leg `from → to` of duration
 /// `t`.
@@ -204,8 +191,8 @@ pub fn reference_task(model: &RobotModel, seed: u64, t0: f64) -> Result<Task, Ta
 
 /// The reference task for `seed`, starting at `t0` s, waypoints drawn as
 /// `spread` says; every leg kinematically feasible, clear
-/// ([`leg_clear`]) and robustly torque-feasible
-/// ([`leg_torque_feasible`]).
+/// ([`leg_refusal`]) and robustly torque-feasible
+/// ([`leg_torque_excess`]).
 pub fn reference_task_with(
     model: &RobotModel,
     seed: u64,
